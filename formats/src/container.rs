@@ -1,0 +1,513 @@
+//! The binary container shared by every ldpmkit artifact.
+//!
+//! # Layout (little-endian, 48-byte header)
+//!
+//! | bytes  | field          | content                                                   |
+//! |--------|----------------|-----------------------------------------------------------|
+//! | 0..8   | magic          | `LDPMKIT\0`                                               |
+//! | 8..24  | kind           | artifact kind, ASCII, zero-padded (`field`, `particles`…) |
+//! | 24..28 | format version | `u32`, bumped on every change of the artifact's fields    |
+//! | 28..32 | reserved       | zero                                                      |
+//! | 32..40 | payload length | `u64`, bytes after the header                             |
+//! | 40..48 | checksum       | xxh3-64 of the payload                                    |
+//!
+//! The payload is bincode 2 (`config::standard()`, serde API) of `(Provenance, T)`.
+//! bincode is not self-describing: a changed struct would misread old files silently, which
+//! is why the version is checked before anything is decoded.
+//!
+//! Writes are atomic: the file is written under a temporary name in the same folder, synced,
+//! then renamed, so a failed run never leaves a half-written file under the final name.
+
+use std::fmt;
+use std::fs;
+use std::io::{self, Read, Write};
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use crate::Provenance;
+
+/// Magic bytes opening every artifact.
+pub const MAGIC: [u8; 8] = *b"LDPMKIT\0";
+/// Header length in bytes (kept a multiple of 8 so payload arrays stay aligned).
+pub const HEADER_LEN: usize = 48;
+const KIND_LEN: usize = 16;
+
+/// An artifact type: a serde type with a kind name and a format version.
+pub trait Artifact: Serialize + DeserializeOwned {
+    /// Kind written into the header (at most 16 ASCII bytes).
+    const KIND: &'static str;
+    /// Format version; bump it on every change of the type's fields.
+    const VERSION: u32;
+    /// Semantic checks after decoding (array lengths agree with the declared shape, …).
+    /// A failure is reported as [`ErrorKind::Corrupt`].
+    fn validate(&self) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// A decoded header.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Header {
+    /// Artifact kind.
+    pub kind: String,
+    /// Format version.
+    pub version: u32,
+    /// Payload length in bytes.
+    pub payload_len: u64,
+    /// xxh3-64 of the payload.
+    pub checksum: u64,
+}
+
+/// A loaded artifact with its provenance and the checksum that identifies it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loaded<T> {
+    /// The artifact.
+    pub value: T,
+    /// Where it came from.
+    pub provenance: Provenance,
+    /// Payload checksum (use it as the input checksum in a consumer's provenance).
+    pub checksum: u64,
+}
+
+/// An artifact I/O error: the file it concerns and what went wrong.
+#[derive(Debug)]
+pub struct Error {
+    /// The file read or written.
+    pub path: PathBuf,
+    /// What went wrong.
+    pub kind: ErrorKind,
+}
+
+/// What went wrong reading or writing an artifact.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum ErrorKind {
+    /// The operating system refused (missing file, permissions, full disk).
+    Io(io::Error),
+    /// The file does not start with the ldpmkit magic bytes.
+    NotAnArtifact,
+    /// The file holds another kind of artifact than the one asked for.
+    WrongKind {
+        /// The kind the reader wanted.
+        expected: String,
+        /// The kind in the file.
+        found: String,
+    },
+    /// The file was written by another format version of this kind.
+    UnsupportedVersion {
+        /// The artifact kind.
+        kind: String,
+        /// The version in the file.
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+    },
+    /// The file is shorter than its header says.
+    Truncated {
+        /// Bytes the header announces (header included).
+        expected: u64,
+        /// Bytes present.
+        found: u64,
+    },
+    /// The payload does not match its checksum, does not decode, or fails validation.
+    Corrupt(String),
+    /// The value could not be encoded.
+    Encode(String),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let p = self.path.display();
+        match &self.kind {
+            ErrorKind::Io(e) => write!(f, "{p}: {e}"),
+            ErrorKind::NotAnArtifact => {
+                write!(
+                    f,
+                    "{p}: not an ldpmkit artifact (no LDPMKIT magic); give a file written by an ldpmkit tool"
+                )
+            }
+            ErrorKind::WrongKind { expected, found } => write!(
+                f,
+                "{p}: wrong artifact kind: expected a '{expected}' file, found a '{found}' file; pass the {expected} file instead"
+            ),
+            ErrorKind::UnsupportedVersion {
+                kind,
+                found,
+                supported,
+            } => write!(
+                f,
+                "{p}: '{kind}' format version {found} is not supported (this build reads version {supported}); regenerate the file with this version of ldpmkit"
+            ),
+            ErrorKind::Truncated { expected, found } => write!(
+                f,
+                "{p}: truncated: the header announces {expected} bytes but the file has {found}; regenerate it"
+            ),
+            ErrorKind::Corrupt(why) => write!(f, "{p}: corrupt artifact: {why}; regenerate it"),
+            ErrorKind::Encode(why) => write!(f, "{p}: could not encode artifact: {why}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match &self.kind {
+            ErrorKind::Io(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl Error {
+    fn new(path: &Path, kind: ErrorKind) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            kind,
+        }
+    }
+}
+
+fn bincode_config() -> bincode::config::Configuration {
+    bincode::config::standard()
+}
+
+/// xxh3-64 checksum of a byte slice (the container's payload checksum).
+pub fn checksum(bytes: &[u8]) -> u64 {
+    xxhash_rust::xxh3::xxh3_64(bytes)
+}
+
+fn encode_header(kind: &str, version: u32, payload: &[u8]) -> [u8; HEADER_LEN] {
+    assert!(
+        kind.len() <= KIND_LEN && kind.is_ascii(),
+        "artifact kind must be ASCII ≤ 16 bytes"
+    );
+    let mut h = [0u8; HEADER_LEN];
+    h[0..8].copy_from_slice(&MAGIC);
+    h[8..8 + kind.len()].copy_from_slice(kind.as_bytes());
+    h[24..28].copy_from_slice(&version.to_le_bytes());
+    h[32..40].copy_from_slice(&(payload.len() as u64).to_le_bytes());
+    h[40..48].copy_from_slice(&checksum(payload).to_le_bytes());
+    h
+}
+
+fn decode_header(path: &Path, bytes: &[u8]) -> Result<Header, Error> {
+    if bytes.len() < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
+        return Err(Error::new(path, ErrorKind::NotAnArtifact));
+    }
+    if bytes.len() < HEADER_LEN {
+        return Err(Error::new(
+            path,
+            ErrorKind::Truncated {
+                expected: HEADER_LEN as u64,
+                found: bytes.len() as u64,
+            },
+        ));
+    }
+    let kind_raw = &bytes[8..8 + KIND_LEN];
+    let end = kind_raw.iter().position(|&b| b == 0).unwrap_or(KIND_LEN);
+    let kind = std::str::from_utf8(&kind_raw[..end])
+        .map_err(|_| {
+            Error::new(
+                path,
+                ErrorKind::Corrupt("artifact kind is not ASCII".into()),
+            )
+        })?
+        .to_owned();
+    let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
+    let u64_at = |o: usize| u64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
+    Ok(Header {
+        kind,
+        version: u32_at(24),
+        payload_len: u64_at(32),
+        checksum: u64_at(40),
+    })
+}
+
+/// Encodes an artifact into container bytes (header + payload).
+pub fn to_bytes<T: Artifact>(provenance: &Provenance, value: &T) -> Result<Vec<u8>, String> {
+    let payload = bincode::serde::encode_to_vec((provenance, value), bincode_config())
+        .map_err(|e| e.to_string())?;
+    let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
+    out.extend_from_slice(&encode_header(T::KIND, T::VERSION, &payload));
+    out.extend_from_slice(&payload);
+    Ok(out)
+}
+
+/// Decodes container bytes; `path` is only used in error messages.
+pub fn from_bytes<T: Artifact>(path: &Path, bytes: &[u8]) -> Result<Loaded<T>, Error> {
+    let header = decode_header(path, bytes)?;
+    if header.kind != T::KIND {
+        return Err(Error::new(
+            path,
+            ErrorKind::WrongKind {
+                expected: T::KIND.to_owned(),
+                found: header.kind,
+            },
+        ));
+    }
+    if header.version != T::VERSION {
+        return Err(Error::new(
+            path,
+            ErrorKind::UnsupportedVersion {
+                kind: header.kind,
+                found: header.version,
+                supported: T::VERSION,
+            },
+        ));
+    }
+    let expected = HEADER_LEN as u64 + header.payload_len;
+    if (bytes.len() as u64) < expected {
+        return Err(Error::new(
+            path,
+            ErrorKind::Truncated {
+                expected,
+                found: bytes.len() as u64,
+            },
+        ));
+    }
+    if (bytes.len() as u64) > expected {
+        return Err(Error::new(
+            path,
+            ErrorKind::Corrupt(format!(
+                "{} trailing bytes after the payload",
+                bytes.len() as u64 - expected
+            )),
+        ));
+    }
+    let payload = &bytes[HEADER_LEN..];
+    let sum = checksum(payload);
+    if sum != header.checksum {
+        return Err(Error::new(
+            path,
+            ErrorKind::Corrupt(format!(
+                "payload checksum {sum:016x} does not match the header's {:016x}",
+                header.checksum
+            )),
+        ));
+    }
+    let ((provenance, value), used): ((Provenance, T), usize) =
+        bincode::serde::decode_from_slice(payload, bincode_config())
+            .map_err(|e| Error::new(path, ErrorKind::Corrupt(format!("payload: {e}"))))?;
+    if used != payload.len() {
+        return Err(Error::new(
+            path,
+            ErrorKind::Corrupt("payload longer than its content".into()),
+        ));
+    }
+    value
+        .validate()
+        .map_err(|why| Error::new(path, ErrorKind::Corrupt(why)))?;
+    Ok(Loaded {
+        value,
+        provenance,
+        checksum: sum,
+    })
+}
+
+/// Saves an artifact atomically; returns its payload checksum.
+///
+/// # Errors
+/// [`ErrorKind::Io`] when the folder is not writable, [`ErrorKind::Encode`] when the value
+/// cannot be serialised.
+pub fn save<T: Artifact>(
+    path: impl AsRef<Path>,
+    provenance: &Provenance,
+    value: &T,
+) -> Result<u64, Error> {
+    let path = path.as_ref();
+    let bytes = to_bytes(provenance, value).map_err(|e| Error::new(path, ErrorKind::Encode(e)))?;
+    let sum = u64::from_le_bytes(bytes[40..48].try_into().unwrap());
+    write_atomic(path, |w| w.write_all(&bytes))?;
+    Ok(sum)
+}
+
+/// Loads an artifact, checking magic, kind, version, length and checksum before decoding.
+///
+/// # Errors
+/// One [`ErrorKind`] per failure, each with the path.
+pub fn load<T: Artifact>(path: impl AsRef<Path>) -> Result<Loaded<T>, Error> {
+    let path = path.as_ref();
+    let bytes = fs::read(path).map_err(|e| Error::new(path, ErrorKind::Io(e)))?;
+    from_bytes(path, &bytes)
+}
+
+/// Reads only the header of any artifact (for `info` commands and input checksums).
+pub fn peek_header(path: impl AsRef<Path>) -> Result<Header, Error> {
+    let path = path.as_ref();
+    let mut f = fs::File::open(path).map_err(|e| Error::new(path, ErrorKind::Io(e)))?;
+    let mut buf = Vec::with_capacity(HEADER_LEN);
+    Read::by_ref(&mut f)
+        .take(HEADER_LEN as u64)
+        .read_to_end(&mut buf)
+        .map_err(|e| Error::new(path, ErrorKind::Io(e)))?;
+    decode_header(path, &buf)
+}
+
+/// The payload checksum recorded in an artifact's header.
+pub fn checksum_file(path: impl AsRef<Path>) -> Result<u64, Error> {
+    Ok(peek_header(path)?.checksum)
+}
+
+/// Writes a file atomically: `write` fills a temporary file in the same folder, which is
+/// synced and renamed onto `path` only when `write` succeeded. On failure nothing is left
+/// under `path` (an older file there is kept) and the temporary file is removed.
+///
+/// Every ldpmkit output (artifacts, VTK, CSV, JSON, PNG) goes through this function.
+pub fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut io::BufWriter<fs::File>) -> io::Result<()>,
+) -> Result<(), Error> {
+    let io_err = |e| Error::new(path, ErrorKind::Io(e));
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| io_err(io::Error::new(io::ErrorKind::InvalidInput, "no file name")))?;
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let file = fs::File::create(&tmp)?;
+        let mut w = io::BufWriter::with_capacity(1 << 20, file);
+        write(&mut w)?;
+        let file = w.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = fs::remove_file(&tmp);
+        return Err(io_err(e));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Deserialize;
+
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    struct Thing {
+        xs: Vec<f64>,
+        name: String,
+    }
+    impl Artifact for Thing {
+        const KIND: &'static str = "thing";
+        const VERSION: u32 = 3;
+        fn validate(&self) -> Result<(), String> {
+            if self.xs.iter().all(|x| x.is_finite()) {
+                Ok(())
+            } else {
+                Err("NaN".into())
+            }
+        }
+    }
+    #[derive(Debug, Serialize, Deserialize)]
+    struct Other(u8);
+    impl Artifact for Other {
+        const KIND: &'static str = "other";
+        const VERSION: u32 = 1;
+    }
+
+    fn sample() -> (Provenance, Thing) {
+        (
+            Provenance::new("test", "0.1", r#"{"a":1}"#, Some(7)).with_input("in.x", "x", 42),
+            Thing {
+                xs: vec![1.0, 2.5, -3.0],
+                name: "t".into(),
+            },
+        )
+    }
+
+    #[test]
+    fn round_trip_and_checksum() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.thing");
+        let (prov, t) = sample();
+        let sum = save(&p, &prov, &t).unwrap();
+        let l = load::<Thing>(&p).unwrap();
+        assert_eq!(l.value, t);
+        assert_eq!(l.provenance, prov);
+        assert_eq!(l.checksum, sum);
+        assert_eq!(checksum_file(&p).unwrap(), sum);
+        let h = peek_header(&p).unwrap();
+        assert_eq!((h.kind.as_str(), h.version), ("thing", 3));
+        // no temporary file left behind
+        assert_eq!(fs::read_dir(d.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn each_failure_has_its_error() {
+        let (prov, t) = sample();
+        let bytes = to_bytes(&prov, &t).unwrap();
+        let p = Path::new("x.thing");
+        // truncated
+        let e = from_bytes::<Thing>(p, &bytes[..bytes.len() - 3]).unwrap_err();
+        assert!(matches!(e.kind, ErrorKind::Truncated { .. }), "{e}");
+        let e = from_bytes::<Thing>(p, &bytes[..20]).unwrap_err();
+        assert!(matches!(e.kind, ErrorKind::Truncated { .. }), "{e}");
+        // flipped payload byte
+        let mut b = bytes.clone();
+        let last = b.len() - 2;
+        b[last] ^= 0x40;
+        let e = from_bytes::<Thing>(p, &b).unwrap_err();
+        assert!(matches!(e.kind, ErrorKind::Corrupt(_)), "{e}");
+        // wrong kind
+        let e = from_bytes::<Other>(p, &bytes).unwrap_err();
+        assert!(matches!(e.kind, ErrorKind::WrongKind { .. }), "{e}");
+        assert!(
+            e.to_string()
+                .contains("expected a 'other' file, found a 'thing' file")
+        );
+        // future version
+        let mut b = bytes.clone();
+        b[24..28].copy_from_slice(&4u32.to_le_bytes());
+        let e = from_bytes::<Thing>(p, &b).unwrap_err();
+        assert!(
+            matches!(e.kind, ErrorKind::UnsupportedVersion { found: 4, .. }),
+            "{e}"
+        );
+        // not an artifact
+        let e = from_bytes::<Thing>(p, b"hello world, this is text").unwrap_err();
+        assert!(matches!(e.kind, ErrorKind::NotAnArtifact));
+        // trailing garbage
+        let mut b = bytes.clone();
+        b.push(0);
+        assert!(matches!(
+            from_bytes::<Thing>(p, &b).unwrap_err().kind,
+            ErrorKind::Corrupt(_)
+        ));
+    }
+
+    #[test]
+    fn validation_failure_is_corrupt() {
+        let prov = Provenance::new("t", "0", "{}", None);
+        let bytes = to_bytes(
+            &prov,
+            &Thing {
+                xs: vec![f64::NAN],
+                name: String::new(),
+            },
+        )
+        .unwrap();
+        let e = from_bytes::<Thing>(Path::new("n"), &bytes).unwrap_err();
+        assert!(matches!(e.kind, ErrorKind::Corrupt(ref s) if s == "NaN"));
+    }
+
+    #[test]
+    fn failed_write_leaves_nothing() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("out.txt");
+        let r = write_atomic(&p, |w| {
+            w.write_all(b"partial")?;
+            Err(io::Error::other("boom"))
+        });
+        assert!(r.is_err());
+        assert_eq!(fs::read_dir(d.path()).unwrap().count(), 0);
+    }
+}

@@ -1,0 +1,1 @@
+//! `*.tess`: the LDPM tessellation written by `tessellate` and read by `ldpm-run`.

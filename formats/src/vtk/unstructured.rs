@@ -1,0 +1,2 @@
+//! UnstructuredGrid (`.vtu`) meshes and `.pvd` time-series collections (tessellations and
+//! solver snapshots).

@@ -1,0 +1,1 @@
+//! `mmed` (under construction in this session).

@@ -1,0 +1,1 @@
+//! `place` (under construction in this session).

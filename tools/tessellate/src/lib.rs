@@ -1,0 +1,1 @@
+//! `tessellate` (under construction in this session).
