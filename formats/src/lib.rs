@@ -12,6 +12,8 @@
 //!   carried by every artifact.
 //! * One module per artifact type: [`field`] (`*.field`), [`particles`] (`*.particles`),
 //!   [`tessellation`] (`*.tess`).
+//! * [`chart`]: line / marker / bar charts with error bars as PNG and SVG (plotters with an
+//!   embedded font, hermetic), and atomic PNG writers for raw images.
 //! * [`vtk`]: VTK XML writers for ParaView (`.vti` now; PolyData, UnstructuredGrid and `.pvd`
 //!   collections are added beside it by later stages).
 //!
@@ -28,6 +30,7 @@
 //! assert_eq!(back.value, f);
 //! ```
 
+pub mod chart;
 pub mod cli;
 pub mod container;
 pub mod field;
