@@ -344,6 +344,35 @@ pub fn peek_header(path: impl AsRef<Path>) -> Result<Header, Error> {
     decode_header(path, &buf)
 }
 
+/// Reads the header and the provenance of any artifact kind (the provenance is the first
+/// element of every payload), verifying length and checksum.
+pub fn load_provenance(path: impl AsRef<Path>) -> Result<(Header, Provenance), Error> {
+    let path = path.as_ref();
+    let bytes = fs::read(path).map_err(|e| Error::new(path, ErrorKind::Io(e)))?;
+    let header = decode_header(path, &bytes)?;
+    let expected = HEADER_LEN as u64 + header.payload_len;
+    if (bytes.len() as u64) < expected {
+        return Err(Error::new(
+            path,
+            ErrorKind::Truncated {
+                expected,
+                found: bytes.len() as u64,
+            },
+        ));
+    }
+    let payload = &bytes[HEADER_LEN..expected as usize];
+    if checksum(payload) != header.checksum {
+        return Err(Error::new(
+            path,
+            ErrorKind::Corrupt("payload checksum mismatch".into()),
+        ));
+    }
+    let (prov, _): (Provenance, usize) =
+        bincode::serde::decode_from_slice(payload, bincode_config())
+            .map_err(|e| Error::new(path, ErrorKind::Corrupt(format!("provenance: {e}"))))?;
+    Ok((header, prov))
+}
+
 /// The payload checksum recorded in an artifact's header.
 pub fn checksum_file(path: impl AsRef<Path>) -> Result<u64, Error> {
     Ok(peek_header(path)?.checksum)
