@@ -20,11 +20,12 @@
 
 use std::fmt;
 use std::fs;
-use std::io::{self, Read, Write};
+use std::io::{self, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
+use xxhash_rust::xxh3::Xxh3;
 
 use crate::Provenance;
 
@@ -178,6 +179,10 @@ pub fn checksum(bytes: &[u8]) -> u64 {
 }
 
 fn encode_header(kind: &str, version: u32, payload: &[u8]) -> [u8; HEADER_LEN] {
+    encode_header_parts(kind, version, payload.len() as u64, checksum(payload))
+}
+
+fn encode_header_parts(kind: &str, version: u32, len: u64, sum: u64) -> [u8; HEADER_LEN] {
     assert!(
         kind.len() <= KIND_LEN && kind.is_ascii(),
         "artifact kind must be ASCII ≤ 16 bytes"
@@ -186,8 +191,8 @@ fn encode_header(kind: &str, version: u32, payload: &[u8]) -> [u8; HEADER_LEN] {
     h[0..8].copy_from_slice(&MAGIC);
     h[8..8 + kind.len()].copy_from_slice(kind.as_bytes());
     h[24..28].copy_from_slice(&version.to_le_bytes());
-    h[32..40].copy_from_slice(&(payload.len() as u64).to_le_bytes());
-    h[40..48].copy_from_slice(&checksum(payload).to_le_bytes());
+    h[32..40].copy_from_slice(&len.to_le_bytes());
+    h[40..48].copy_from_slice(&sum.to_le_bytes());
     h
 }
 
@@ -307,6 +312,9 @@ pub fn from_bytes<T: Artifact>(path: &Path, bytes: &[u8]) -> Result<Loaded<T>, E
 
 /// Saves an artifact atomically; returns its payload checksum.
 ///
+/// The payload is streamed to the file through the checksum (no in-memory copy of the
+/// encoded artifact), then the header is written in front of it.
+///
 /// # Errors
 /// [`ErrorKind::Io`] when the folder is not writable, [`ErrorKind::Encode`] when the value
 /// cannot be serialised.
@@ -316,10 +324,46 @@ pub fn save<T: Artifact>(
     value: &T,
 ) -> Result<u64, Error> {
     let path = path.as_ref();
-    let bytes = to_bytes(provenance, value).map_err(|e| Error::new(path, ErrorKind::Encode(e)))?;
-    let sum = u64::from_le_bytes(bytes[40..48].try_into().unwrap());
-    write_atomic(path, |w| w.write_all(&bytes))?;
+    let mut encode_error = None;
+    let mut sum = 0;
+    write_atomic(path, |w| {
+        w.write_all(&[0u8; HEADER_LEN])?;
+        let mut hw = HashingWriter { inner: &mut *w, hasher: Xxh3::new(), len: 0 };
+        if let Err(e) = bincode::serde::encode_into_std_write((provenance, value), &mut hw, bincode_config()) {
+            let msg = e.to_string();
+            encode_error = Some(msg.clone());
+            return Err(io::Error::other(msg));
+        }
+        let (len, digest) = (hw.len, hw.hasher.digest());
+        sum = digest;
+        let header = encode_header_parts(T::KIND, T::VERSION, len, digest);
+        w.seek(SeekFrom::Start(0))?;
+        w.write_all(&header)
+    })
+    .map_err(|e| match encode_error.take() {
+        Some(msg) => Error::new(path, ErrorKind::Encode(msg)),
+        None => e,
+    })?;
     Ok(sum)
+}
+
+/// A writer that counts and hashes what passes through it.
+struct HashingWriter<W> {
+    inner: W,
+    hasher: Xxh3,
+    len: u64,
+}
+
+impl<W: Write> Write for HashingWriter<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.hasher.update(&buf[..n]);
+        self.len += n as u64;
+        Ok(n)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
 }
 
 /// Loads an artifact, checking magic, kind, version, length and checksum before decoding.
@@ -466,6 +510,8 @@ mod tests {
         assert_eq!(checksum_file(&p).unwrap(), sum);
         let h = peek_header(&p).unwrap();
         assert_eq!((h.kind.as_str(), h.version), ("thing", 3));
+        // the streamed file equals the in-memory encoding
+        assert_eq!(fs::read(&p).unwrap(), to_bytes(&prov, &t).unwrap());
         // no temporary file left behind
         assert_eq!(fs::read_dir(d.path()).unwrap().count(), 1);
     }
