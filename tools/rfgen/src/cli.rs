@@ -37,6 +37,8 @@ enum Command {
     Combine(CombineArgs),
     /// Header, provenance and statistics of any ldpmkit artifact.
     Info(InfoArgs),
+    /// Radially averaged power spectrum of a field and its log-log slope.
+    Spectrum(SpectrumArgs),
 }
 
 #[derive(Args, Debug)]
@@ -172,6 +174,22 @@ struct InfoArgs {
     json: bool,
 }
 
+#[derive(Args, Debug)]
+struct SpectrumArgs {
+    /// A `.field` file.
+    file: PathBuf,
+    /// Fit range of the slope, in cycles per unit length (default: 1 to the Nyquist
+    /// frequency of the shortest axis).
+    #[arg(long, value_delimiter = ',', num_args = 1)]
+    k_range: Option<Vec<f64>>,
+    /// Write the shells (k, power, modes) as CSV.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
 /// Parses and runs the command line.
 pub fn run() -> Result<(), CliError> {
     let cli = Cli::parse();
@@ -180,6 +198,7 @@ pub fn run() -> Result<(), CliError> {
         Command::Gradient(a) => run_gradient(a),
         Command::Combine(a) => run_combine(a),
         Command::Info(a) => run_info(a),
+        Command::Spectrum(a) => run_spectrum(a),
     }
 }
 
@@ -425,4 +444,58 @@ fn print_text(v: &serde_json::Value, indent: usize) {
             }
         }
     }
+}
+
+fn run_spectrum(s: SpectrumArgs) -> Result<(), CliError> {
+    use rfgen::analysis::{radial_power_spectrum, spectral_slope};
+    let loaded = load::<Field>(&s.file)?;
+    let f = &loaded.value;
+    let shells = radial_power_spectrum(f);
+    let kmax = shells.last().map_or(1.0, |sh| sh.k.round());
+    let (lo, hi) = match s.k_range.as_deref() {
+        None => (1.0, kmax),
+        Some([lo, hi]) if lo < hi && *lo > 0.0 => (*lo, *hi),
+        Some(_) => return Err(input("--k-range: give LO,HI with 0 < LO < HI")),
+    };
+    let slope = spectral_slope(&shells, lo, hi);
+    if let Some(path) = &s.csv {
+        let mut text = String::from("k,power,modes\n");
+        for sh in &shells {
+            text.push_str(&format!("{},{},{}\n", sh.k, sh.power, sh.modes));
+        }
+        ldpm_formats::container::write_atomic(path, |w| {
+            use std::io::Write;
+            w.write_all(text.as_bytes())
+        })?;
+    }
+    let expected = match &f.generator {
+        Generator::Random { a, convention, .. } => convention
+            .parse::<Convention>()
+            .ok()
+            .map(|c| c.power_slope(*a)),
+        _ => None,
+    };
+    if s.json {
+        let doc = json!({ "path": s.file, "k_range": [lo, hi], "slope": slope,
+                          "expected_slope": expected, "shells": shells.len() });
+        println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+    } else {
+        match slope {
+            Some(v) => println!(
+                "{}: slope {v:.4} over k in [{lo}, {hi}] ({} shells){}",
+                s.file.display(),
+                shells.len(),
+                expected
+                    .map(|e| format!(", expected {e}"))
+                    .unwrap_or_default()
+            ),
+            None => {
+                return Err(input(format!(
+                    "{}: fewer than three shells in k in [{lo}, {hi}]; widen --k-range",
+                    s.file.display()
+                )));
+            }
+        }
+    }
+    Ok(())
 }

@@ -90,7 +90,9 @@ impl MarginalMap {
             MarginalMap::Lognormal { mean, cov } if !(mean > 0.0 && cov > 0.0) => {
                 Err("lognormal needs MEAN > 0 and COV > 0".into())
             }
-            MarginalMap::Truncated { min, max } if !(max > min) => {
+            MarginalMap::Truncated { min, max }
+                if max.partial_cmp(&min) != Some(std::cmp::Ordering::Greater) =>
+            {
                 Err("truncated needs MIN < MAX".into())
             }
             _ => Ok(()),

@@ -222,3 +222,27 @@ fn bad_parameters_exit_2_with_the_option_named() {
         assert!(!Path::new(&out).exists());
     }
 }
+
+#[test]
+fn spectrum_reports_the_expected_slope() {
+    let d = tempfile::tempdir().unwrap();
+    let f = p(d.path(), "s.field");
+    let csv = p(d.path(), "s.csv");
+    assert!(
+        rfgen(&[
+            "random", "--dim", "2", "--n", "256", "--a", "2", "-q", "-o", &f
+        ])
+        .status
+        .success()
+    );
+    let o = rfgen(&["spectrum", &f, "--json", "--csv", &csv]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let slope = doc["slope"].as_f64().unwrap();
+    assert_eq!(doc["expected_slope"].as_f64(), Some(-4.0));
+    assert!((slope + 4.0).abs() < 0.1, "{slope}");
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
+    assert_eq!(rows, 1 + 128);
+    let o = rfgen(&["spectrum", &f, "--k-range", "5,5.2"]);
+    assert_eq!(o.status.code(), Some(2));
+}
