@@ -1,0 +1,506 @@
+//! The MMED measurement: threshold → label → filter → fit → nearest neighbours → statistics.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::MmedError;
+use crate::fit::{Blob, Circle, FitMethod};
+use crate::input::Slice;
+use crate::label::{Connectivity, Labels, label_components};
+use crate::nn::{Neighbour, nearest_neighbours};
+use crate::threshold::{Phase, Threshold, binarize};
+
+/// Default `min_area`, pixels: components smaller than this are removed.
+///
+/// Nine pixels is a 3 × 3 patch, an equivalent radius of 1.7 px: below that a blob is
+/// dominated by the digitisation (a single-pixel speck has no meaningful centre or radius,
+/// and such specks next to a large blob's rim add spurious short distances). It removes the
+/// pixel-level noise of binarising a rough field without touching blobs that are resolved.
+pub const DEFAULT_MIN_AREA: usize = 9;
+
+/// Parameters of a measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MmedParams {
+    /// Which side of the threshold is foreground. Default `high`.
+    pub phase: Phase,
+    /// Foreground connectivity. Default 8.
+    pub connectivity: Connectivity,
+    /// Components smaller than this many pixels are removed. Default
+    /// [`DEFAULT_MIN_AREA`] (9 px).
+    pub min_area: usize,
+    /// Circle fit. Default `area`.
+    pub fit: FitMethod,
+    /// Histogram bins of the float Otsu threshold (8-bit images always use their 256
+    /// levels). Default 256.
+    pub bins: usize,
+    /// Side of the specimen, mm, to convert the RAL to an absolute length. Default none.
+    pub size_mm: Option<f64>,
+}
+
+impl Default for MmedParams {
+    fn default() -> Self {
+        Self {
+            phase: Phase::High,
+            connectivity: Connectivity::Eight,
+            min_area: DEFAULT_MIN_AREA,
+            fit: FitMethod::Area,
+            bins: 256,
+            size_mm: None,
+        }
+    }
+}
+
+/// Component counts through the filters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct Counts {
+    /// Components of the binarised image.
+    pub total: usize,
+    /// Removed: touching the image boundary.
+    pub touching_boundary: usize,
+    /// Left after the boundary filter.
+    pub after_boundary: usize,
+    /// Removed: smaller than `min_area` (among those not touching the boundary).
+    pub small: usize,
+    /// Left after the area filter.
+    pub after_min_area: usize,
+    /// Removed: no circle could be fitted (least-squares fits on degenerate outlines).
+    pub fit_failed: usize,
+    /// Circles measured.
+    pub kept: usize,
+}
+
+/// Summary statistics of a set of distances, pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct DistanceStats {
+    /// Number of distances.
+    pub count: usize,
+    /// Mean (this is the MMED).
+    pub mean: f64,
+    /// Median.
+    pub median: f64,
+    /// Sample standard deviation (divides by n − 1; 0 for one value).
+    pub std: f64,
+    /// Smallest.
+    pub min: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl DistanceStats {
+    /// Statistics of `d` (summed in the given order).
+    pub fn of(d: &[f64]) -> Self {
+        if d.is_empty() {
+            return Self::default();
+        }
+        let n = d.len() as f64;
+        let mean = d.iter().sum::<f64>() / n;
+        let var = if d.len() > 1 {
+            d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+        } else {
+            0.0
+        };
+        let mut s = d.to_vec();
+        s.sort_by(f64::total_cmp);
+        let m = s.len() / 2;
+        let median = if s.len() % 2 == 1 {
+            s[m]
+        } else {
+            0.5 * (s[m - 1] + s[m])
+        };
+        Self {
+            count: d.len(),
+            mean,
+            median,
+            std: var.sqrt(),
+            min: s[0],
+            max: s[s.len() - 1],
+        }
+    }
+}
+
+/// One measured circle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CircleRecord {
+    /// Component label in the labelled image.
+    pub label: u32,
+    /// Component area, pixels.
+    pub area: usize,
+    /// The fitted circle, pixels.
+    pub circle: Circle,
+    /// Index (in the circle list) of the nearest other circle.
+    pub nn: usize,
+    /// Distance to it, pixels.
+    pub nn_distance: f64,
+}
+
+/// Wall time of the stages, milliseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Timings {
+    /// Otsu threshold and mask.
+    pub threshold: f64,
+    /// Connected components.
+    pub label: f64,
+    /// Boundary and area filters.
+    pub filter: f64,
+    /// Circle fits.
+    pub fit: f64,
+    /// Delaunay nearest neighbours.
+    pub nn: f64,
+    /// Everything.
+    pub total: f64,
+}
+
+/// The report of one measurement.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MmedReport {
+    /// What was measured.
+    pub source: String,
+    /// Pixels along x.
+    pub width: usize,
+    /// Pixels along y.
+    pub height: usize,
+    /// The length the RAL is relative to, pixels.
+    pub side_px: usize,
+    /// The parameters.
+    pub params: MmedParams,
+    /// The circle fit used.
+    pub fit: &'static str,
+    /// The threshold.
+    pub threshold: Threshold,
+    /// Component counts.
+    pub components: Counts,
+    /// Nearest-neighbour distances, pixels.
+    pub nn_px: DistanceStats,
+    /// MMED, pixels (= `nn_px.mean`).
+    pub mmed_px: f64,
+    /// Relative autocorrelation length: MMED / side.
+    pub ral: f64,
+    /// MMED in mm (RAL × size) when a size was given.
+    pub length_mm: Option<f64>,
+    /// Mean fitted radius, pixels.
+    pub mean_radius_px: f64,
+    /// Stage timings.
+    pub timings_ms: Timings,
+}
+
+/// A measurement: the report plus the intermediate images for the overlay.
+#[derive(Debug, Clone)]
+pub struct Measurement {
+    /// The report.
+    pub report: MmedReport,
+    /// The circles (with their nearest neighbours), in label order.
+    pub circles: Vec<CircleRecord>,
+    /// The foreground mask (1 = foreground).
+    pub mask: Vec<u8>,
+    /// The labelled mask.
+    pub labels: Labels,
+    /// Per component (`status[label − 1]`): why it was removed, or kept.
+    pub status: Vec<ComponentStatus>,
+}
+
+/// What the filters did with a component.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ComponentStatus {
+    /// Measured.
+    Kept,
+    /// Touches the image boundary.
+    Boundary,
+    /// Smaller than `min_area`.
+    Small,
+    /// No circle could be fitted.
+    FitFailed,
+}
+
+fn ms(a: Instant, b: Instant) -> f64 {
+    (b - a).as_secs_f64() * 1e3
+}
+
+/// Checks parameters that do not depend on the input.
+pub fn check_params(p: &MmedParams) -> Result<(), MmedError> {
+    if let Some(d) = p.size_mm
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(MmedError::BadParameter {
+            name: "--size",
+            value: d.to_string(),
+            why: "the specimen side must be a positive length in mm".into(),
+        });
+    }
+    if !(2..=65536).contains(&p.bins) {
+        return Err(MmedError::BadParameter {
+            name: "--bins",
+            value: p.bins.to_string(),
+            why: "the Otsu histogram needs 2..=65536 bins (default 256)".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Measures the MMED of a slice.
+///
+/// # Errors
+/// [`MmedError::ConstantField`] when Otsu's threshold is undefined,
+/// [`MmedError::TooFewBlobs`] when fewer than two circles survive the filters,
+/// [`MmedError::BadParameter`] for invalid parameters.
+pub fn measure_mmed(slice: &Slice, params: &MmedParams) -> Result<Measurement, MmedError> {
+    check_params(params)?;
+    let t0 = Instant::now();
+    let (threshold, mask) = binarize(slice, params.phase, params.bins)?;
+    let t1 = Instant::now();
+    let labels = label_components(&mask, slice.width, slice.height, params.connectivity);
+    let t2 = Instant::now();
+
+    let mut counts = Counts {
+        total: labels.components.len(),
+        ..Counts::default()
+    };
+    let mut status = vec![ComponentStatus::Kept; labels.components.len()];
+    for (c, s) in labels.components.iter().zip(status.iter_mut()) {
+        if c.touches_border {
+            *s = ComponentStatus::Boundary;
+            counts.touching_boundary += 1;
+        } else if c.area < params.min_area {
+            *s = ComponentStatus::Small;
+            counts.small += 1;
+        }
+    }
+    counts.after_boundary = counts.total - counts.touching_boundary;
+    counts.after_min_area = counts.after_boundary - counts.small;
+    let t3 = Instant::now();
+
+    let fitter = params.fit.fitter();
+    let mut circles: Vec<CircleRecord> = Vec::with_capacity(counts.after_min_area);
+    for (c, s) in labels.components.iter().zip(status.iter_mut()) {
+        if *s != ComponentStatus::Kept {
+            continue;
+        }
+        let blob = Blob {
+            labels: &labels,
+            component: c,
+            connectivity: params.connectivity,
+        };
+        match fitter.fit(&blob) {
+            Some(circle) => circles.push(CircleRecord {
+                label: c.label,
+                area: c.area,
+                circle,
+                nn: 0,
+                nn_distance: 0.0,
+            }),
+            None => {
+                *s = ComponentStatus::FitFailed;
+                counts.fit_failed += 1;
+            }
+        }
+    }
+    counts.kept = circles.len();
+    let t4 = Instant::now();
+    if circles.len() < 2 {
+        return Err(MmedError::TooFewBlobs {
+            source_desc: slice.source.clone(),
+            kept: counts.kept,
+            total: counts.total,
+            boundary: counts.touching_boundary,
+            small: counts.small,
+            min_area: params.min_area,
+            fit_failed: counts.fit_failed,
+        });
+    }
+    let centres: Vec<[f64; 2]> = circles.iter().map(|c| c.circle.center).collect();
+    let nn: Vec<Neighbour> = nearest_neighbours(&centres)?;
+    for (c, n) in circles.iter_mut().zip(&nn) {
+        c.nn = n.index;
+        c.nn_distance = n.distance;
+    }
+    let t5 = Instant::now();
+
+    let d: Vec<f64> = nn.iter().map(|n| n.distance).collect();
+    let stats = DistanceStats::of(&d);
+    let ral = stats.mean / slice.side_px as f64;
+    let mean_radius_px =
+        circles.iter().map(|c| c.circle.radius).sum::<f64>() / circles.len() as f64;
+    let report = MmedReport {
+        source: slice.source.clone(),
+        width: slice.width,
+        height: slice.height,
+        side_px: slice.side_px,
+        params: *params,
+        fit: fitter.name(),
+        threshold,
+        components: counts,
+        nn_px: stats,
+        mmed_px: stats.mean,
+        ral,
+        length_mm: params.size_mm.map(|s| ral * s),
+        mean_radius_px,
+        timings_ms: Timings {
+            threshold: ms(t0, t1),
+            label: ms(t1, t2),
+            filter: ms(t2, t3),
+            fit: ms(t3, t4),
+            nn: ms(t4, t5),
+            total: ms(t0, t5),
+        },
+    };
+    Ok(Measurement {
+        report,
+        circles,
+        mask,
+        labels,
+        status,
+    })
+}
+
+/// The pooled result of many slices (`--slices AXIS`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PooledReport {
+    /// What was measured.
+    pub source: String,
+    /// Slices measured.
+    pub slices: usize,
+    /// Slices skipped because fewer than 2 circles survived.
+    pub skipped: usize,
+    /// All nearest-neighbour distances of all measured slices (each slice's neighbours
+    /// found within the slice), pixels.
+    pub nn_px: DistanceStats,
+    /// Pooled MMED, pixels.
+    pub mmed_px: f64,
+    /// Pooled RAL.
+    pub ral: f64,
+    /// Mean and sample standard deviation of the per-slice RALs.
+    pub ral_per_slice_mean: f64,
+    /// Sample standard deviation of the per-slice RALs.
+    pub ral_per_slice_std: f64,
+    /// Pooled MMED in mm, when a size was given.
+    pub length_mm: Option<f64>,
+    /// Circles in all slices.
+    pub circles: usize,
+    /// Per slice: plane index and its report (`None` when skipped).
+    pub per_slice: Vec<SliceResult>,
+}
+
+/// One slice of a pooled measurement.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SliceResult {
+    /// Plane index along the axis.
+    pub plane: usize,
+    /// Its RAL, when measured.
+    pub ral: Option<f64>,
+    /// Circles measured.
+    pub circles: usize,
+    /// Why it was skipped.
+    pub skipped: Option<String>,
+}
+
+/// Measures every slice (in parallel, results in plane order) and pools the distances.
+///
+/// Slices with fewer than two circles are skipped and counted; other errors (a constant
+/// slice) are skipped too. Fails only when no slice could be measured.
+pub fn measure_pooled(
+    slices: &[Slice],
+    params: &MmedParams,
+    source: &str,
+) -> Result<PooledReport, MmedError> {
+    use rayon::prelude::*;
+    check_params(params)?;
+    let results: Vec<Result<Measurement, MmedError>> =
+        slices.par_iter().map(|s| measure_mmed(s, params)).collect();
+    let mut d = Vec::new();
+    let mut rals = Vec::new();
+    let mut per_slice = Vec::with_capacity(slices.len());
+    let mut circles = 0;
+    let mut first_err = None;
+    for (p, r) in results.into_iter().enumerate() {
+        match r {
+            Ok(m) => {
+                d.extend(m.circles.iter().map(|c| c.nn_distance));
+                rals.push(m.report.ral);
+                circles += m.circles.len();
+                per_slice.push(SliceResult {
+                    plane: p,
+                    ral: Some(m.report.ral),
+                    circles: m.circles.len(),
+                    skipped: None,
+                });
+            }
+            Err(e @ (MmedError::TooFewBlobs { .. } | MmedError::ConstantField { .. })) => {
+                per_slice.push(SliceResult {
+                    plane: p,
+                    ral: None,
+                    circles: 0,
+                    skipped: Some(e.to_string()),
+                });
+                first_err.get_or_insert(e);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    if rals.is_empty() {
+        return Err(first_err
+            .unwrap_or_else(|| MmedError::BadInput(format!("{source}: no slices to measure"))));
+    }
+    let side = slices[0].side_px as f64;
+    let stats = DistanceStats::of(&d);
+    let rs = DistanceStats::of(&rals);
+    let ral = stats.mean / side;
+    Ok(PooledReport {
+        source: source.to_owned(),
+        slices: slices.len(),
+        skipped: slices.len() - rals.len(),
+        nn_px: stats,
+        mmed_px: stats.mean,
+        ral,
+        ral_per_slice_mean: rs.mean,
+        ral_per_slice_std: rs.std,
+        length_mm: params.size_mm.map(|s| ral * s),
+        circles,
+        per_slice,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_stats() {
+        let s = DistanceStats::of(&[4.0, 1.0, 3.0, 2.0]);
+        assert_eq!(
+            (s.count, s.mean, s.median, s.min, s.max),
+            (4, 2.5, 2.5, 1.0, 4.0)
+        );
+        assert!((s.std - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        let s = DistanceStats::of(&[7.0]);
+        assert_eq!((s.median, s.std), (7.0, 0.0));
+        assert_eq!(DistanceStats::of(&[3.0, 1.0, 2.0]).median, 2.0);
+    }
+
+    #[test]
+    fn bad_parameters_are_rejected() {
+        let s = Slice {
+            width: 8,
+            height: 8,
+            values: (0..64).map(|i| i as f32).collect(),
+            side_px: 8,
+            levels_u8: None,
+            y_up: true,
+            source: "t".into(),
+        };
+        for p in [
+            MmedParams {
+                size_mm: Some(-1.0),
+                ..Default::default()
+            },
+            MmedParams {
+                bins: 1,
+                ..Default::default()
+            },
+        ] {
+            assert!(matches!(
+                measure_mmed(&s, &p),
+                Err(MmedError::BadParameter { .. })
+            ));
+        }
+    }
+}

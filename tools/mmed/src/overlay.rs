@@ -1,0 +1,115 @@
+//! The overlay picture (the seed's Figure 3): the binarised field with the fitted circles and
+//! the nearest-neighbour links, to look at instead of read.
+//!
+//! Colours: background white; measured blobs mid grey; blobs removed for touching the
+//! boundary light blue-grey; blobs removed as too small light orange; blobs without a circle
+//! light red. Circles and their centres red, each centre's link to its nearest neighbour
+//! blue. Fields are drawn with y up (row 0 at the bottom), images as stored (row 0 at top).
+
+use std::path::Path;
+
+use image::{Rgb, RgbImage};
+use imageproc::drawing::{draw_filled_circle_mut, draw_hollow_circle_mut, draw_line_segment_mut};
+
+use crate::MmedError;
+use crate::input::Slice;
+use crate::measure::{ComponentStatus, Measurement};
+
+const BACKGROUND: Rgb<u8> = Rgb([255, 255, 255]);
+const KEPT: Rgb<u8> = Rgb([150, 150, 150]);
+const BOUNDARY: Rgb<u8> = Rgb([205, 215, 232]);
+const SMALL: Rgb<u8> = Rgb([240, 205, 160]);
+const FIT_FAILED: Rgb<u8> = Rgb([245, 170, 170]);
+const CIRCLE: Rgb<u8> = Rgb([215, 25, 28]);
+const LINK: Rgb<u8> = Rgb([20, 90, 210]);
+
+/// The default magnification: the longer side becomes at least 800 px (at most 8×).
+pub fn auto_scale(width: usize, height: usize) -> u32 {
+    let side = width.max(height).max(1);
+    (800usize.div_ceil(side)).clamp(1, 8) as u32
+}
+
+/// Renders the overlay as an RGB image, each pixel magnified `scale` times.
+///
+/// # Errors
+/// [`MmedError::BadParameter`] for `scale` outside 1..=16 or an image beyond 16384 px.
+pub fn render_overlay(slice: &Slice, m: &Measurement, scale: u32) -> Result<RgbImage, MmedError> {
+    if !(1..=16).contains(&scale)
+        || slice.width * scale as usize > 16384
+        || slice.height * scale as usize > 16384
+    {
+        return Err(MmedError::BadParameter {
+            name: "--overlay-scale",
+            value: scale.to_string(),
+            why: "use 1..=16 with the overlay at most 16384 px on a side".into(),
+        });
+    }
+    let (w, h) = (slice.width, slice.height);
+    let s = scale as usize;
+    let mut img = RgbImage::new((w * s) as u32, (h * s) as u32);
+    let row_of = |j: usize| if slice.y_up { h - 1 - j } else { j };
+    for j in 0..h {
+        let r = row_of(j);
+        for i in 0..w {
+            let l = m.labels.labels[i + w * j];
+            let c = if l == 0 {
+                BACKGROUND
+            } else {
+                match m.status[l as usize - 1] {
+                    ComponentStatus::Kept => KEPT,
+                    ComponentStatus::Boundary => BOUNDARY,
+                    ComponentStatus::Small => SMALL,
+                    ComponentStatus::FitFailed => FIT_FAILED,
+                }
+            };
+            for dy in 0..s {
+                for dx in 0..s {
+                    img.put_pixel((i * s + dx) as u32, (r * s + dy) as u32, c);
+                }
+            }
+        }
+    }
+    let sf = scale as f32;
+    let to_px = |p: [f64; 2]| -> (f32, f32) {
+        let y = if slice.y_up { h as f64 - p[1] } else { p[1] };
+        (p[0] as f32 * sf, y as f32 * sf)
+    };
+    let thick = (scale as i32 / 2).max(1);
+    // links first, circles on top
+    for c in &m.circles {
+        let a = to_px(c.circle.center);
+        let b = to_px(m.circles[c.nn].circle.center);
+        for o in 0..thick {
+            let off = o as f32 - (thick - 1) as f32 / 2.0;
+            draw_line_segment_mut(&mut img, (a.0 + off, a.1), (b.0 + off, b.1), LINK);
+            draw_line_segment_mut(&mut img, (a.0, a.1 + off), (b.0, b.1 + off), LINK);
+        }
+    }
+    for c in &m.circles {
+        let (x, y) = to_px(c.circle.center);
+        let (x, y) = (x.round() as i32, y.round() as i32);
+        let r = (c.circle.radius as f32 * sf).round() as i32;
+        for o in 0..thick {
+            if r - o > 0 {
+                draw_hollow_circle_mut(&mut img, (x, y), r - o, CIRCLE);
+            }
+        }
+        draw_filled_circle_mut(&mut img, (x, y), thick, CIRCLE);
+    }
+    Ok(img)
+}
+
+/// Renders and writes the overlay PNG atomically.
+pub fn write_overlay(
+    path: &Path,
+    slice: &Slice,
+    m: &Measurement,
+    scale: u32,
+) -> Result<(), MmedError> {
+    let img = render_overlay(slice, m, scale)?;
+    let (w, h) = img.dimensions();
+    ldpm_formats::chart::write_png_rgb(path, w, h, img.as_raw()).map_err(|e| match e {
+        ldpm_formats::chart::ChartError::Io(e) => MmedError::Io(e.to_string()),
+        other => MmedError::BadInput(other.to_string()),
+    })
+}
