@@ -204,6 +204,7 @@ struct Builder {
     conflict: Vec<u32>,
     boundary: Vec<BoundaryFace>,
     created: Vec<(u32, u8)>,
+    new_verts: Vec<[u32; 4]>,
     edges: EdgeMap,
     stats: DelaunayStats,
 }
@@ -246,6 +247,13 @@ impl Builder {
     /// Links tets that share the vertex at position `pos` (`created`) through their faces
     /// that contain it: the face opposite `k` is identified by the other two vertices.
     fn link_created(&mut self) -> Result<(), DelaunayError> {
+        /// The two positions other than `pos` and `k`.
+        const OTHER: [[(u8, u8); 4]; 4] = [
+            [(0, 0), (2, 3), (1, 3), (1, 2)],
+            [(2, 3), (0, 0), (0, 3), (0, 2)],
+            [(1, 3), (0, 3), (0, 0), (0, 1)],
+            [(1, 2), (0, 2), (0, 1), (0, 0)],
+        ];
         self.edges.reserve(self.created.len() * 3);
         for ci in 0..self.created.len() {
             let (t, pos) = self.created[ci];
@@ -254,16 +262,8 @@ impl Builder {
                 if k == pos {
                     continue;
                 }
-                // the two positions other than pos and k
-                let mut e = [0u32; 2];
-                let mut m = 0;
-                for q in 0..4u8 {
-                    if q != pos && q != k {
-                        e[m] = v[q as usize];
-                        m += 1;
-                    }
-                }
-                if let Some((t2, k2)) = self.edges.pair(e[0], e[1], (t, k)) {
+                let (a, b) = OTHER[pos as usize][k as usize];
+                if let Some((t2, k2)) = self.edges.pair(v[a as usize], v[b as usize], (t, k)) {
                     self.tets[t as usize].n[k as usize] = t2;
                     self.tets[t2 as usize].n[k2 as usize] = t;
                 }
@@ -436,15 +436,13 @@ impl Builder {
         self.stats.conflict_tets += self.conflict.len() as u64;
 
         // Vertices of the new tets, read before any conflict tet is reused.
-        let new_verts: Vec<[u32; 4]> = self
-            .boundary
-            .iter()
-            .map(|b| {
-                let mut v = self.tets[b.c as usize].v;
-                v[b.i as usize] = q;
-                v
-            })
-            .collect();
+        let mut new_verts = std::mem::take(&mut self.new_verts);
+        new_verts.clear();
+        new_verts.extend(self.boundary.iter().map(|b| {
+            let mut v = self.tets[b.c as usize].v;
+            v[b.i as usize] = q;
+            v
+        }));
         for k in 0..self.conflict.len() {
             let c = self.conflict[k];
             self.tets[c as usize].v[0] = DEAD;
@@ -452,7 +450,7 @@ impl Builder {
         }
         self.created.clear();
         let mut hint = INF;
-        for (k, v) in new_verts.into_iter().enumerate() {
+        for (k, &v) in new_verts.iter().enumerate() {
             let b = self.boundary[k];
             let mut n = [INF; 4];
             n[b.i as usize] = b.nb;
@@ -463,6 +461,7 @@ impl Builder {
                 hint = id;
             }
         }
+        self.new_verts = new_verts;
         self.link_created()?;
         if hint == INF {
             return Err(DelaunayError::Internal(
@@ -546,6 +545,7 @@ pub fn tetrahedralize(points: &[[f64; 3]]) -> Result<Delaunay, DelaunayError> {
         conflict: Vec::new(),
         boundary: Vec::new(),
         created: Vec::new(),
+        new_verts: Vec::new(),
         edges: EdgeMap::new(),
         stats: DelaunayStats::default(),
     };

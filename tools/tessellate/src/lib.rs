@@ -1,4 +1,373 @@
-//! `tessellate`: robust 3D Delaunay tetrahedralization and the LDPM 12-facet tessellation.
+//! # tessellate: robust 3D Delaunay and the LDPM 12-facet tessellation
+//!
+//! The pipeline stage between `place` and `ldpm-run`: it reads a `*.particles` artifact
+//! ([`Particles`]) and writes a `*.tess` artifact ([`Tessellation`]), optionally a VTK
+//! UnstructuredGrid for ParaView and a quality report.
+//!
+//! * [`delaunay`]: a pure-Rust Bowyer–Watson tetrahedralization in BRIO/Hilbert order
+//!   ([`sort`]) on exact predicates with symbolic perturbation ([`predicates`]): LDPM's
+//!   coplanar and cocircular surface nodes give a valid triangulation, every tet strictly
+//!   positively oriented, with a neighbour array.
+//! * [`ldpm`]: edge, face and tet points, the 12 facets per tet in the reference's fixed
+//!   order, per-facet geometry and per-cell volume, mass and inertia
+//!   (`ldpm-reference.md` §5, §11).
+//! * [`material`]: per-facet property multipliers from a `*.field`, with a transform that
+//!   makes inadmissible (non-positive) values impossible.
+//! * [`vtk`]: the `.vtu` of tets, facets and surface triangles.
+//! * [`synthetic`]: seeded LDPM-like inputs for tests and benchmarks.
+//!
+//! ```
+//! use tessellate::{Params, tessellate, synthetic};
+//! let p = synthetic::box_particles([40.0, 40.0, 40.0], &synthetic::SyntheticSpec::default());
+//! let out = tessellate(&p, &Params::default(), &[]).unwrap();
+//! assert_eq!(out.tess.facets.len(), 12 * out.tess.tets.len());
+//! let v: f64 = out.tess.cells.volume.iter().sum();
+//! assert!((v - 64_000.0).abs() < 1e-6);
+//! ```
+
 pub mod delaunay;
+pub mod ldpm;
+pub mod material;
 pub mod predicates;
 pub mod sort;
+pub mod synthetic;
+pub mod vtk;
+
+use std::time::Instant;
+
+use ldpm_formats::field::Field;
+use ldpm_formats::particles::{NodeKind, Particles, Specimen};
+use ldpm_formats::tessellation::{BoundarySet, MaterialField, NO_NEIGHBOR, Nodes, Tessellation};
+
+pub use delaunay::{CheckReport, DelaunayError, DelaunayStats};
+pub use ldpm::FacetQuality;
+pub use material::{MaterialSpec, MaterialStats, Transform};
+
+/// Parameters of a tessellation run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Params {
+    /// Density ρ, t/mm³. Default 2.4e-9 (2400 kg/m³).
+    pub density: f64,
+    /// d_0 for the fictitious surface diameter, mm. Default: the particles' grading d_0.
+    pub d0: Option<f64>,
+    /// Fictitious surface-node diameter as a multiple of d_0. Default 1.1 (§5.1).
+    pub surface_factor: f64,
+    /// Verify the Delaunay property on every interior face after construction. Default
+    /// false.
+    pub check: bool,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            density: 2.4e-9,
+            d0: None,
+            surface_factor: 1.1,
+            check: false,
+        }
+    }
+}
+
+/// A material field to evaluate on the facets.
+#[derive(Debug, Clone)]
+pub struct MaterialInput {
+    /// What to compute.
+    pub spec: MaterialSpec,
+    /// The field.
+    pub field: Field,
+    /// Payload checksum of the field file (recorded in the artifact).
+    pub checksum: u64,
+}
+
+/// Why a tessellation could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum TessellateError {
+    /// The input or a parameter is unusable (exit status 2).
+    #[error("{0}")]
+    Input(String),
+    /// The construction failed (exit status 1; a bug).
+    #[error("{0}")]
+    Internal(String),
+}
+
+/// Distribution of the number of facets per node.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct PerNode {
+    /// Fewest.
+    pub min: usize,
+    /// Mean.
+    pub mean: f64,
+    /// Most.
+    pub max: usize,
+}
+
+/// Wall-clock seconds of each stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Timings {
+    /// Delaunay tetrahedralization.
+    pub delaunay: f64,
+    /// Optional exact Delaunay check.
+    pub check: f64,
+    /// Construction points, facets and cells.
+    pub facets: f64,
+    /// Material fields.
+    pub materials: f64,
+    /// Everything in [`tessellate`].
+    pub total: f64,
+}
+
+/// The quality report of a tessellation.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Report {
+    /// Nodes (tet vertices).
+    pub nodes: usize,
+    /// Surface nodes among them.
+    pub surface_nodes: usize,
+    /// Tets.
+    pub tets: usize,
+    /// Facets (12 per tet).
+    pub facets: usize,
+    /// Tet edges.
+    pub edges: usize,
+    /// Faces on the convex hull.
+    pub hull_faces: usize,
+    /// Volume of the specimen geometry (analytic), mm³.
+    pub specimen_volume: f64,
+    /// Volume of the convex hull of the nodes (sum of tet volumes), mm³.
+    pub hull_volume: f64,
+    /// Sum of the cell volumes, mm³.
+    pub cell_volume: f64,
+    /// (cell volume − specimen volume) / specimen volume.
+    pub cell_vs_specimen: f64,
+    /// (cell volume − hull volume) / hull volume.
+    pub cell_vs_hull: f64,
+    /// Sum of the cell masses, t.
+    pub total_mass: f64,
+    /// Facets per node.
+    pub facets_per_node: PerNode,
+    /// Facet quality (shortest edge, smallest facet, inverted facets).
+    pub facet_quality: FacetQuality,
+    /// Smallest tet shape quality 6√2 V / ℓ_rms³ (1 for a regular tet).
+    pub min_tet_quality: f64,
+    /// Tets with shape quality below 0.1 (slivers).
+    pub slivers: usize,
+    /// Delaunay counters.
+    pub delaunay: DelaunayStats,
+    /// Result of the exact Delaunay check, when asked for.
+    pub check: Option<CheckReport>,
+    /// Statistics of each material field's multipliers.
+    pub materials: Vec<(String, MaterialStats)>,
+    /// Stage timings, s.
+    pub timings: Timings,
+}
+
+/// A finished tessellation.
+#[derive(Debug, Clone)]
+pub struct Output {
+    /// The artifact.
+    pub tess: Tessellation,
+    /// The construction points of every tet (for VTK output).
+    pub points: Vec<ldpm::TetPoints>,
+    /// The quality report.
+    pub report: Report,
+}
+
+/// Analytic volume of a specimen, mm³.
+pub fn specimen_volume(s: &Specimen) -> f64 {
+    match *s {
+        Specimen::Cube { edge } => edge * edge * edge,
+        Specimen::Prism { lx, ly, lz } => lx * ly * lz,
+        Specimen::Cylinder { diameter, height } => {
+            std::f64::consts::PI * 0.25 * diameter * diameter * height
+        }
+    }
+}
+
+fn secs(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64()
+}
+
+/// Tessellates a particle set.
+///
+/// # Errors
+/// [`TessellateError::Input`] for invalid parameters or a point set without a
+/// tetrahedralization (fewer than 4 nodes, duplicates, all coplanar);
+/// [`TessellateError::Internal`] if a consistency check fails.
+pub fn tessellate(
+    particles: &Particles,
+    params: &Params,
+    materials: &[MaterialInput],
+) -> Result<Output, TessellateError> {
+    let t_all = Instant::now();
+    let input = |m: String| TessellateError::Input(m);
+    if !(params.density.is_finite() && params.density > 0.0) {
+        return Err(input(format!(
+            "--density {} must be a positive number (t/mm³, e.g. 2.4e-9)",
+            params.density
+        )));
+    }
+    if !(params.surface_factor.is_finite() && params.surface_factor > 0.0) {
+        return Err(input(format!(
+            "--surface-factor {} must be positive",
+            params.surface_factor
+        )));
+    }
+    let d0 = params.d0.unwrap_or(particles.grading.d0);
+    if !(d0.is_finite() && d0 > 0.0) {
+        return Err(input(format!(
+            "d_0 = {d0} mm is not positive; give --d0 or fix the particles' grading"
+        )));
+    }
+    for m in materials {
+        material::check_spec(&m.spec).map_err(input)?;
+    }
+    let surface_d = params.surface_factor * d0;
+    let diameters: Vec<f64> = particles
+        .diameters
+        .iter()
+        .zip(&particles.kinds)
+        .map(|(&d, k)| {
+            if *k == NodeKind::Interior {
+                d
+            } else {
+                surface_d
+            }
+        })
+        .collect();
+    let radii: Vec<f64> = diameters.iter().map(|d| 0.5 * d).collect();
+    let pos = &particles.positions;
+
+    let t = Instant::now();
+    let dt = delaunay::tetrahedralize(pos).map_err(|e| match e {
+        DelaunayError::Internal(m) => TessellateError::Internal(m),
+        e => input(format!("the nodes have no tetrahedralization: {e}")),
+    })?;
+    let mut timings = Timings {
+        delaunay: secs(t),
+        ..Default::default()
+    };
+    let t = Instant::now();
+    let check = if params.check {
+        Some(delaunay::check(pos, &dt).map_err(TessellateError::Internal)?)
+    } else {
+        None
+    };
+    timings.check = secs(t);
+
+    let t = Instant::now();
+    let built = ldpm::build(pos, &radii, &dt.tets, params.density);
+    timings.facets = secs(t);
+
+    let t = Instant::now();
+    let d = particles.specimen.largest_dimension();
+    let mut mats = Vec::new();
+    let mut mat_stats = Vec::new();
+    for m in materials {
+        let (values, stats) =
+            material::multipliers(&m.field, &built.facets.centroid, d, &m.spec).map_err(input)?;
+        mat_stats.push((m.spec.property.clone(), stats));
+        mats.push(MaterialField {
+            property: m.spec.property.clone(),
+            transform: m.spec.transform.name().into(),
+            mean: m.spec.mean,
+            cov: m.spec.cov,
+            field_checksum: m.checksum,
+            multipliers: values,
+        });
+    }
+    timings.materials = secs(t);
+
+    let boundary: Vec<BoundarySet> = particles
+        .faces
+        .iter()
+        .map(|f| BoundarySet {
+            label: f.label.clone(),
+            nodes: f.nodes.clone(),
+            triangles: f.triangles.clone(),
+        })
+        .collect();
+
+    // Report.
+    let n = pos.len();
+    let nt = dt.tets.len();
+    let hull_volume = delaunay::total_volume(pos, &dt.tets);
+    let cell_volume: f64 = built.cells.volume.iter().sum();
+    let specimen_volume = specimen_volume(&particles.specimen);
+    let mut per_node = vec![0usize; n];
+    for ij in &built.facets.nodes {
+        per_node[ij[0] as usize] += 1;
+        per_node[ij[1] as usize] += 1;
+    }
+    let (mut min_q, mut slivers) = (f64::INFINITY, 0);
+    for v in &dt.tets {
+        let x = v.map(|i| pos[i as usize]);
+        let vol = predicates::det6(&x[0], &x[1], &x[2], &x[3]) / 6.0;
+        let mut l2 = 0.0;
+        for (a, b) in ldpm::EDGES {
+            l2 += (0..3).map(|k| (x[a][k] - x[b][k]).powi(2)).sum::<f64>();
+        }
+        let lrms = (l2 / 6.0).sqrt();
+        let q = 6.0 * std::f64::consts::SQRT_2 * vol / (lrms * lrms * lrms);
+        min_q = min_q.min(q);
+        if q < 0.1 {
+            slivers += 1;
+        }
+    }
+    let faces = (4 * nt + dt.stats.hull_faces) / 2;
+    let report = Report {
+        nodes: n,
+        surface_nodes: particles.surface_count(),
+        tets: nt,
+        facets: built.facets.len(),
+        edges: (n + faces) - nt - 1,
+        hull_faces: dt.stats.hull_faces,
+        specimen_volume,
+        hull_volume,
+        cell_volume,
+        cell_vs_specimen: (cell_volume - specimen_volume) / specimen_volume,
+        cell_vs_hull: (cell_volume - hull_volume) / hull_volume,
+        total_mass: built.cells.mass.iter().sum(),
+        facets_per_node: PerNode {
+            min: per_node.iter().copied().min().unwrap_or(0),
+            mean: per_node.iter().sum::<usize>() as f64 / n.max(1) as f64,
+            max: per_node.iter().copied().max().unwrap_or(0),
+        },
+        facet_quality: built.quality,
+        min_tet_quality: min_q,
+        slivers,
+        delaunay: dt.stats,
+        check,
+        materials: mat_stats,
+        timings,
+    };
+
+    let tess = Tessellation {
+        specimen: particles.specimen.clone(),
+        d0,
+        density: params.density,
+        nodes: Nodes {
+            positions: pos.clone(),
+            diameters,
+            kinds: particles.kinds.clone(),
+        },
+        tets: dt.tets,
+        tet_neighbors: dt.neighbors,
+        facets: built.facets,
+        cells: built.cells,
+        boundary,
+        materials: mats,
+    };
+    debug_assert!(
+        tess.tet_neighbors
+            .iter()
+            .flatten()
+            .all(|&t| t == NO_NEIGHBOR || (t as usize) < nt)
+    );
+    let mut out = Output {
+        tess,
+        points: built.points,
+        report,
+    };
+    out.report.timings.total = secs(t_all);
+    Ok(out)
+}

@@ -43,10 +43,77 @@ pub fn orient(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], d: &[f64; 3]) -> i8 {
     }
 }
 
+/// Shewchuk's error-bound coefficient of the fast in-sphere stage, `(16 + 224ε)ε`.
+const ISPERRBOUND_A: f64 = (16.0 + 224.0 * f64::EPSILON / 2.0) * (f64::EPSILON / 2.0);
+
 /// Exact sign of the in-sphere determinant for a positively oriented tet `p[0..4]` and a
 /// query `q`: +1 strictly inside, −1 strictly outside, 0 cospherical (no perturbation).
+///
+/// A semi-static filter decides first: the determinant is evaluated exactly as in
+/// Shewchuk's fast stage, and Shewchuk's bound `ISPERRBOUND_A × permanent` is replaced by
+/// the larger `ISPERRBOUND_A × 73 M⁵`, `M` the largest coordinate difference (the
+/// permanent is a sum of 24 products of three differences and a squared length, so it is at
+/// most `72 M⁵` even after rounding). Uncertain cases go to `robust::insphere`, which
+/// adapts up to exact arithmetic.
 #[inline(always)]
 pub fn in_sphere_exact(p: [&[f64; 3]; 4], q: &[f64; 3]) -> i8 {
+    let (a, b, c, d) = (p[0], p[1], p[2], p[3]);
+    let aex = a[0] - q[0];
+    let bex = b[0] - q[0];
+    let cex = c[0] - q[0];
+    let dex = d[0] - q[0];
+    let aey = a[1] - q[1];
+    let bey = b[1] - q[1];
+    let cey = c[1] - q[1];
+    let dey = d[1] - q[1];
+    let aez = a[2] - q[2];
+    let bez = b[2] - q[2];
+    let cez = c[2] - q[2];
+    let dez = d[2] - q[2];
+    let ab = aex * bey - bex * aey;
+    let bc = bex * cey - cex * bey;
+    let cd = cex * dey - dex * cey;
+    let da = dex * aey - aex * dey;
+    let ac = aex * cey - cex * aey;
+    let bd = bex * dey - dex * bey;
+    let abc = aez * bc - bez * ac + cez * ab;
+    let bcd = bez * cd - cez * bd + dez * bc;
+    let cda = cez * da + dez * ac + aez * cd;
+    let dab = dez * ab + aez * bd + bez * da;
+    let alift = aex * aex + aey * aey + aez * aez;
+    let blift = bex * bex + bey * bey + bez * bez;
+    let clift = cex * cex + cey * cey + cez * cez;
+    let dlift = dex * dex + dey * dey + dez * dez;
+    let det = (dlift * abc - clift * dab) + (blift * cda - alift * bcd);
+    let m = max_abs([aex, bex, cex, dex, aey, bey, cey, dey, aez, bez, cez, dez]);
+    // Outside [1e-40, 1e40] the bound could underflow/overflow: let `robust` decide.
+    if m > 1e-40 && m < 1e40 {
+        let m2 = m * m;
+        let bound = ISPERRBOUND_A * 73.0 * (m2 * m2 * m);
+        if det > bound {
+            return -1;
+        }
+        if det < -bound {
+            return 1;
+        }
+    }
+    in_sphere_adaptive(p, q)
+}
+
+/// Largest absolute value (plain comparisons: compiles to `maxsd`, unlike `f64::max`).
+#[inline(always)]
+fn max_abs<const N: usize>(x: [f64; N]) -> f64 {
+    let mut m = 0.0f64;
+    for v in x {
+        let a = v.abs();
+        m = if a > m { a } else { m };
+    }
+    m
+}
+
+#[cold]
+#[inline(never)]
+fn in_sphere_adaptive(p: [&[f64; 3]; 4], q: &[f64; 3]) -> i8 {
     let s = robust::insphere(c3(p[0]), c3(p[1]), c3(p[2]), c3(p[3]), c3(q));
     if s < 0.0 {
         1
@@ -129,6 +196,76 @@ mod tests {
         assert_eq!(in_sphere_exact(t, &[2.0, 2.0, 2.0]), -1);
         // (1,1,1) lies on the circumsphere of the corner tet of the unit cube
         assert_eq!(in_sphere_exact(t, &[1.0, 1.0, 1.0]), 0);
+    }
+
+    /// The filtered predicate agrees with `robust` on random and nearly cospherical inputs.
+    #[test]
+    fn filter_agrees_with_robust() {
+        use rand::{RngExt, SeedableRng};
+        let mut r = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        let mut near = 0;
+        for k in 0..200_000 {
+            let mut pt = || [r.random::<f64>(), r.random::<f64>(), r.random::<f64>()];
+            let (a, b, c, d) = (pt(), pt(), pt(), pt());
+            let (a, b) = if orient(&a, &b, &c, &d) > 0 {
+                (a, b)
+            } else {
+                (b, a)
+            };
+            let q = if k % 2 == 0 {
+                pt()
+            } else {
+                // a point on the circumsphere, rounded: the hard cases
+                let s = [&a, &b, &c, &d];
+                let ctr = circumcenter(s);
+                let rad =
+                    ((a[0] - ctr[0]).powi(2) + (a[1] - ctr[1]).powi(2) + (a[2] - ctr[2]).powi(2))
+                        .sqrt();
+                let u = pt();
+                let nrm =
+                    ((u[0] - 0.5).powi(2) + (u[1] - 0.5).powi(2) + (u[2] - 0.5).powi(2)).sqrt();
+                [0, 1, 2].map(|i| ctr[i] + rad * (u[i] - 0.5) / nrm)
+            };
+            let s = robust::insphere(c3(&a), c3(&b), c3(&c), c3(&d), c3(&q));
+            let want = if s < 0.0 {
+                1
+            } else if s > 0.0 {
+                -1
+            } else {
+                0
+            };
+            let got = in_sphere_exact([&a, &b, &c, &d], &q);
+            assert_eq!(got, want, "{a:?} {b:?} {c:?} {d:?} {q:?}");
+            if k % 2 == 1 {
+                near += 1;
+            }
+        }
+        assert!(near > 0);
+    }
+
+    fn circumcenter(p: [&[f64; 3]; 4]) -> [f64; 3] {
+        // solve 2 (p_i − p_0) · x = |p_i|² − |p_0|² by Cramer's rule
+        let r = |i: usize| [0, 1, 2].map(|k| 2.0 * (p[i][k] - p[0][k]));
+        let rhs = |i: usize| {
+            (0..3)
+                .map(|k| p[i][k] * p[i][k] - p[0][k] * p[0][k])
+                .sum::<f64>()
+        };
+        let m = [r(1), r(2), r(3)];
+        let b = [rhs(1), rhs(2), rhs(3)];
+        let det3 = |m: [[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let d = det3(m);
+        [0, 1, 2].map(|c| {
+            let mut mc = m;
+            for row in 0..3 {
+                mc[row][c] = b[row];
+            }
+            det3(mc) / d
+        })
     }
 
     /// Our SoS agrees with Geogram's keyed SoS on every key order of exactly cospherical

@@ -48,13 +48,19 @@ pub fn hilbert_key(mut x: [u32; 3]) -> u64 {
     for v in &mut x {
         *v ^= t;
     }
-    let mut key = 0u64;
-    for b in (0..BITS).rev() {
-        for v in &x {
-            key = (key << 1) | u64::from((v >> b) & 1);
-        }
-    }
-    key
+    (spread3(x[0]) << 2) | (spread3(x[1]) << 1) | spread3(x[2])
+}
+
+/// Spreads the low 21 bits of `v` to every third bit of a u64.
+#[inline]
+fn spread3(v: u32) -> u64 {
+    let mut x = u64::from(v) & 0x1f_ffff;
+    x = (x | (x << 32)) & 0x001f_0000_0000_ffff;
+    x = (x | (x << 16)) & 0x001f_0000_ff00_00ff;
+    x = (x | (x << 8)) & 0x100f_00f0_0f00_f00f;
+    x = (x | (x << 4)) & 0x10c3_0c30_c30c_30c3;
+    x = (x | (x << 2)) & 0x1249_2492_4924_9249;
+    x
 }
 
 /// Hilbert keys of all points on a grid over their bounding box.
@@ -137,6 +143,17 @@ mod tests {
         for w in cells.windows(2) {
             let d: u32 = (0..3).map(|a| w[0].0[a].abs_diff(w[1].0[a])).sum();
             assert_eq!(d, 1, "consecutive cells are face neighbours");
+        }
+    }
+
+    #[test]
+    fn spread_interleaves_bits() {
+        for v in [0u32, 1, 2, 3, 0x1f_ffff, 0x12_3456] {
+            let mut want = 0u64;
+            for b in 0..21 {
+                want |= u64::from((v >> b) & 1) << (3 * b);
+            }
+            assert_eq!(spread3(v), want, "{v:x}");
         }
     }
 

@@ -1,0 +1,525 @@
+//! The LDPM tessellation: construction points, the 12 facets of every tet and the cells
+//! (`ldpm-reference.md` §5 and §11).
+//!
+//! # Construction points (§5.2)
+//!
+//! With radii `r = d/2` (surface nodes carry the fictitious diameter, §5.1):
+//!
+//! * edge point `E_ij = x_j + (r_j + g/2)(x_i − x_j)/ℓ`, `g = ℓ − r_i − r_j` (the middle of
+//!   the gap between the two particle surfaces);
+//! * face point `F_k` (face opposite vertex `k`): for each face vertex `v`, with `E` the
+//!   edge point of the face edge opposite `v`, `P_v = E + ½(|x_v − E| − r_v) û`, `û` the unit
+//!   vector from `E` to `x_v`; `F_k = (P_a + P_b + P_c)/3`;
+//! * tet point `T = (Q_0 + … + Q_3)/4` with `Q_v = F_v + ½(|x_v − F_v| − r_v) û`.
+//!
+//! Edge and face points are computed with their nodes in increasing index order, so the two
+//! tets that share a face (and all tets around an edge) get bit-identical points and the
+//! cells close exactly.
+//!
+//! # Facets (§5.3, §5.4)
+//!
+//! Facet `(T, F_k, E_ij)` in the fixed order of [`FACETS`]. Its triangle is oriented so that
+//! the normal points from the cell of `I` into the cell of `J` (`I < J` by node index); the
+//! orientation is combinatorial (from the tet's orientation), so it stays consistent even
+//! for a badly shaped facet, which is then counted as *inverted* (true normal · n ≤ 0).
+//! Projected area `A = |n_f · n| A_f`; sub-volumes `(x_I, T, F, E)` and `(x_J, T, F, E)`
+//! signed by the same orientation (their 24 per tet tile the tet exactly).
+//!
+//! # Cells (§11)
+//!
+//! Per sub-tet with apex `P` and vertices `p_k` relative to `P`: `m = ρV`,
+//! `S = m Σp_k / 4`, `Q = m/20 (Σ p_k p_kᵀ + (Σp_k)(Σp_k)ᵀ)`; summed per node in tet order
+//! (deterministic for any thread count); inertia `I = tr(Q)𝟙 − Q` about the node.
+
+use std::sync::OnceLock;
+
+use rayon::prelude::*;
+
+use ldpm_formats::tessellation::{Cells, Facets};
+
+/// Local vertex pairs of the six tet edges, in the reference order.
+pub const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+
+/// The 12 facets: `(edge index into EDGES, vertex opposite the face used)` (§5.3).
+pub const FACETS: [(usize, usize); 12] = [
+    (0, 2),
+    (0, 3),
+    (1, 1),
+    (1, 3),
+    (2, 1),
+    (2, 2),
+    (3, 0),
+    (3, 3),
+    (4, 0),
+    (4, 2),
+    (5, 0),
+    (5, 1),
+];
+
+/// The construction points of one tet: `e[edge]` (order of [`EDGES`]), `f[k]` (face
+/// opposite local vertex `k`) and the tet point `t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TetPoints {
+    /// Edge points.
+    pub e: [[f64; 3]; 6],
+    /// Face points.
+    pub f: [[f64; 3]; 4],
+    /// Tet point.
+    pub t: [f64; 3],
+}
+
+#[inline]
+fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+fn add(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+#[inline]
+fn scale(a: &[f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+#[inline]
+fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+#[inline]
+fn norm(a: &[f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Edge point between nodes `i` and `j` (the formula of §5.2, evaluated with `i < j`).
+#[inline]
+pub fn edge_point(xi: &[f64; 3], ri: f64, xj: &[f64; 3], rj: f64) -> [f64; 3] {
+    let d = sub(xi, xj);
+    let l = norm(&d);
+    let g = l - ri - rj;
+    add(xj, &scale(&d, (rj + 0.5 * g) / l))
+}
+
+/// The point halfway between `from` and the surface of the particle `(x, r)`, on the line
+/// from `from` to `x`.
+#[inline]
+fn halfway_to_surface(from: &[f64; 3], x: &[f64; 3], r: f64) -> [f64; 3] {
+    let d = sub(x, from);
+    let l = norm(&d);
+    add(from, &scale(&d, 0.5 * (l - r) / l))
+}
+
+/// Construction points of the tet with global vertex ids `v`, positions `x` and radii `r`.
+pub fn tet_points(v: [u32; 4], x: [[f64; 3]; 4], r: [f64; 4]) -> TetPoints {
+    let mut e = [[0.0; 3]; 6];
+    for (k, &(a, b)) in EDGES.iter().enumerate() {
+        // canonical order: lower global index first
+        let (i, j) = if v[a] < v[b] { (a, b) } else { (b, a) };
+        e[k] = edge_point(&x[i], r[i], &x[j], r[j]);
+    }
+    let edge_of = |a: usize, b: usize| -> usize {
+        let (a, b) = (a.min(b), a.max(b));
+        EDGES.iter().position(|&p| p == (a, b)).unwrap()
+    };
+    let mut f = [[0.0; 3]; 4];
+    for (k, fk) in f.iter_mut().enumerate() {
+        let mut face: Vec<usize> = (0..4).filter(|&q| q != k).collect();
+        face.sort_by_key(|&q| v[q]);
+        let mut acc = [0.0; 3];
+        for (s, &vv) in face.iter().enumerate() {
+            let (o1, o2) = match s {
+                0 => (face[1], face[2]),
+                1 => (face[0], face[2]),
+                _ => (face[0], face[1]),
+            };
+            let p = halfway_to_surface(&e[edge_of(o1, o2)], &x[vv], r[vv]);
+            acc = add(&acc, &p);
+        }
+        *fk = scale(&acc, 1.0 / 3.0);
+    }
+    let mut acc = [0.0; 3];
+    for q in 0..4 {
+        acc = add(&acc, &halfway_to_surface(&f[q], &x[q], r[q]));
+    }
+    TetPoints {
+        e,
+        f,
+        t: scale(&acc, 0.25),
+    }
+}
+
+/// Orientation signs of the 12 facets on a positively oriented tet, from the barycentric
+/// construction (edge midpoints, face centroids, centroid) on the unit corner tet:
+/// `normal[f]`: sign of `((F − T) × (E − T)) · (x_b − x_a)` (edge (a, b), a < b locally);
+/// `sub[f][s]`: sign of `det[T − x, F − x, E − x]` for the apex `x` = the edge's vertex `s`.
+struct Signs {
+    normal: [f64; 12],
+    sub: [[f64; 2]; 12],
+}
+
+fn signs() -> &'static Signs {
+    static S: OnceLock<Signs> = OnceLock::new();
+    S.get_or_init(|| {
+        let x = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let mid = |a: usize, b: usize| scale(&add(&x[a], &x[b]), 0.5);
+        let t = [0.25; 3];
+        let mut normal = [0.0; 12];
+        let mut subs = [[0.0; 2]; 12];
+        for (fi, &(ei, k)) in FACETS.iter().enumerate() {
+            let (a, b) = EDGES[ei];
+            let face: Vec<usize> = (0..4).filter(|&q| q != k).collect();
+            let fc = scale(&add(&add(&x[face[0]], &x[face[1]]), &x[face[2]]), 1.0 / 3.0);
+            let e = mid(a, b);
+            let nr = cross(&sub(&fc, &t), &sub(&e, &t));
+            normal[fi] = dot(&nr, &sub(&x[b], &x[a])).signum();
+            for (s, &apex) in [a, b].iter().enumerate() {
+                let d = dot(
+                    &sub(&t, &x[apex]),
+                    &cross(&sub(&fc, &x[apex]), &sub(&e, &x[apex])),
+                );
+                subs[fi][s] = d.signum();
+            }
+        }
+        Signs { normal, sub: subs }
+    })
+}
+
+/// Geometry of one facet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FacetGeom {
+    /// Nodes `[I, J]`, `I < J`.
+    pub nodes: [u32; 2],
+    /// Projected area, mm².
+    pub area: f64,
+    /// True triangle area A_f, mm².
+    pub true_area: f64,
+    /// Unit true normal, oriented from I to J combinatorially.
+    pub true_normal: [f64; 3],
+    /// Centroid, mm.
+    pub centroid: [f64; 3],
+    /// n, m, l.
+    pub n: [f64; 3],
+    /// First tangent.
+    pub m: [f64; 3],
+    /// Second tangent.
+    pub l: [f64; 3],
+    /// Edge length, mm.
+    pub length: f64,
+    /// `[V_I, V_J]`, mm³.
+    pub sub_volumes: [f64; 2],
+    /// Triangle (T, F, E) or (T, E, F): normal from I to J.
+    pub triangle: [[f64; 3]; 3],
+}
+
+/// The deterministic tangent m ⟂ n: the coordinate axis least aligned with n, projected.
+pub fn tangent(n: &[f64; 3]) -> [f64; 3] {
+    let a = [n[0].abs(), n[1].abs(), n[2].abs()];
+    let k = if a[0] <= a[1] && a[0] <= a[2] {
+        0
+    } else if a[1] <= a[2] {
+        1
+    } else {
+        2
+    };
+    let mut e = [0.0; 3];
+    e[k] = 1.0;
+    let p = sub(&e, &scale(n, n[k]));
+    scale(&p, 1.0 / norm(&p))
+}
+
+/// The 12 facets of a tet.
+pub fn tet_facets(v: [u32; 4], x: [[f64; 3]; 4], pts: &TetPoints) -> [FacetGeom; 12] {
+    let sg = signs();
+    std::array::from_fn(|fi| {
+        let (ei, k) = FACETS[fi];
+        let (a, b) = EDGES[ei];
+        let (tp, fp, ep) = (pts.t, pts.f[k], pts.e[ei]);
+        // orientation from local a to local b, then to global I < J
+        let flip_global = v[a] > v[b];
+        let sigma = sg.normal[fi] * if flip_global { -1.0 } else { 1.0 };
+        let (ia, ib) = if flip_global { (b, a) } else { (a, b) };
+        let nr = scale(&cross(&sub(&fp, &tp), &sub(&ep, &tp)), sigma);
+        let nlen = norm(&nr);
+        let true_area = 0.5 * nlen;
+        let true_normal = scale(&nr, 1.0 / nlen);
+        let d = sub(&x[ib], &x[ia]);
+        let length = norm(&d);
+        let n = scale(&d, 1.0 / length);
+        let area = dot(&true_normal, &n).abs() * true_area;
+        let m = tangent(&n);
+        let l = cross(&n, &m);
+        let centroid = scale(&add(&add(&tp, &fp), &ep), 1.0 / 3.0);
+        let vol = |apex: usize, s: usize| {
+            let xa = &x[apex];
+            sg.sub[fi][s] * dot(&sub(&tp, xa), &cross(&sub(&fp, xa), &sub(&ep, xa))) / 6.0
+        };
+        let (va, vb) = (vol(a, 0), vol(b, 1));
+        let sub_volumes = if flip_global { [vb, va] } else { [va, vb] };
+        let triangle = if sigma > 0.0 {
+            [tp, fp, ep]
+        } else {
+            [tp, ep, fp]
+        };
+        FacetGeom {
+            nodes: [v[ia], v[ib]],
+            area,
+            true_area,
+            true_normal,
+            centroid,
+            n,
+            m,
+            l,
+            length,
+            sub_volumes,
+            triangle,
+        }
+    })
+}
+
+/// Mass moments of one sub-tet about its apex: `(V, S/ρ, Q/ρ)` with `Q` as `[xx, yy, zz,
+/// xy, yz, zx]`; `V` is the signed volume given.
+#[inline]
+fn sub_tet_moments(apex: &[f64; 3], tri: &[[f64; 3]; 3], vol: f64) -> ([f64; 3], [f64; 6]) {
+    let p = [sub(&tri[0], apex), sub(&tri[1], apex), sub(&tri[2], apex)];
+    let s = add(&add(&p[0], &p[1]), &p[2]);
+    let first = scale(&s, vol / 4.0);
+    let mut q = [0.0; 6];
+    let pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0)];
+    for (c, &(i, j)) in pairs.iter().enumerate() {
+        let sum = p[0][i] * p[0][j] + p[1][i] * p[1][j] + p[2][i] * p[2][j] + s[i] * s[j];
+        q[c] = vol / 20.0 * sum;
+    }
+    (first, q)
+}
+
+/// Quality counters of the facets.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct FacetQuality {
+    /// Facets whose true normal makes an angle ≥ 90° with the edge (badly shaped).
+    pub inverted: usize,
+    /// Sub-tets with a negative volume.
+    pub negative_sub_volumes: usize,
+    /// Smallest projected area, mm².
+    pub min_area: f64,
+    /// Smallest true area, mm².
+    pub min_true_area: f64,
+    /// Shortest edge, mm.
+    pub min_length: f64,
+}
+
+/// Everything the facet pass computes.
+#[derive(Debug, Clone)]
+pub struct Built {
+    /// The facet arrays.
+    pub facets: Facets,
+    /// The cells.
+    pub cells: Cells,
+    /// The construction points per tet.
+    pub points: Vec<TetPoints>,
+    /// Quality counters.
+    pub quality: FacetQuality,
+}
+
+/// Builds the facets and cells of a tetrahedralization. `radii` are the tessellation radii
+/// (half the diameters), `density` in t/mm³. Parallel over tets and nodes; the result does
+/// not depend on the number of threads.
+pub fn build(positions: &[[f64; 3]], radii: &[f64], tets: &[[u32; 4]], density: f64) -> Built {
+    let gather = |v: &[u32; 4]| v.map(|i| positions[i as usize]);
+    let points: Vec<TetPoints> = tets
+        .par_iter()
+        .map(|v| tet_points(*v, gather(v), v.map(|i| radii[i as usize])))
+        .collect();
+
+    // Facets, in blocks so the per-tet records stay small in memory.
+    let nf = tets.len() * 12;
+    let mut facets = Facets {
+        nodes: Vec::with_capacity(nf),
+        tet: Vec::with_capacity(nf),
+        area: Vec::with_capacity(nf),
+        centroid: Vec::with_capacity(nf),
+        normal: Vec::with_capacity(nf),
+        tangent_m: Vec::with_capacity(nf),
+        tangent_l: Vec::with_capacity(nf),
+        length: Vec::with_capacity(nf),
+        sub_volumes: Vec::with_capacity(nf),
+    };
+    let mut quality = FacetQuality {
+        min_area: f64::INFINITY,
+        min_true_area: f64::INFINITY,
+        min_length: f64::INFINITY,
+        ..Default::default()
+    };
+    const BLOCK: usize = 4096;
+    for start in (0..tets.len()).step_by(BLOCK) {
+        let end = (start + BLOCK).min(tets.len());
+        let block: Vec<[FacetGeom; 12]> = (start..end)
+            .into_par_iter()
+            .map(|t| tet_facets(tets[t], gather(&tets[t]), &points[t]))
+            .collect();
+        for (k, fs) in block.iter().enumerate() {
+            let t = (start + k) as u32;
+            for g in fs {
+                facets.nodes.push(g.nodes);
+                facets.tet.push(t);
+                facets.area.push(g.area);
+                facets.centroid.push(g.centroid);
+                facets.normal.push(g.n);
+                facets.tangent_m.push(g.m);
+                facets.tangent_l.push(g.l);
+                facets.length.push(g.length);
+                facets.sub_volumes.push(g.sub_volumes);
+                if dot(&g.true_normal, &g.n) <= 0.0 {
+                    quality.inverted += 1;
+                }
+                quality.negative_sub_volumes += g.sub_volumes.iter().filter(|&&v| v < 0.0).count();
+                quality.min_area = quality.min_area.min(g.area);
+                quality.min_true_area = quality.min_true_area.min(g.true_area);
+                quality.min_length = quality.min_length.min(g.length);
+            }
+        }
+    }
+
+    // Cells: node → incident (tet, local vertex), in tet order, gathered in parallel.
+    let n = positions.len();
+    let mut start = vec![0u32; n + 1];
+    for v in tets {
+        for &i in v {
+            start[i as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut inc = vec![(0u32, 0u8); tets.len() * 4];
+    for (t, v) in tets.iter().enumerate() {
+        for (q, &i) in v.iter().enumerate() {
+            inc[fill[i as usize] as usize] = (t as u32, q as u8);
+            fill[i as usize] += 1;
+        }
+    }
+    let sg = signs();
+    let per_node: Vec<(f64, [f64; 3], [f64; 6])> = (0..n)
+        .into_par_iter()
+        .map(|node| {
+            let apex = positions[node];
+            let mut vol = 0.0;
+            let mut s = [0.0; 3];
+            let mut q = [0.0; 6];
+            for &(t, local) in &inc[start[node] as usize..start[node + 1] as usize] {
+                let pts = &points[t as usize];
+                let x = gather(&tets[t as usize]);
+                for (fi, &(ei, k)) in FACETS.iter().enumerate() {
+                    let (a, b) = EDGES[ei];
+                    let side = if a == local as usize {
+                        0
+                    } else if b == local as usize {
+                        1
+                    } else {
+                        continue;
+                    };
+                    let tri = [pts.t, pts.f[k], pts.e[ei]];
+                    let xa = &x[local as usize];
+                    let v = sg.sub[fi][side]
+                        * dot(
+                            &sub(&tri[0], xa),
+                            &cross(&sub(&tri[1], xa), &sub(&tri[2], xa)),
+                        )
+                        / 6.0;
+                    let (fs, fq) = sub_tet_moments(&apex, &tri, v);
+                    vol += v;
+                    s = add(&s, &fs);
+                    for c in 0..6 {
+                        q[c] += fq[c];
+                    }
+                }
+            }
+            (vol, s, q)
+        })
+        .collect();
+    let mut cells = Cells {
+        volume: Vec::with_capacity(n),
+        mass: Vec::with_capacity(n),
+        centroid_offset: Vec::with_capacity(n),
+        inertia: Vec::with_capacity(n),
+    };
+    for (vol, s, q) in per_node {
+        let mass = density * vol;
+        cells.volume.push(vol);
+        cells.mass.push(mass);
+        cells.centroid_offset.push(if vol != 0.0 {
+            scale(&s, 1.0 / vol)
+        } else {
+            [0.0; 3]
+        });
+        let qd = q.map(|c| c * density);
+        let tr = qd[0] + qd[1] + qd[2];
+        cells
+            .inertia
+            .push([tr - qd[0], tr - qd[1], tr - qd[2], -qd[3], -qd[4], -qd[5]]);
+    }
+    Built {
+        facets,
+        cells,
+        points,
+        quality,
+    }
+}
+
+/// The facet triangles of every tet (12 per tet, oriented from I to J), e.g. for VTK output
+/// or for a solver that wants to draw its facets.
+pub fn facet_triangles(
+    positions: &[[f64; 3]],
+    tets: &[[u32; 4]],
+    points: &[TetPoints],
+) -> Vec<[[f64; 3]; 3]> {
+    tets.par_iter()
+        .zip(points.par_iter())
+        .flat_map_iter(|(v, p)| {
+            let x = v.map(|i| positions[i as usize]);
+            tet_facets(*v, x, p).map(|g| g.triangle)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn signs_are_consistent() {
+        let s = signs();
+        for f in 0..12 {
+            assert!(s.normal[f].abs() == 1.0);
+            // the two apices lie on opposite sides of the facet, I behind its normal
+            assert_eq!(s.sub[f][0], s.normal[f]);
+            assert_eq!(s.sub[f][1], -s.normal[f]);
+        }
+    }
+
+    #[test]
+    fn tangents_are_orthonormal() {
+        for n in [
+            [1.0, 0.0, 0.0],
+            [0.6, 0.8, 0.0],
+            [0.48, 0.6, 0.64],
+            [0.0, 0.0, -1.0],
+        ] {
+            let m = tangent(&n);
+            let l = cross(&n, &m);
+            assert!(dot(&n, &m).abs() < 1e-15);
+            assert!((norm(&m) - 1.0).abs() < 1e-15 && (norm(&l) - 1.0).abs() < 1e-15);
+        }
+    }
+}
