@@ -10,7 +10,7 @@ use ldpm_formats::container::write_atomic;
 use mmed::fit::FitMethod;
 use mmed::input::{Axis, Slice, SliceSpec};
 use mmed::label::Connectivity;
-use mmed::measure::{DEFAULT_MIN_AREA, Measurement, MmedParams, PooledReport, measure_pooled};
+use mmed::measure::{Boundary, Measurement, MmedParams, PooledReport, measure_pooled};
 use mmed::sweep::{SliceMode, SweepParams, run_sweep, sweep_chart, sweep_csv, sweep_table};
 use mmed::threshold::Phase;
 use mmed::{MmedError, measure_mmed, overlay};
@@ -42,12 +42,18 @@ struct MethodArgs {
     /// Foreground: values above (high) or at/below (low) the Otsu threshold.
     #[arg(long, default_value = "high", value_parser = parse::<Phase>)]
     phase: Phase,
-    /// Pixel connectivity of the blobs: 4 (edge neighbours) or 8 (edge and corner).
-    #[arg(long, default_value = "8", value_parser = parse::<Connectivity>)]
+    /// Pixel connectivity of the blobs: 4 (edge neighbours; keeps blobs that touch at a
+    /// corner apart) or 8 (edge and corner neighbours).
+    #[arg(long, default_value = "4", value_parser = parse::<Connectivity>)]
     connectivity: Connectivity,
-    /// Remove blobs smaller than this [pixels]; 9 px (3 × 3) removes digitisation specks.
-    #[arg(long, default_value_t = DEFAULT_MIN_AREA)]
-    min_area: usize,
+    /// Image boundary: remove (the seed's method: drop blobs touching it) or periodic
+    /// (periodic fields such as rfgen's: the image is a torus, minimum-image distances).
+    #[arg(long, default_value = "remove", value_parser = parse::<Boundary>)]
+    boundary: Boundary,
+    /// Remove blobs smaller than this [pixels]; auto = the area of a square of 1/128 of the
+    /// side (16 px at 512²), which removes digitisation specks and scales with resolution.
+    #[arg(long, default_value = "auto", value_parser = parse_min_area, value_name = "PX|auto")]
+    min_area: MinArea,
     /// Circle fit: area (centroid + equivalent-area radius), lsq (= taubin, algebraic
     /// least squares on the outer boundary) or kasa.
     #[arg(long, default_value = "area", value_parser = parse::<FitMethod>)]
@@ -144,6 +150,19 @@ fn parse<T: std::str::FromStr<Err = String>>(s: &str) -> Result<T, String> {
     s.parse()
 }
 
+/// `--min-area`: pixels, or `None` for automatic.
+#[derive(Debug, Clone, Copy)]
+struct MinArea(Option<usize>);
+
+fn parse_min_area(s: &str) -> Result<MinArea, String> {
+    if s == "auto" {
+        return Ok(MinArea(None));
+    }
+    s.parse::<usize>()
+        .map(|v| MinArea(Some(v)))
+        .map_err(|_| format!("'{s}' is not a pixel count; give an integer >= 0 or auto"))
+}
+
 /// Parses argv and runs.
 pub fn run() -> Result<(), CliError> {
     let cli = match Cli::try_parse() {
@@ -175,7 +194,8 @@ fn method_params(m: &MethodArgs) -> MmedParams {
     MmedParams {
         phase: m.phase,
         connectivity: m.connectivity,
-        min_area: m.min_area,
+        boundary: m.boundary,
+        min_area: m.min_area.0,
         fit: m.fit,
         bins: m.bins,
         size_mm: m.size,
@@ -340,13 +360,17 @@ fn summary(m: &Measurement) -> String {
         },
         100.0 * t.foreground_fraction
     );
+    let removed = if r.params.boundary == Boundary::Periodic {
+        format!("{} winding around the torus", c.wrapping)
+    } else {
+        format!("{} touching the boundary", c.touching_boundary)
+    };
     s += &format!(
-        "components  {} found, {} touching the boundary -> {}, {} smaller than {} px -> {}, {} without a circle -> {} circles ({} fit, mean radius {:.2} px)\n",
+        "components  {} found, {removed} -> {}, {} smaller than {} px -> {}, {} without a circle -> {} circles ({} fit, mean radius {:.2} px)\n",
         c.total,
-        c.touching_boundary,
         c.after_boundary,
         c.small,
-        r.params.min_area,
+        r.min_area_px,
         c.after_min_area,
         c.fit_failed,
         c.kept,

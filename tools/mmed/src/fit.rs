@@ -43,20 +43,27 @@ pub struct Blob<'a> {
 
 impl Blob<'_> {
     /// Midpoints of the pixel edges on the component's outer boundary, in raster order of
-    /// the boundary pixels (W, E, N, S edge of each).
+    /// the boundary pixels (W, E, N, S edge of each). On the torus the points are those of
+    /// the component's lift (they may lie outside the image).
     pub fn outer_boundary(&self) -> Vec<[f64; 2]> {
         let [i0, j0, i1, j1] = self.component.bbox;
-        let lw = self.labels.width;
         let id = self.component.label;
-        // Local grid: the bounding box with a one-pixel frame.
-        let (w, h) = (i1 - i0 + 3, j1 - j0 + 3);
-        let inside = |x: usize, y: usize| -> bool {
-            x >= 1
-                && y >= 1
-                && x <= w - 2
-                && y <= h - 2
-                && self.labels.labels[(x - 1 + i0) + lw * (y - 1 + j0)] == id
-        };
+        // Local grid: the bounding box (of the lift, on the torus) with a one-pixel frame;
+        // local (x, y) is pixel (x − 1 + i0, y − 1 + j0).
+        let (w, h) = ((i1 - i0 + 3) as usize, (j1 - j0 + 3) as usize);
+        let inside_grid: Vec<bool> = (0..w * h)
+            .map(|p| {
+                let (x, y) = (p % w, p / w);
+                x >= 1
+                    && y >= 1
+                    && x <= w - 2
+                    && y <= h - 2
+                    && self
+                        .labels
+                        .contains(id, x as i64 - 1 + i0, y as i64 - 1 + j0)
+            })
+            .collect();
+        let inside = |x: usize, y: usize| inside_grid[x + w * y];
         // Flood the outside from the frame. The background is connected with the
         // complementary connectivity of the foreground.
         let mut outside = vec![false; w * h];
@@ -106,8 +113,8 @@ impl Blob<'_> {
                     continue;
                 }
                 // pixel centre in image coordinates
-                let cx = (x - 1 + i0) as f64 + 0.5;
-                let cy = (y - 1 + j0) as f64 + 0.5;
+                let cx = (x as i64 - 1 + i0) as f64 + 0.5;
+                let cy = (y as i64 - 1 + j0) as f64 + 0.5;
                 if outside[x - 1 + w * y] {
                     pts.push([cx - 0.5, cy]);
                 }
@@ -273,7 +280,8 @@ pub fn kasa(pts: &[[f64; 2]]) -> Option<Circle> {
     // In centred coordinates Σx = Σy = 0, so F decouples: F = −mean(z) and
     // [xx xy; xy yy] [D E]ᵀ = −[xz yz]ᵀ.
     let det = m.xx * m.yy - m.xy * m.xy;
-    if !(det.abs() > 1e-12 * (m.xx + m.yy).powi(2)) {
+    let well_posed = det.abs() > 1e-12 * (m.xx + m.yy).powi(2);
+    if !well_posed {
         return None;
     }
     let d = (-m.xz * m.yy + m.yz * m.xy) / det;
@@ -292,7 +300,8 @@ pub fn taubin(pts: &[[f64; 2]]) -> Option<Circle> {
     let m = moments(pts)?;
     let mz = m.xx + m.yy;
     let cov_xy = m.xx * m.yy - m.xy * m.xy;
-    if !(cov_xy.abs() > 1e-12 * mz * mz) {
+    let well_posed = cov_xy.abs() > 1e-12 * mz * mz;
+    if !well_posed {
         return None;
     }
     let var_z = m.zz - mz * mz;

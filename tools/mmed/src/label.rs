@@ -1,22 +1,35 @@
 //! Connected-component labelling of a binary mask with per-component statistics.
 //!
-//! Two raster passes with a union–find on provisional labels (the classic
-//! Rosenfeld–Pfaltz scheme with the decision tree of Wu, Otoo and Suzuki for
+//! [`label_components`]: two raster passes with a union–find on provisional labels (the
+//! classic Rosenfeld–Pfaltz scheme with the decision tree of Wu, Otoo and Suzuki for
 //! 8-connectivity). Final labels are numbered 1, 2, … in the raster order of each
 //! component's first pixel, so they do not depend on anything but the mask. The second pass
 //! accumulates area, centroid, bounding box and boundary contact, so the default area fit
 //! needs no further pass over the image.
+//!
+//! [`label_components_periodic`]: the same on the torus (for periodic fields such as
+//! rfgen's): neighbours wrap around the edges, and a flood fill assigns each pixel its
+//! *lift* (the period offset at which it joins its component), so a blob cut by the image
+//! edge is measured whole, with its centroid taken on the lift. A component that meets
+//! itself at two different lifts winds around the torus (it percolates) and has no centre.
 
 use serde::Serialize;
 
 /// Pixel connectivity of the foreground.
+///
+/// The default is 4: Otsu's threshold of a symmetric field sits near the median, so about
+/// half the pixels are foreground, above the site-percolation threshold of the 8-connected
+/// square lattice (0.407) but below that of the 4-connected one (0.593). With 8-connectivity
+/// the blobs of rough fields merge through single diagonal contacts into one spanning
+/// cluster; 4-connectivity keeps them apart, as the blobs of the seed's Figure 3a, which
+/// touch only at corners, are separate circles there.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub enum Connectivity {
-    /// Edge neighbours only (N, S, E, W).
+    /// Edge neighbours only (N, S, E, W); the default.
+    #[default]
     #[serde(rename = "4")]
     Four,
-    /// Edge and corner neighbours (default).
-    #[default]
+    /// Edge and corner neighbours.
     #[serde(rename = "8")]
     Eight,
 }
@@ -41,10 +54,13 @@ pub struct Component {
     pub area: usize,
     /// Mean of the pixel centres `(i + ½, j + ½)`.
     pub centroid: [f64; 2],
-    /// Bounding box `[i_min, j_min, i_max, j_max]` (inclusive pixel indices).
-    pub bbox: [usize; 4],
-    /// A pixel lies in the first or last row or column.
+    /// Bounding box `[i_min, j_min, i_max, j_max]` (inclusive pixel indices; on the torus
+    /// the indices of the lift, which may lie outside `0..width` / `0..height`).
+    pub bbox: [i64; 4],
+    /// A pixel lies in the first or last row or column (always false on the torus).
     pub touches_border: bool,
+    /// On the torus: the component winds around it (percolates) and has no centre.
+    pub wraps: bool,
 }
 
 /// A labelled image.
@@ -58,6 +74,28 @@ pub struct Labels {
     pub labels: Vec<u32>,
     /// Components, `components[l - 1]` has label `l`.
     pub components: Vec<Component>,
+    /// Labelled on the torus ([`label_components_periodic`]).
+    pub periodic: bool,
+    /// On the torus: each pixel's lift in periods `[ox, oy]` (pixel `(i, j)` of its
+    /// component sits at `(i + ox·width, j + oy·height)`); empty otherwise.
+    pub lifts: Vec<[i8; 2]>,
+}
+
+impl Labels {
+    /// Whether the (lifted) pixel `(x, y)` belongs to component `id`.
+    #[inline]
+    pub fn contains(&self, id: u32, x: i64, y: i64) -> bool {
+        let (w, h) = (self.width as i64, self.height as i64);
+        if self.periodic {
+            let q = (x.rem_euclid(w) + w * y.rem_euclid(h)) as usize;
+            self.labels[q] == id
+                && self.lifts[q] == [x.div_euclid(w) as i8, y.div_euclid(h) as i8]
+                && x.div_euclid(w).abs() < 128
+                && y.div_euclid(h).abs() < 128
+        } else {
+            x >= 0 && y >= 0 && x < w && y < h && self.labels[(x + w * y) as usize] == id
+        }
+    }
 }
 
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
@@ -158,7 +196,7 @@ pub fn label_components(mask: &[u8], width: usize, height: usize, conn: Connecti
         area: usize,
         sx: u64,
         sy: u64,
-        bbox: [usize; 4],
+        bbox: [i64; 4],
         border: bool,
     }
     let mut acc: Vec<Acc> = (0..count)
@@ -166,7 +204,7 @@ pub fn label_components(mask: &[u8], width: usize, height: usize, conn: Connecti
             area: 0,
             sx: 0,
             sy: 0,
-            bbox: [usize::MAX, usize::MAX, 0, 0],
+            bbox: [i64::MAX, i64::MAX, i64::MIN, i64::MIN],
             border: false,
         })
         .collect();
@@ -185,10 +223,11 @@ pub fn label_components(mask: &[u8], width: usize, height: usize, conn: Connecti
             a.area += 1;
             a.sx += i as u64;
             a.sy += j as u64;
-            a.bbox[0] = a.bbox[0].min(i);
-            a.bbox[1] = a.bbox[1].min(j);
-            a.bbox[2] = a.bbox[2].max(i);
-            a.bbox[3] = a.bbox[3].max(j);
+            let (x, y) = (i as i64, j as i64);
+            a.bbox[0] = a.bbox[0].min(x);
+            a.bbox[1] = a.bbox[1].min(y);
+            a.bbox[2] = a.bbox[2].max(x);
+            a.bbox[3] = a.bbox[3].max(y);
             a.border |= edge_row || i == 0 || i + 1 == width;
         }
     }
@@ -204,6 +243,7 @@ pub fn label_components(mask: &[u8], width: usize, height: usize, conn: Connecti
             ],
             bbox: a.bbox,
             touches_border: a.border,
+            wraps: false,
         })
         .collect();
     Labels {
@@ -211,6 +251,102 @@ pub fn label_components(mask: &[u8], width: usize, height: usize, conn: Connecti
         height,
         labels: lab,
         components,
+        periodic: false,
+        lifts: Vec::new(),
+    }
+}
+
+/// Labels the non-zero pixels of `mask` on the torus: neighbours wrap around the image
+/// edges. Labels are numbered in the raster order of each component's first pixel.
+///
+/// # Panics
+/// If `mask.len() != width · height`.
+pub fn label_components_periodic(
+    mask: &[u8],
+    width: usize,
+    height: usize,
+    conn: Connectivity,
+) -> Labels {
+    assert_eq!(mask.len(), width * height, "mask size");
+    let (w, h) = (width as i64, height as i64);
+    let mut lab = vec![0u32; mask.len()];
+    let mut lifts = vec![[0i8; 2]; mask.len()];
+    let steps: &[(i64, i64)] = match conn {
+        Connectivity::Four => &[(1, 0), (-1, 0), (0, 1), (0, -1)],
+        Connectivity::Eight => &[
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (-1, 1),
+            (1, -1),
+            (-1, -1),
+        ],
+    };
+    let mut components = Vec::new();
+    let mut stack: Vec<usize> = Vec::new();
+    for start in 0..mask.len() {
+        if mask[start] == 0 || lab[start] != 0 {
+            continue;
+        }
+        let id = components.len() as u32 + 1;
+        lab[start] = id;
+        stack.push(start);
+        let (mut area, mut sx, mut sy) = (0usize, 0i64, 0i64);
+        let mut bbox = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
+        let mut wraps = false;
+        while let Some(p) = stack.pop() {
+            let [ox, oy] = lifts[p];
+            let x = (p % width) as i64 + ox as i64 * w;
+            let y = (p / width) as i64 + oy as i64 * h;
+            area += 1;
+            sx += x;
+            sy += y;
+            bbox = [
+                bbox[0].min(x),
+                bbox[1].min(y),
+                bbox[2].max(x),
+                bbox[3].max(y),
+            ];
+            for &(dx, dy) in steps {
+                let (x2, y2) = (x + dx, y + dy);
+                let q = (x2.rem_euclid(w) + w * y2.rem_euclid(h)) as usize;
+                if mask[q] == 0 {
+                    continue;
+                }
+                let (lx, ly) = (x2.div_euclid(w), y2.div_euclid(h));
+                if lab[q] == 0 {
+                    if lx.abs() > 100 || ly.abs() > 100 {
+                        wraps = true; // cannot be stored; such a component is not a blob
+                        continue;
+                    }
+                    lab[q] = id;
+                    lifts[q] = [lx as i8, ly as i8];
+                    stack.push(q);
+                } else if lifts[q] != [lx as i8, ly as i8] {
+                    wraps = true;
+                }
+            }
+        }
+        let cx = (sx as f64 / area as f64 + 0.5).rem_euclid(width as f64);
+        let cy = (sy as f64 / area as f64 + 0.5).rem_euclid(height as f64);
+        components.push(Component {
+            label: id,
+            area,
+            centroid: [cx, cy],
+            bbox,
+            touches_border: false,
+            wraps,
+        });
+    }
+    Labels {
+        width,
+        height,
+        labels: lab,
+        components,
+        periodic: true,
+        lifts,
     }
 }
 
@@ -238,6 +374,7 @@ mod tests {
         assert_eq!(l8.labels[3], 2);
         let c = &l8.components[0];
         assert_eq!((c.area, c.bbox, c.touches_border), (2, [0, 0, 1, 1], true));
+        assert!(!c.wraps && !l8.periodic && l8.lifts.is_empty());
         assert_eq!(c.centroid, [1.0, 1.0]);
         // a U shape that merges late (needs the union)
         #[rustfmt::skip]
@@ -309,5 +446,67 @@ mod tests {
                 assert_eq!(area, m.iter().filter(|&&v| v == 1).count());
             }
         }
+    }
+
+    /// On the torus, a blob cut by the edges is one component with the centroid of its
+    /// lift; a band around the torus wraps.
+    #[test]
+    fn periodic_labelling_joins_across_edges() {
+        let (w, h) = (10, 8);
+        let mut m = vec![0u8; w * h];
+        // a 4×4 square centred on the corner (0, 0): pixels x ∈ {8, 9, 0, 1}, y ∈ {6, 7, 0, 1}
+        for y in [6, 7, 0, 1] {
+            for x in [8, 9, 0, 1] {
+                m[x + w * y] = 1;
+            }
+        }
+        // an interior blob
+        m[4 + w * 4] = 1;
+        m[5 + w * 4] = 1;
+        let plain = label_components(&m, w, h, Connectivity::Four);
+        assert_eq!(plain.components.len(), 5);
+        let l = label_components_periodic(&m, w, h, Connectivity::Four);
+        assert_eq!(l.components.len(), 2);
+        let c = &l.components[0];
+        assert_eq!(c.area, 16);
+        assert!(!c.wraps);
+        // centre at the corner (0, 0) ≡ (10, 8)
+        let d = |a: f64, p: f64| a.min(p - a);
+        assert!(
+            d(c.centroid[0], 10.0) < 1e-12 && d(c.centroid[1], 8.0) < 1e-12,
+            "{:?}",
+            c.centroid
+        );
+        assert_eq!(c.bbox[2] - c.bbox[0], 3);
+        assert_eq!(l.components[1].centroid, [5.0, 4.5]);
+        // membership through lifts
+        let (x0, y0) = (c.bbox[0], c.bbox[1]);
+        assert!(l.contains(1, x0, y0) && l.contains(1, x0 + 3, y0 + 3));
+        assert!(
+            !l.contains(1, x0 + 10, y0),
+            "another lift of the same pixel"
+        );
+        // a full row wraps around the torus
+        let mut band = vec![0u8; w * h];
+        for x in 0..w {
+            band[x + w * 3] = 1;
+        }
+        let b = label_components_periodic(&band, w, h, Connectivity::Eight);
+        assert_eq!(b.components.len(), 1);
+        assert!(b.components[0].wraps);
+        // a diagonal line wraps in 8- but is not connected in 4-connectivity
+        let mut diag = vec![0u8; 64];
+        for k in 0..8 {
+            diag[k + 8 * k] = 1;
+        }
+        let d8 = label_components_periodic(&diag, 8, 8, Connectivity::Eight);
+        assert_eq!(d8.components.len(), 1);
+        assert!(d8.components[0].wraps);
+        assert_eq!(
+            label_components_periodic(&diag, 8, 8, Connectivity::Four)
+                .components
+                .len(),
+            8
+        );
     }
 }

@@ -14,7 +14,8 @@
 //!    `Phase` picks which side is foreground.
 //! 3. [`label`]: connected components (4- or 8-connectivity) with their areas, centroids,
 //!    bounding boxes and whether they touch the image boundary; components that touch the
-//!    boundary or are smaller than `min_area` pixels are removed.
+//!    boundary or are smaller than `min_area` pixels are removed. For periodic fields the
+//!    image can instead be treated as a torus ([`measure::Boundary::Periodic`]).
 //! 4. [`fit`]: a circle per remaining component behind the [`fit::CircleFit`] trait: the
 //!    centroid with the equivalent-area radius (default), or an algebraic least-squares
 //!    circle (Kåsa or Taubin) on the outer boundary.
@@ -80,7 +81,7 @@ pub enum MmedError {
     },
     /// Fewer than two components survived the filters: no nearest-neighbour distance.
     #[error(
-        "{source_desc}: only {kept} blob(s) left after the filters ({total} components, {boundary} touching the boundary, {small} smaller than {min_area} px, {fit_failed} without a circle); MMED needs at least 2: lower --min-area, use the other --phase or a field with more blobs (smaller a or larger n)"
+        "{source_desc}: only {kept} blob(s) left after the filters ({total} components, {boundary} touching the boundary, {small} smaller than {min_area} px, {fit_failed} without a circle); MMED needs at least {needed}: lower --min-area, use the other --phase, --boundary periodic for a periodic field, or a field with more blobs (smaller a or larger n)"
     )]
     TooFewBlobs {
         /// What was measured.
@@ -97,6 +98,8 @@ pub enum MmedError {
         min_area: usize,
         /// Removed because no circle could be fitted.
         fit_failed: usize,
+        /// Circles needed (2, or 1 with periodic boundaries).
+        needed: usize,
     },
     /// An input image or field cannot be measured (wrong depth, wrong dimension, too small).
     #[error("{0}")]

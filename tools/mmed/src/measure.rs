@@ -7,28 +7,64 @@ use serde::Serialize;
 use crate::MmedError;
 use crate::fit::{Blob, Circle, FitMethod};
 use crate::input::Slice;
-use crate::label::{Connectivity, Labels, label_components};
-use crate::nn::{Neighbour, nearest_neighbours};
+use crate::label::{Connectivity, Labels, label_components, label_components_periodic};
+use crate::nn::{Neighbour, nearest_neighbours, nearest_neighbours_periodic};
 use crate::threshold::{Phase, Threshold, binarize};
 
-/// Default `min_area`, pixels: components smaller than this are removed.
+/// The automatic `min_area` of a `width × height` image, pixels: the area of a square of
+/// 1/128 of the side, `max(1, round(width · height / 128²))` (16 px at 512², 4 px at 256²,
+/// 64 px at 1024²).
 ///
-/// Nine pixels is a 3 × 3 patch, an equivalent radius of 1.7 px: below that a blob is
-/// dominated by the digitisation (a single-pixel speck has no meaningful centre or radius,
-/// and such specks next to a large blob's rim add spurious short distances). It removes the
-/// pixel-level noise of binarising a rough field without touching blobs that are resolved.
-pub const DEFAULT_MIN_AREA: usize = 9;
+/// Why: (1) it removes the pixel-level specks that binarising a rough field leaves (a blob
+/// of a few pixels has no meaningful centre, and specks next to a large blob's rim add
+/// spurious short distances); (2) it scales with the image, so the same field sampled at
+/// two resolutions loses the same *relative* structure. The level sets of rough fields
+/// (power spectra flatter than k^-4 in 2D) are fractal: a fixed pixel threshold keeps ever
+/// smaller blobs as n grows and the RAL falls roughly as 1/n (measured: power a = 3,
+/// 9 px fixed: RAL 0.137 at n = 256, 0.061 at n = 512), whereas the relative threshold
+/// gives 0.072 and 0.073.
+pub fn auto_min_area(width: usize, height: usize) -> usize {
+    (((width * height) as f64 / 16384.0).round() as usize).max(1)
+}
+
+/// How the image boundary is treated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Boundary {
+    /// The seed's method (default): blobs that touch the image boundary are cut by it and
+    /// removed.
+    #[default]
+    Remove,
+    /// For periodic fields (rfgen's are): the image is a torus, blobs cut by the edge are
+    /// joined with their other part, blobs that wind around the torus are removed, and
+    /// distances are minimum-image distances (a blob's own image one period away counts as
+    /// a neighbour, so one blob suffices).
+    Periodic,
+}
+
+impl std::str::FromStr for Boundary {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "remove" => Ok(Boundary::Remove),
+            "periodic" => Ok(Boundary::Periodic),
+            _ => Err(format!("unknown boundary '{s}': use remove or periodic")),
+        }
+    }
+}
 
 /// Parameters of a measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MmedParams {
     /// Which side of the threshold is foreground. Default `high`.
     pub phase: Phase,
-    /// Foreground connectivity. Default 8.
+    /// Foreground connectivity. Default 4 (see [`Connectivity`]).
     pub connectivity: Connectivity,
-    /// Components smaller than this many pixels are removed. Default
-    /// [`DEFAULT_MIN_AREA`] (9 px).
-    pub min_area: usize,
+    /// Image boundary treatment. Default `remove` (the seed's method).
+    pub boundary: Boundary,
+    /// Components smaller than this many pixels are removed; `None` (default) is
+    /// [`auto_min_area`] of the image.
+    pub min_area: Option<usize>,
     /// Circle fit. Default `area`.
     pub fit: FitMethod,
     /// Histogram bins of the float Otsu threshold (8-bit images always use their 256
@@ -42,8 +78,9 @@ impl Default for MmedParams {
     fn default() -> Self {
         Self {
             phase: Phase::High,
-            connectivity: Connectivity::Eight,
-            min_area: DEFAULT_MIN_AREA,
+            connectivity: Connectivity::Four,
+            boundary: Boundary::Remove,
+            min_area: None,
             fit: FitMethod::Area,
             bins: 256,
             size_mm: None,
@@ -56,8 +93,10 @@ impl Default for MmedParams {
 pub struct Counts {
     /// Components of the binarised image.
     pub total: usize,
-    /// Removed: touching the image boundary.
+    /// Removed: touching the image boundary (`remove`).
     pub touching_boundary: usize,
+    /// Removed: winding around the torus (`periodic`).
+    pub wrapping: usize,
     /// Left after the boundary filter.
     pub after_boundary: usize,
     /// Removed: smaller than `min_area` (among those not touching the boundary).
@@ -132,6 +171,8 @@ pub struct CircleRecord {
     pub nn: usize,
     /// Distance to it, pixels.
     pub nn_distance: f64,
+    /// Period shift of the neighbour's image (`periodic`; `[0, 0]` otherwise).
+    pub nn_image: [i32; 2],
 }
 
 /// Wall time of the stages, milliseconds.
@@ -164,6 +205,8 @@ pub struct MmedReport {
     pub side_px: usize,
     /// The parameters.
     pub params: MmedParams,
+    /// The `min_area` applied, pixels (resolved when automatic).
+    pub min_area_px: usize,
     /// The circle fit used.
     pub fit: &'static str,
     /// The threshold.
@@ -206,10 +249,18 @@ pub enum ComponentStatus {
     Kept,
     /// Touches the image boundary.
     Boundary,
+    /// Winds around the torus.
+    Wraps,
     /// Smaller than `min_area`.
     Small,
     /// No circle could be fitted.
     FitFailed,
+}
+
+/// `x` reduced into `[0, p)`.
+fn wrap(x: f64, p: f64) -> f64 {
+    let r = x.rem_euclid(p);
+    if r >= p { 0.0 } else { r }
 }
 
 fn ms(a: Instant, b: Instant) -> f64 {
@@ -248,24 +299,35 @@ pub fn measure_mmed(slice: &Slice, params: &MmedParams) -> Result<Measurement, M
     let t0 = Instant::now();
     let (threshold, mask) = binarize(slice, params.phase, params.bins)?;
     let t1 = Instant::now();
-    let labels = label_components(&mask, slice.width, slice.height, params.connectivity);
+    let periodic = params.boundary == Boundary::Periodic;
+    let labels = if periodic {
+        label_components_periodic(&mask, slice.width, slice.height, params.connectivity)
+    } else {
+        label_components(&mask, slice.width, slice.height, params.connectivity)
+    };
     let t2 = Instant::now();
 
+    let min_area = params
+        .min_area
+        .unwrap_or_else(|| auto_min_area(slice.width, slice.height));
     let mut counts = Counts {
         total: labels.components.len(),
         ..Counts::default()
     };
     let mut status = vec![ComponentStatus::Kept; labels.components.len()];
     for (c, s) in labels.components.iter().zip(status.iter_mut()) {
-        if c.touches_border {
+        if c.touches_border && !periodic {
             *s = ComponentStatus::Boundary;
             counts.touching_boundary += 1;
-        } else if c.area < params.min_area {
+        } else if c.wraps {
+            *s = ComponentStatus::Wraps;
+            counts.wrapping += 1;
+        } else if c.area < min_area {
             *s = ComponentStatus::Small;
             counts.small += 1;
         }
     }
-    counts.after_boundary = counts.total - counts.touching_boundary;
+    counts.after_boundary = counts.total - counts.touching_boundary - counts.wrapping;
     counts.after_min_area = counts.after_boundary - counts.small;
     let t3 = Instant::now();
 
@@ -281,13 +343,23 @@ pub fn measure_mmed(slice: &Slice, params: &MmedParams) -> Result<Measurement, M
             connectivity: params.connectivity,
         };
         match fitter.fit(&blob) {
-            Some(circle) => circles.push(CircleRecord {
-                label: c.label,
-                area: c.area,
-                circle,
-                nn: 0,
-                nn_distance: 0.0,
-            }),
+            Some(mut circle) => {
+                if periodic {
+                    // a fit on the lift: bring the centre back into the period cell
+                    circle.center = [
+                        wrap(circle.center[0], slice.width as f64),
+                        wrap(circle.center[1], slice.height as f64),
+                    ];
+                }
+                circles.push(CircleRecord {
+                    label: c.label,
+                    area: c.area,
+                    circle,
+                    nn: 0,
+                    nn_distance: 0.0,
+                    nn_image: [0, 0],
+                })
+            }
             None => {
                 *s = ComponentStatus::FitFailed;
                 counts.fit_failed += 1;
@@ -296,22 +368,29 @@ pub fn measure_mmed(slice: &Slice, params: &MmedParams) -> Result<Measurement, M
     }
     counts.kept = circles.len();
     let t4 = Instant::now();
-    if circles.len() < 2 {
+    let needed = if periodic { 1 } else { 2 };
+    if circles.len() < needed {
         return Err(MmedError::TooFewBlobs {
             source_desc: slice.source.clone(),
             kept: counts.kept,
             total: counts.total,
             boundary: counts.touching_boundary,
             small: counts.small,
-            min_area: params.min_area,
+            min_area,
             fit_failed: counts.fit_failed,
+            needed,
         });
     }
     let centres: Vec<[f64; 2]> = circles.iter().map(|c| c.circle.center).collect();
-    let nn: Vec<Neighbour> = nearest_neighbours(&centres)?;
+    let nn: Vec<Neighbour> = if periodic {
+        nearest_neighbours_periodic(&centres, [slice.width as f64, slice.height as f64])?
+    } else {
+        nearest_neighbours(&centres)?
+    };
     for (c, n) in circles.iter_mut().zip(&nn) {
         c.nn = n.index;
         c.nn_distance = n.distance;
+        c.nn_image = n.image;
     }
     let t5 = Instant::now();
 
@@ -326,6 +405,7 @@ pub fn measure_mmed(slice: &Slice, params: &MmedParams) -> Result<Measurement, M
         height: slice.height,
         side_px: slice.side_px,
         params: *params,
+        min_area_px: min_area,
         fit: fitter.name(),
         threshold,
         components: counts,

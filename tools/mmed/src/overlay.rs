@@ -4,7 +4,8 @@
 //! Colours: background white; measured blobs mid grey; blobs removed for touching the
 //! boundary light blue-grey; blobs removed as too small light orange; blobs without a circle
 //! light red. Circles and their centres red, each centre's link to its nearest neighbour
-//! blue. Fields are drawn with y up (row 0 at the bottom), images as stored (row 0 at top).
+//! blue. With periodic boundaries blobs winding around the torus are drawn like boundary
+//! blobs, and circles and links are repeated at their periodic images (clipped). Fields are drawn with y up (row 0 at the bottom), images as stored (row 0 at top).
 
 use std::path::Path;
 
@@ -57,7 +58,7 @@ pub fn render_overlay(slice: &Slice, m: &Measurement, scale: u32) -> Result<RgbI
             } else {
                 match m.status[l as usize - 1] {
                     ComponentStatus::Kept => KEPT,
-                    ComponentStatus::Boundary => BOUNDARY,
+                    ComponentStatus::Boundary | ComponentStatus::Wraps => BOUNDARY,
                     ComponentStatus::Small => SMALL,
                     ComponentStatus::FitFailed => FIT_FAILED,
                 }
@@ -75,26 +76,58 @@ pub fn render_overlay(slice: &Slice, m: &Measurement, scale: u32) -> Result<RgbI
         (p[0] as f32 * sf, y as f32 * sf)
     };
     let thick = (scale as i32 / 2).max(1);
+    let period = [w as f64, h as f64];
+    // On the torus every circle is drawn at its images too, so blobs cut by the edge show
+    // whole on both sides; off-image drawing is clipped.
+    let images: &[[i32; 2]] = if m.labels.periodic {
+        &[
+            [0, 0],
+            [-1, -1],
+            [0, -1],
+            [1, -1],
+            [-1, 0],
+            [1, 0],
+            [-1, 1],
+            [0, 1],
+            [1, 1],
+        ]
+    } else {
+        &[[0, 0]]
+    };
+    let at = |p: [f64; 2], s: [i32; 2]| {
+        [
+            p[0] + s[0] as f64 * period[0],
+            p[1] + s[1] as f64 * period[1],
+        ]
+    };
     // links first, circles on top
-    for c in &m.circles {
-        let a = to_px(c.circle.center);
-        let b = to_px(m.circles[c.nn].circle.center);
-        for o in 0..thick {
-            let off = o as f32 - (thick - 1) as f32 / 2.0;
-            draw_line_segment_mut(&mut img, (a.0 + off, a.1), (b.0 + off, b.1), LINK);
-            draw_line_segment_mut(&mut img, (a.0, a.1 + off), (b.0, b.1 + off), LINK);
-        }
-    }
-    for c in &m.circles {
-        let (x, y) = to_px(c.circle.center);
-        let (x, y) = (x.round() as i32, y.round() as i32);
-        let r = (c.circle.radius as f32 * sf).round() as i32;
-        for o in 0..thick {
-            if r - o > 0 {
-                draw_hollow_circle_mut(&mut img, (x, y), r - o, CIRCLE);
+    for &sh in images {
+        for c in &m.circles {
+            let a = to_px(at(c.circle.center, sh));
+            let nb = m.circles[c.nn].circle.center;
+            let b = to_px(at(nb, [sh[0] + c.nn_image[0], sh[1] + c.nn_image[1]]));
+            for o in 0..thick {
+                let off = o as f32 - (thick - 1) as f32 / 2.0;
+                draw_line_segment_mut(&mut img, (a.0 + off, a.1), (b.0 + off, b.1), LINK);
+                draw_line_segment_mut(&mut img, (a.0, a.1 + off), (b.0, b.1 + off), LINK);
             }
         }
-        draw_filled_circle_mut(&mut img, (x, y), thick, CIRCLE);
+    }
+    for &sh in images {
+        for c in &m.circles {
+            let (x, y) = to_px(at(c.circle.center, sh));
+            let (x, y) = (x.round() as i32, y.round() as i32);
+            let r = (c.circle.radius as f32 * sf).round() as i32;
+            if x + r < 0 || y + r < 0 || x - r > img.width() as i32 || y - r > img.height() as i32 {
+                continue;
+            }
+            for o in 0..thick {
+                if r - o > 0 {
+                    draw_hollow_circle_mut(&mut img, (x, y), r - o, CIRCLE);
+                }
+            }
+            draw_filled_circle_mut(&mut img, (x, y), thick, CIRCLE);
+        }
     }
     Ok(img)
 }

@@ -309,6 +309,13 @@ pub fn sweep_chart(rep: &SweepReport) -> ldpm_formats::chart::Chart {
 pub fn sweep_table(rep: &SweepReport) -> String {
     let mut s = String::from("    a   RAL mean    RAL std   ok/R   circles   MMED [px]\n");
     for r in &rep.rows {
+        if r.ok == 0 {
+            s.push_str(&format!(
+                "{:5.2}          -          -   0/{:<3}   no realization left enough blobs (structure at the box scale)\n",
+                r.a, r.failed
+            ));
+            continue;
+        }
         s.push_str(&format!(
             "{:5.2} {:10.5} {:10.5} {:>3}/{:<3} {:9.1} {:11.2}\n",
             r.a,

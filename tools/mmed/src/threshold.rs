@@ -116,7 +116,9 @@ pub fn binarize(
         lo = lo.min(v);
         hi = hi.max(v);
     }
-    if !(hi > lo) {
+    // (a NaN would also land here; fields and images are validated finite)
+    let spread = hi > lo;
+    if !spread {
         return Err(MmedError::ConstantField {
             source_desc: slice.source.clone(),
             value: lo as f64,
