@@ -240,7 +240,9 @@ pub fn tessellate(
     let t = Instant::now();
     let dt = delaunay::tetrahedralize(pos).map_err(|e| match e {
         DelaunayError::Internal(m) => TessellateError::Internal(m),
-        e => input(format!("the nodes have no tetrahedralization: {e}")),
+        e => input(format!(
+            "the nodes have no tetrahedralization: {e}; regenerate the particles (place) so that the nodes span a volume without duplicates"
+        )),
     })?;
     let mut timings = Timings {
         delaunay: secs(t),

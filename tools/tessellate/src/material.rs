@@ -107,7 +107,7 @@ pub fn multipliers(
 ) -> Result<(Vec<f64>, MaterialStats), String> {
     check_spec(spec)?;
     let (fm, fs) = (field.stats.mean, field.stats.std);
-    if !(fs > 0.0) {
+    if fs.is_nan() || fs <= 0.0 {
         return Err(format!(
             "the field for '{}' is constant (std 0); give a random or gradient field",
             spec.property
