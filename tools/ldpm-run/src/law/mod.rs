@@ -1,0 +1,46 @@
+//! Facet constitutive laws: local strain → stress, with per-facet history.
+//!
+//! A law is stateless machinery with its parameters; the per-facet history lives in the
+//! solver state, one `History` value per facet (struct-of-arrays with the strains and
+//! stresses).
+
+pub mod elastic;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// Input of a facet update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FacetInput {
+    /// Facet index (internal order): laws with per-facet multipliers look them up.
+    pub facet: usize,
+    /// New strains (ε_N, ε_M, ε_L).
+    pub eps: [f64; 3],
+    /// Previous strains.
+    pub eps_old: [f64; 3],
+    /// Previous stresses (σ_N, σ_M, σ_L), MPa.
+    pub sigma_old: [f64; 3],
+    /// Volumetric strain of the facet's tet, (V − V₀)/(3V₀) (0 when the law does not ask).
+    pub eps_v: f64,
+    /// Edge length ℓ, mm.
+    pub length: f64,
+}
+
+/// A facet constitutive law.
+pub trait FacetLaw: Sync {
+    /// Per-facet history variables.
+    type History: Copy + Default + Send + Sync + Serialize + DeserializeOwned + std::fmt::Debug;
+    /// Whether the law needs the tet volumetric strain.
+    const USES_VOLUMETRIC_STRAIN: bool;
+    /// Law name (for outputs).
+    fn name(&self) -> &'static str;
+    /// New stresses for the new strains, updating the history.
+    fn stress(&self, input: &FacetInput, history: &mut Self::History) -> [f64; 3];
+    /// The largest normal and tangential stiffness the law can show on facet `facet`
+    /// (MPa), for the stable time step.
+    fn max_stiffness(&self, facet: usize) -> (f64, f64);
+    /// Energy dissipated so far by the facet per unit volume (MPa = mJ/mm³), if tracked.
+    fn dissipated(&self, _history: &Self::History) -> f64 {
+        0.0
+    }
+}

@@ -1,0 +1,9 @@
+//! `ldpm-run`: the explicit dynamic LDPM solver (ldpmkit stage 5). Logic is in the library.
+
+mod cli;
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    ldpm_formats::cli::finish("ldpm-run", cli::run())
+}

@@ -1,0 +1,234 @@
+//! Run outputs: `curve.csv`, VTK snapshots (`facets_NNNNNN.vtu`, `nodes_NNNNNN.vtu`) and the
+//! `run.pvd` collection, `summary.json`.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use ldpm_formats::container::write_atomic;
+use ldpm_formats::vtk::Compression;
+use ldpm_formats::vtk::unstructured::{CellKind, UnstructuredMesh};
+
+use crate::model::Model;
+use crate::solver::State;
+
+/// Header of `curve.csv`.
+pub const CURVE_HEADER: &str = "step,time_s,displacement_mm,reaction_N,stress_MPa,strain,kinetic_Nmm,internal_Nmm,external_Nmm,damping_Nmm,balance_error\n";
+
+/// One row of the curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurveRow {
+    /// Step.
+    pub step: u64,
+    /// Time, s.
+    pub t: f64,
+    /// Loading displacement along the loading direction, mm.
+    pub displacement: f64,
+    /// Load: the force of the loading plate on the specimen along its motion, N.
+    pub reaction: f64,
+    /// Nominal stress reaction / area, MPa.
+    pub stress: f64,
+    /// Nominal strain displacement / height.
+    pub strain: f64,
+}
+
+/// Appends rows to `curve.csv.part` while the run goes; renamed to `curve.csv` at the end.
+#[derive(Debug)]
+pub struct CurveWriter {
+    part: PathBuf,
+    done: PathBuf,
+    w: BufWriter<File>,
+    bytes: u64,
+}
+
+impl CurveWriter {
+    /// Starts a new curve in `dir` (or continues one truncated to `resume_bytes`).
+    pub fn open(dir: &Path, resume_bytes: Option<u64>) -> io::Result<Self> {
+        let part = dir.join("curve.csv.part");
+        let done = dir.join("curve.csv");
+        let (file, bytes) = match resume_bytes {
+            Some(b) => {
+                let f = OpenOptions::new().write(true).open(&part)?;
+                f.set_len(b)?;
+                let mut f = f;
+                use std::io::Seek;
+                f.seek(io::SeekFrom::Start(b))?;
+                (f, b)
+            }
+            None => {
+                let mut f = File::create(&part)?;
+                f.write_all(CURVE_HEADER.as_bytes())?;
+                (f, CURVE_HEADER.len() as u64)
+            }
+        };
+        Ok(Self {
+            part,
+            done,
+            w: BufWriter::new(file),
+            bytes,
+        })
+    }
+
+    /// Writes a row.
+    pub fn row<H>(&mut self, r: &CurveRow, s: &State<H>) -> io::Result<()> {
+        let e = &s.energy;
+        let line = format!(
+            "{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.3e}\n",
+            r.step,
+            r.t,
+            r.displacement,
+            r.reaction,
+            r.stress,
+            r.strain,
+            e.kinetic,
+            e.internal,
+            e.external,
+            e.damping,
+            e.balance_error()
+        );
+        self.bytes += line.len() as u64;
+        self.w.write_all(line.as_bytes())
+    }
+
+    /// Flushes and returns the byte length (recorded in checkpoints).
+    pub fn flush(&mut self) -> io::Result<u64> {
+        self.w.flush()?;
+        self.w.get_ref().sync_data()?;
+        Ok(self.bytes)
+    }
+
+    /// Flushes and renames to `curve.csv`.
+    pub fn finish(mut self) -> io::Result<()> {
+        self.flush()?;
+        fs::rename(&self.part, &self.done)
+    }
+}
+
+/// VTK snapshots and their `.pvd` collection.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Snapshots {
+    /// (time, step) of every snapshot written, in order.
+    pub entries: Vec<(f64, u64)>,
+}
+
+fn snapshot_names(step: u64) -> (String, String) {
+    (
+        format!("facets_{step:07}.vtu"),
+        format!("nodes_{step:07}.vtu"),
+    )
+}
+
+/// Named per-facet and per-node arrays added to a snapshot by the law's outputs.
+pub type ExtraFacetArrays = Vec<(String, u32, Vec<f32>)>;
+
+impl Snapshots {
+    /// Writes the snapshot of `s` into `dir` and rewrites `run.pvd`.
+    pub fn write<H>(
+        &mut self,
+        dir: &Path,
+        model: &Model,
+        s: &State<H>,
+        extra: ExtraFacetArrays,
+    ) -> Result<(), ldpm_formats::Error> {
+        let (fname, nname) = snapshot_names(s.step);
+        write_facets(&dir.join(&fname), model, s, extra)?;
+        write_nodes(&dir.join(&nname), model, s)?;
+        self.entries.retain(|e| e.1 != s.step);
+        self.entries.push((s.t, s.step));
+        self.write_pvd(dir)
+    }
+
+    /// Writes `run.pvd` (part 0 facets, part 1 nodes).
+    pub fn write_pvd(&self, dir: &Path) -> Result<(), ldpm_formats::Error> {
+        let mut xml = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+        );
+        for &(t, step) in &self.entries {
+            let (f, n) = snapshot_names(step);
+            xml.push_str(&format!(
+                "    <DataSet timestep=\"{t:.9e}\" part=\"0\" file=\"{f}\"/>\n"
+            ));
+            xml.push_str(&format!(
+                "    <DataSet timestep=\"{t:.9e}\" part=\"1\" file=\"{n}\"/>\n"
+            ));
+        }
+        xml.push_str("  </Collection>\n</VTKFile>\n");
+        write_atomic(&dir.join("run.pvd"), |w| w.write_all(xml.as_bytes()))
+    }
+}
+
+fn write_facets<H>(
+    path: &Path,
+    model: &Model,
+    s: &State<H>,
+    extra: ExtraFacetArrays,
+) -> Result<(), ldpm_formats::Error> {
+    let nf = model.facet_count();
+    let mut mesh = match &model.facet_vertices {
+        Some(v) => {
+            let pts: Vec<[f64; 3]> = v.iter().flatten().copied().collect();
+            let mut m = UnstructuredMesh::new(&pts);
+            let tris: Vec<[u32; 3]> = (0..nf as u32)
+                .map(|f| [3 * f, 3 * f + 1, 3 * f + 2])
+                .collect();
+            m.add_cells(CellKind::Triangle, &tris);
+            m
+        }
+        None => {
+            let pts: Vec<[f64; 3]> = (0..nf)
+                .map(|f| {
+                    let [i, _] = model.facet_nodes[f];
+                    let (x, c) = (model.positions[i as usize], model.facet_geom[f].ci);
+                    [x[0] + c[0], x[1] + c[1], x[2] + c[2]]
+                })
+                .collect();
+            let mut m = UnstructuredMesh::new(&pts);
+            let verts: Vec<[u32; 1]> = (0..nf as u32).map(|f| [f]).collect();
+            m.add_cells(CellKind::Vertex, &verts);
+            m
+        }
+    };
+    let flat = |v: &[[f64; 3]]| v.iter().flatten().map(|&x| x as f32).collect::<Vec<f32>>();
+    mesh.cell_array("strain_NML", 3, flat(&s.eps));
+    mesh.cell_array("stress_NML_MPa", 3, flat(&s.sigma));
+    mesh.cell_scalars(
+        "facet_id",
+        model
+            .file_facet
+            .iter()
+            .map(|&f| f as i32)
+            .collect::<Vec<i32>>(),
+    );
+    for (name, comps, data) in extra {
+        mesh.cell_array(&name, comps, data);
+    }
+    mesh.write(path, Compression::None)
+}
+
+fn write_nodes<H>(path: &Path, model: &Model, s: &State<H>) -> Result<(), ldpm_formats::Error> {
+    let n = model.node_count();
+    // File order: file node k is internal node internal_node[k].
+    let pick = |f: &dyn Fn(usize) -> [f64; 3]| -> Vec<[f64; 3]> {
+        (0..n).map(|k| f(model.internal_node[k] as usize)).collect()
+    };
+    let pts = pick(&|i| model.positions[i]);
+    let mut mesh = UnstructuredMesh::new(&pts);
+    let verts: Vec<[u32; 1]> = (0..n as u32).map(|k| [k]).collect();
+    mesh.add_cells(CellKind::Vertex, &verts);
+    mesh.point_vectors(
+        "displacement_mm",
+        pick(&|i| [s.u[i][0], s.u[i][1], s.u[i][2]]),
+    );
+    mesh.point_vectors("rotation_rad", pick(&|i| [s.u[i][3], s.u[i][4], s.u[i][5]]));
+    mesh.point_vectors(
+        "velocity_mm_s",
+        pick(&|i| [s.v[i][0], s.v[i][1], s.v[i][2]]),
+    );
+    mesh.point_scalars(
+        "kind",
+        (0..n)
+            .map(|k| model.kinds[model.internal_node[k] as usize] as u8)
+            .collect::<Vec<u8>>(),
+    );
+    mesh.write(path, Compression::None)
+}

@@ -1,0 +1,470 @@
+//! The run driver: set up → (start | restart) → step loop with outputs, end criteria and
+//! checkpoints → summary. Reads as the named stages of a run.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use ldpm_formats::container::{Artifact, write_atomic};
+use ldpm_formats::particles::Specimen;
+use ldpm_formats::tessellation::Tessellation;
+use ldpm_formats::{Provenance, load, save};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+use crate::bc::Constraints;
+use crate::config::{Dt, RunConfig};
+use crate::law::FacetLaw;
+use crate::model::Model;
+use crate::output::{CurveRow, CurveWriter, ExtraFacetArrays, Snapshots};
+use crate::solver::{Solver, StableStep, State, StepError, stable_step};
+
+/// Errors of a run: bad input (exit 2) or a run that could not complete (exit 1).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Bad input: config, tessellation, node sets, restart directory.
+    #[error("{0}")]
+    Input(String),
+    /// The run failed (unstable step, I/O).
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl From<StepError> for RunError {
+    fn from(e: StepError) -> Self {
+        RunError::Failed(e.to_string())
+    }
+}
+
+impl From<ldpm_formats::Error> for RunError {
+    fn from(e: ldpm_formats::Error) -> Self {
+        RunError::Failed(e.to_string())
+    }
+}
+
+fn io_fail(what: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
+    move |e| RunError::Failed(format!("{}: {e}", what.display()))
+}
+
+/// Options of a run that are not part of the physics configuration.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Accept a fixed `dt` above the stable estimate.
+    pub force_dt: bool,
+    /// Checkpoint every this many steps.
+    pub checkpoint_steps: Option<u64>,
+    /// Checkpoint every this much wall time.
+    pub checkpoint_wall: Option<Duration>,
+    /// Testing aid: exit the process abruptly right after this step (simulates a kill).
+    pub abort_after: Option<u64>,
+    /// Progress bar on stderr.
+    pub progress: bool,
+}
+
+/// Progress reported to the caller.
+pub trait Progress {
+    /// Called every few hundred steps with the fraction done.
+    fn update(&mut self, _fraction: f64, _step: u64) {}
+}
+impl Progress for () {}
+
+/// Everything fixed for the whole run.
+#[derive(Debug)]
+pub struct Setup {
+    /// The model.
+    pub model: Model,
+    /// Resolved constraints.
+    pub constraints: Constraints,
+    /// The configuration.
+    pub config: RunConfig,
+    /// Stable-step estimates.
+    pub stable: StableStep,
+    /// Time step used, s.
+    pub dt: f64,
+    /// Loading plate index.
+    pub loading: Option<usize>,
+    /// Nominal area normal to the loading axis, mm².
+    pub area: f64,
+    /// Specimen length along the loading axis, mm.
+    pub height: f64,
+}
+
+/// Nominal cross-section and length of a specimen along an axis.
+pub fn nominal_section(spec: &Specimen, axis: usize) -> (f64, f64) {
+    let b = spec.bbox();
+    let h = b[axis];
+    let area = match spec {
+        Specimen::Cylinder { diameter, .. } if axis == 2 => {
+            std::f64::consts::PI * diameter * diameter / 4.0
+        }
+        _ => b[(axis + 1) % 3] * b[(axis + 2) % 3],
+    };
+    (area, h)
+}
+
+impl Setup {
+    /// Builds the model, resolves boundary conditions and chooses the time step.
+    pub fn new<L: FacetLaw>(
+        tess: &Tessellation,
+        facet_vertices: Option<&[[[f64; 3]; 3]]>,
+        config: RunConfig,
+        law: &L,
+        force_dt: bool,
+    ) -> Result<Self, RunError> {
+        let model = Model::new(tess, facet_vertices);
+        if let Some(i) = model.mass.iter().position(|m| !(m[0] > 0.0)) {
+            return Err(RunError::Input(format!(
+                "node {} has no mass (cell volume 0); re-run tessellate",
+                model.file_node[i]
+            )));
+        }
+        let constraints = Constraints::new(&model, &config).map_err(RunError::Input)?;
+        let stable = stable_step(&model, law);
+        let dt_safe = config.time.safety * stable.gershgorin;
+        let dt = match config.time.dt {
+            Dt::Auto(_) => dt_safe,
+            Dt::Fixed(dt) => {
+                if dt > stable.gershgorin && !force_dt {
+                    return Err(RunError::Input(format!(
+                        "time.dt = {dt:.4e} s is above the stable estimate {:.4e} s; use dt = \"auto\", a smaller dt, or --force-dt to run it anyway",
+                        stable.gershgorin
+                    )));
+                }
+                dt
+            }
+        };
+        let loading = config.loading_plate();
+        let axis = loading.map_or(2, |k| constraints.plates[k].axis);
+        let (area, height) = nominal_section(&tess.specimen, axis);
+        Ok(Self {
+            model,
+            constraints,
+            config,
+            stable,
+            dt,
+            loading,
+            area,
+            height,
+        })
+    }
+
+    /// The curve row of a state.
+    pub fn curve_row<H>(&self, s: &State<H>) -> CurveRow {
+        let (disp, reaction) = match self.loading {
+            Some(k) => {
+                let def = &self.constraints.plates[k];
+                let p = &s.plates[k];
+                let sign = if def.motion.velocity(f64::INFINITY) < 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                };
+                (sign * p.displacement, sign * p.reaction[def.axis])
+            }
+            None => (0.0, 0.0),
+        };
+        CurveRow {
+            step: s.step,
+            t: s.t,
+            displacement: disp,
+            reaction,
+            stress: reaction / self.area,
+            strain: disp / self.height,
+        }
+    }
+}
+
+/// The peak of the load–displacement curve (tracked at every step).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Peak {
+    /// Largest reaction, N.
+    pub reaction: f64,
+    /// Displacement at it, mm.
+    pub displacement: f64,
+    /// Nominal stress at it, MPa.
+    pub stress: f64,
+    /// Nominal strain at it.
+    pub strain: f64,
+    /// Time at it, s.
+    pub t: f64,
+    /// Step at it.
+    pub step: u64,
+}
+
+/// A checkpoint: the state and the output bookkeeping, enough to continue bit-identically.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(bound = "H: Serialize + serde::de::DeserializeOwned")]
+pub struct Checkpoint<H> {
+    /// Checksum of the `.tess` run on.
+    pub tess_checksum: u64,
+    /// Path of the `.tess` as given.
+    pub tess_path: String,
+    /// The config text.
+    pub config_toml: String,
+    /// Law name.
+    pub law: String,
+    /// Time step.
+    pub dt: f64,
+    /// Stable estimates.
+    pub stable: [f64; 2],
+    /// The state.
+    pub state: State<H>,
+    /// Bytes of `curve.csv.part` at the checkpoint.
+    pub curve_bytes: u64,
+    /// Snapshots written.
+    pub snapshots: Snapshots,
+    /// Peak so far.
+    pub peak: Peak,
+    /// Largest energy-balance error so far (after the first output).
+    pub max_balance_error: f64,
+    /// Wall time spent before the checkpoint, s.
+    pub wall_s: f64,
+}
+
+impl<H: Serialize + serde::de::DeserializeOwned> Artifact for Checkpoint<H> {
+    const KIND: &'static str = "checkpoint";
+    const VERSION: u32 = 1;
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunReport {
+    /// Steps.
+    pub steps: u64,
+    /// Final time, s.
+    pub t: f64,
+    /// Why it stopped.
+    pub stop_reason: String,
+    /// Peak.
+    pub peak: Peak,
+    /// Wall time of the step loop, s.
+    pub wall_s: f64,
+}
+
+/// Inputs of one run.
+pub struct RunInputs<'a, L: FacetLaw> {
+    /// The setup.
+    pub setup: &'a Setup,
+    /// The law.
+    pub law: &'a L,
+    /// Run directory.
+    pub dir: &'a Path,
+    /// Tess path as given and its checksum.
+    pub tess: (&'a str, u64),
+    /// Config text (copied into checkpoints).
+    pub config_toml: &'a str,
+    /// Options.
+    pub options: &'a RunOptions,
+    /// Extra per-facet arrays for snapshots.
+    pub extra_arrays: &'a (dyn Fn(&State<L::History>) -> ExtraFacetArrays + Sync),
+}
+
+impl<L: FacetLaw> std::fmt::Debug for RunInputs<'_, L> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunInputs").field("dir", &self.dir).finish()
+    }
+}
+
+/// Checkpoint file name in a run directory.
+pub const CHECKPOINT: &str = "checkpoint.ckpt";
+
+/// Runs (or continues, with `resume`) a simulation; writes curve, snapshots, checkpoints.
+pub fn run<L: FacetLaw>(
+    inp: &RunInputs<'_, L>,
+    resume: Option<Checkpoint<L::History>>,
+    progress: &mut dyn Progress,
+) -> Result<RunReport, RunError> {
+    let setup = inp.setup;
+    let model = &setup.model;
+    let cfg = &setup.config;
+    let dir = inp.dir;
+    let mut solver = Solver::new(model, &setup.constraints, setup.dt, cfg.damping.mass);
+    solver.dt_stable = setup.stable.gershgorin;
+    let (mut s, mut curve, mut snaps, mut peak, mut max_err, wall0) = match resume {
+        Some(c) => {
+            let curve = CurveWriter::open(dir, Some(c.curve_bytes)).map_err(io_fail(dir))?;
+            (
+                c.state,
+                curve,
+                c.snapshots,
+                c.peak,
+                c.max_balance_error,
+                c.wall_s,
+            )
+        }
+        None => {
+            let mut s = State::new(model, setup.constraints.plates.len());
+            solver.start(&mut s, model);
+            let mut curve = CurveWriter::open(dir, None).map_err(io_fail(dir))?;
+            curve.row(&setup.curve_row(&s), &s).map_err(io_fail(dir))?;
+            let mut snaps = Snapshots::default();
+            if !cfg.output.no_vtk {
+                snaps.write(dir, model, &s, (inp.extra_arrays)(&s))?;
+            }
+            (s, curve, snaps, Peak::default(), 0.0, 0.0)
+        }
+    };
+    let t_start = Instant::now();
+    let mut last_ckpt = Instant::now();
+    let t_end = cfg.time.t_end;
+    let max_disp = cfg.end.max_displacement;
+    let stop_reason;
+    loop {
+        if s.t >= t_end * (1.0 - 1e-12) {
+            stop_reason = "t_end".to_string();
+            break;
+        }
+        if cfg.time.max_steps > 0 && s.step >= cfg.time.max_steps {
+            stop_reason = "max_steps".to_string();
+            break;
+        }
+        solver.step(model, inp.law, &setup.constraints, &mut s)?;
+        let row = setup.curve_row(&s);
+        if row.reaction > peak.reaction {
+            peak = Peak {
+                reaction: row.reaction,
+                displacement: row.displacement,
+                stress: row.stress,
+                strain: row.strain,
+                t: row.t,
+                step: row.step,
+            };
+        }
+        let reached = max_disp > 0.0 && row.displacement >= max_disp;
+        let last = reached
+            || s.t >= t_end * (1.0 - 1e-12)
+            || (cfg.time.max_steps > 0 && s.step >= cfg.time.max_steps);
+        if s.step % cfg.output.curve_every == 0 || last {
+            curve.row(&row, &s).map_err(io_fail(dir))?;
+            if s.energy.external.abs() > 1e-9 {
+                max_err = f64::max(max_err, s.energy.balance_error());
+            }
+        }
+        if !cfg.output.no_vtk && cfg.output.vtk_every > 0 && s.step % cfg.output.vtk_every == 0 {
+            snaps.write(dir, model, &s, (inp.extra_arrays)(&s))?;
+        }
+        if s.step % 256 == 0 {
+            progress.update((s.t / t_end).min(1.0), s.step);
+        }
+        let due_steps = inp
+            .options
+            .checkpoint_steps
+            .is_some_and(|n| n > 0 && s.step % n == 0);
+        let due_wall = inp
+            .options
+            .checkpoint_wall
+            .is_some_and(|d| last_ckpt.elapsed() >= d);
+        if (due_steps || due_wall) && !last {
+            let ck = Checkpoint {
+                tess_checksum: inp.tess.1,
+                tess_path: inp.tess.0.to_string(),
+                config_toml: inp.config_toml.to_string(),
+                law: inp.law.name().to_string(),
+                dt: solver.dt,
+                stable: [setup.stable.gershgorin, setup.stable.power_iteration],
+                state: s.clone(),
+                curve_bytes: curve.flush().map_err(io_fail(dir))?,
+                snapshots: snaps.clone(),
+                peak,
+                max_balance_error: max_err,
+                wall_s: wall0 + t_start.elapsed().as_secs_f64(),
+            };
+            save(
+                dir.join(CHECKPOINT),
+                &Provenance::new("ldpm-run", env!("CARGO_PKG_VERSION"), "{}", None),
+                &ck,
+            )?;
+            last_ckpt = Instant::now();
+        }
+        if inp.options.abort_after == Some(s.step) {
+            // Testing aid: die like a killed process (no flush, no cleanup).
+            std::process::exit(1);
+        }
+        if reached {
+            stop_reason = "max_displacement".to_string();
+            break;
+        }
+    }
+    if !cfg.output.no_vtk && snaps.entries.last().map(|e| e.1) != Some(s.step) {
+        snaps.write(dir, model, &s, (inp.extra_arrays)(&s))?;
+    }
+    curve.finish().map_err(io_fail(dir))?;
+    let _ = std::fs::remove_file(dir.join(CHECKPOINT));
+    let wall = wall0 + t_start.elapsed().as_secs_f64();
+    let report = RunReport {
+        steps: s.step,
+        t: s.t,
+        stop_reason,
+        peak,
+        wall_s: wall,
+    };
+    write_summary(inp, &s, &report, max_err)?;
+    Ok(report)
+}
+
+fn write_summary<L: FacetLaw>(
+    inp: &RunInputs<'_, L>,
+    s: &State<L::History>,
+    r: &RunReport,
+    max_err: f64,
+) -> Result<(), RunError> {
+    let setup = inp.setup;
+    let m = &setup.model;
+    let per_step = if r.steps > 0 {
+        r.wall_s / r.steps as f64
+    } else {
+        0.0
+    };
+    let doc = json!({
+        "tool": "ldpm-run",
+        "version": env!("CARGO_PKG_VERSION"),
+        "tessellation": { "path": inp.tess.0, "checksum": format!("{:016x}", inp.tess.1) },
+        "law": inp.law.name(),
+        "config": setup.config,
+        "model": { "nodes": m.node_count(), "facets": m.facet_count(), "tets": m.tets.len(),
+                   "constrained_dofs": setup.constraints.dofs.len(),
+                   "overridden_dof_definitions": setup.constraints.overridden },
+        "time_step": { "dt_s": setup.dt, "stable_gershgorin_s": setup.stable.gershgorin,
+                       "stable_power_iteration_s": setup.stable.power_iteration,
+                       "safety": setup.config.time.safety },
+        "nominal": { "area_mm2": setup.area, "length_mm": setup.height },
+        "steps": r.steps,
+        "t_end_s": r.t,
+        "stop_reason": r.stop_reason,
+        "peak": {
+            "force_N": r.peak.reaction, "displacement_mm": r.peak.displacement,
+            "stress_MPa": r.peak.stress, "strain": r.peak.strain,
+            "time_s": r.peak.t, "step": r.peak.step,
+        },
+        "energy_Nmm": {
+            "kinetic": s.energy.kinetic, "internal": s.energy.internal,
+            "external": s.energy.external, "damping": s.energy.damping,
+            "balance_error_final": s.energy.balance_error(),
+            "balance_error_max": max_err,
+        },
+        "timings": {
+            "wall_s": r.wall_s, "per_step_s": per_step,
+            "ns_per_facet_step": per_step * 1e9 / m.facet_count().max(1) as f64,
+            "threads": rayon::current_num_threads(),
+        },
+    });
+    let text = serde_json::to_string_pretty(&doc).map_err(|e| RunError::Failed(e.to_string()))?;
+    let path = inp.dir.join("summary.json");
+    write_atomic(&path, |w| std::io::Write::write_all(w, text.as_bytes()))?;
+    Ok(())
+}
+
+/// Loads a tessellation for a run, as an input error when it cannot be read.
+pub fn load_tessellation(path: &Path) -> Result<(Tessellation, u64), RunError> {
+    let l = load::<Tessellation>(path).map_err(|e| RunError::Input(e.to_string()))?;
+    Ok((l.value, l.checksum))
+}
+
+/// Loads a checkpoint of a run directory.
+pub fn load_checkpoint<H: Serialize + serde::de::DeserializeOwned>(
+    dir: &Path,
+) -> Result<Checkpoint<H>, RunError> {
+    let p: PathBuf = dir.join(CHECKPOINT);
+    load::<Checkpoint<H>>(&p)
+        .map(|l| l.value)
+        .map_err(|e| RunError::Input(format!("--restart {}: {e}", dir.display())))
+}

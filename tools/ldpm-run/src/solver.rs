@@ -1,0 +1,568 @@
+//! The explicit solver: facet strains → stresses → internal forces → central-difference
+//! (leapfrog) update, with constraints, damping and energy bookkeeping.
+//!
+//! One step from `(u_n, v_{n−½})`:
+//! 1. `compute_facet_strains` and `update_facet_stresses` (one parallel pass over facets,
+//!    which also stores each facet's force and moments and its internal-work increment);
+//! 2. `assemble_internal_forces`: a gather over each node's facet list (fixed order, so the
+//!    sum is identical for any thread count);
+//! 3. `integrate_central_difference`: v_{n+½} = v_{n−½} + Δt M⁻¹(f_int − c M v_{n−½}),
+//!    then the constrained DOFs are overwritten with their prescribed velocity and their
+//!    reactions recorded, and u_{n+1} = u_n + Δt v_{n+½}.
+//!
+//! Energies at t_n: internal work W_int = Σ_f Aℓ ∫σ·dε (trapezoid per step), kinetic energy
+//! ½ Σ v_{n−½}·M v_{n+½} (the leapfrog invariant: for a linear system it is conserved exactly
+//! with W_int), external work of the constraint reactions and the damping loss.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::bc::{Constraints, Owner};
+use crate::law::{FacetInput, FacetLaw};
+use crate::model::Model;
+
+/// Facets handed to one rayon task (fixed: reductions run over these blocks in order).
+pub const FACET_BLOCK: usize = 2048;
+/// Nodes handed to one rayon task.
+pub const NODE_BLOCK: usize = 1024;
+
+/// Energies, N·mm.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Energies {
+    /// Kinetic energy.
+    pub kinetic: f64,
+    /// Internal work of the facets (elastic energy plus dissipation).
+    pub internal: f64,
+    /// Work of the constraint reactions (plates, prescribed DOFs).
+    pub external: f64,
+    /// Energy removed by damping.
+    pub damping: f64,
+}
+
+impl Energies {
+    /// |W_ext − (E_kin + W_int + W_damp)| / max(scale, 1e-30).
+    pub fn balance_error(&self) -> f64 {
+        let stored = self.kinetic + self.internal + self.damping;
+        let scale = self.external.abs().max(stored.abs()).max(1e-30);
+        (self.external - stored).abs() / scale
+    }
+}
+
+/// The state of one rigid plate.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlateState {
+    /// Displacement along its axis, mm.
+    pub displacement: f64,
+    /// Velocity along its axis, mm/s.
+    pub velocity: f64,
+    /// Force the plate exerts on the specimen, N (x, y, z).
+    pub reaction: [f64; 3],
+}
+
+/// The evolving state of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct State<H> {
+    /// Steps done.
+    pub step: u64,
+    /// Time, s.
+    pub t: f64,
+    /// Node DOFs (u, θ), internal order.
+    pub u: Vec<[f64; 6]>,
+    /// Half-step velocities v_{n−½}.
+    pub v: Vec<[f64; 6]>,
+    /// Facet strains (ε_N, ε_M, ε_L).
+    pub eps: Vec<[f64; 3]>,
+    /// Facet stresses (σ_N, σ_M, σ_L), MPa.
+    pub sigma: Vec<[f64; 3]>,
+    /// Facet history of the law.
+    pub history: Vec<H>,
+    /// Energies at t.
+    pub energy: Energies,
+    /// Energy at the start (kinetic + internal), for the blow-up check.
+    pub energy0: f64,
+    /// Plates.
+    pub plates: Vec<PlateState>,
+}
+
+impl<H: Copy + Default> State<H> {
+    /// The state at rest.
+    pub fn new(model: &Model, plates: usize) -> Self {
+        let (n, f) = (model.node_count(), model.facet_count());
+        Self {
+            step: 0,
+            t: 0.0,
+            u: vec![[0.0; 6]; n],
+            v: vec![[0.0; 6]; n],
+            eps: vec![[0.0; 3]; f],
+            sigma: vec![[0.0; 3]; f],
+            history: vec![H::default(); f],
+            energy: Energies::default(),
+            energy0: 0.0,
+            plates: vec![PlateState::default(); plates],
+        }
+    }
+}
+
+/// Why a step failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError {
+    /// The state is no longer finite, or the energy grew far beyond what was put in.
+    #[error(
+        "unstable time step: at step {step} (t = {t:.6e} s) {what}; reduce dt (the stable estimate is {dt_stable:.4e} s) or drop --force-dt"
+    )]
+    Unstable {
+        /// Step.
+        step: u64,
+        /// Time.
+        t: f64,
+        /// What was seen.
+        what: String,
+        /// The stable estimate.
+        dt_stable: f64,
+    },
+}
+
+/// Stable time-step estimates.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StableStep {
+    /// Rigorous Gershgorin bound on λ_max(M⁻¹K): Δt_G = 2/√λ_G, s.
+    pub gershgorin: f64,
+    /// Power-iteration estimate of the true critical step of the assembled elastic system,
+    /// 2/√λ_max, s (λ_max estimated from below, so this is an upper estimate).
+    pub power_iteration: f64,
+}
+
+/// Solver scratch (no state): per-facet forces, node forces, tet volumetric strains.
+#[derive(Debug)]
+pub struct Solver {
+    facet_force: Vec<[f64; 9]>,
+    facet_work: Vec<f64>,
+    node_force: Vec<[f64; 6]>,
+    v_old: Vec<[f64; 6]>,
+    eps_v: Vec<f64>,
+    /// Reaction of each constrained DOF at the last step.
+    pub reactions: Vec<f64>,
+    /// Mass-proportional damping c, 1/s.
+    pub damping: f64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Stable estimate used in messages.
+    pub dt_stable: f64,
+}
+
+#[inline]
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[inline]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Facet strains (ε_N, ε_M, ε_L) from the node DOFs: the rigid-body displacement jump at
+/// the facet centroid over the edge length (`ldpm-reference.md` §6.1–6.2).
+#[inline]
+pub fn facet_strain(g: &crate::model::FacetGeom, qi: &[f64; 6], qj: &[f64; 6]) -> [f64; 3] {
+    let ti = cross([qi[3], qi[4], qi[5]], g.ci);
+    let tj = cross([qj[3], qj[4], qj[5]], g.cj);
+    let jump = [
+        qj[0] + tj[0] - qi[0] - ti[0],
+        qj[1] + tj[1] - qi[1] - ti[1],
+        qj[2] + tj[2] - qi[2] - ti[2],
+    ];
+    let inv = 1.0 / g.length;
+    [
+        dot(g.n, jump) * inv,
+        dot(g.m, jump) * inv,
+        dot(g.l, jump) * inv,
+    ]
+}
+
+impl Solver {
+    /// Scratch for a model and its constraints.
+    pub fn new(model: &Model, constraints: &Constraints, dt: f64, damping: f64) -> Self {
+        Self {
+            facet_force: vec![[0.0; 9]; model.facet_count()],
+            facet_work: Vec::new(),
+            node_force: vec![[0.0; 6]; model.node_count()],
+            v_old: vec![[0.0; 6]; model.node_count()],
+            eps_v: vec![0.0; model.tets.len()],
+            reactions: vec![0.0; constraints.dofs.len()],
+            damping,
+            dt,
+            dt_stable: dt,
+        }
+    }
+
+    /// Internal forces of the facets on the nodes at the state's `u` (after
+    /// [`step`](Self::step), those of `u_n`).
+    pub fn node_forces(&self) -> &[[f64; 6]] {
+        &self.node_force
+    }
+
+    /// Volumetric strain (V − V₀)/(3V₀) of every tet at displacements `u`.
+    fn compute_volumetric_strains(&mut self, model: &Model, u: &[[f64; 6]]) {
+        self.eps_v.par_iter_mut().enumerate().for_each(|(t, e)| {
+            let v0 = model.tet_volume0[t];
+            *e = if v0 > 1e-10 {
+                (model.tet_volume_displaced(t, u) - v0) / (3.0 * v0)
+            } else {
+                0.0
+            };
+        });
+    }
+
+    /// Strains, stresses, facet forces and the internal-work increment at `u`; returns ΔW_int.
+    fn update_facets<L: FacetLaw>(
+        &mut self,
+        model: &Model,
+        law: &L,
+        s: &mut State<L::History>,
+    ) -> f64 {
+        if L::USES_VOLUMETRIC_STRAIN {
+            self.compute_volumetric_strains(model, &s.u);
+        }
+        let u = &s.u;
+        let eps_v = &self.eps_v;
+        let work: Vec<f64> = s
+            .eps
+            .par_chunks_mut(FACET_BLOCK)
+            .zip(s.sigma.par_chunks_mut(FACET_BLOCK))
+            .zip(s.history.par_chunks_mut(FACET_BLOCK))
+            .zip(self.facet_force.par_chunks_mut(FACET_BLOCK))
+            .enumerate()
+            .map(|(b, (((eps, sig), hist), force))| {
+                let base = b * FACET_BLOCK;
+                let mut w = 0.0;
+                for k in 0..eps.len() {
+                    let f = base + k;
+                    let g = &model.facet_geom[f];
+                    let [i, j] = model.facet_nodes[f];
+                    let e = facet_strain(g, &u[i as usize], &u[j as usize]);
+                    let input = FacetInput {
+                        facet: f,
+                        eps: e,
+                        eps_old: eps[k],
+                        sigma_old: sig[k],
+                        eps_v: if L::USES_VOLUMETRIC_STRAIN {
+                            eps_v[model.facet_tet[f] as usize]
+                        } else {
+                            0.0
+                        },
+                        length: g.length,
+                    };
+                    let sn = law.stress(&input, &mut hist[k]);
+                    let so = sig[k];
+                    let eo = eps[k];
+                    w += g.area
+                        * g.length
+                        * 0.5
+                        * ((so[0] + sn[0]) * (e[0] - eo[0])
+                            + (so[1] + sn[1]) * (e[1] - eo[1])
+                            + (so[2] + sn[2]) * (e[2] - eo[2]));
+                    eps[k] = e;
+                    sig[k] = sn;
+                    // F = A(σ_N n + σ_M m + σ_L l): force on I; −F on J.
+                    let fv = [
+                        g.area * (sn[0] * g.n[0] + sn[1] * g.m[0] + sn[2] * g.l[0]),
+                        g.area * (sn[0] * g.n[1] + sn[1] * g.m[1] + sn[2] * g.l[1]),
+                        g.area * (sn[0] * g.n[2] + sn[1] * g.m[2] + sn[2] * g.l[2]),
+                    ];
+                    let mi = cross(g.ci, fv);
+                    let mj = cross(g.cj, fv);
+                    force[k] = [
+                        fv[0], fv[1], fv[2], mi[0], mi[1], mi[2], -mj[0], -mj[1], -mj[2],
+                    ];
+                }
+                w
+            })
+            .collect();
+        self.facet_work = work;
+        self.facet_work.iter().sum()
+    }
+
+    /// Gathers facet forces into node forces (each node's facets in a fixed order).
+    fn assemble_internal_forces(&mut self, model: &Model) {
+        let ff = &self.facet_force;
+        self.node_force
+            .par_chunks_mut(NODE_BLOCK)
+            .enumerate()
+            .for_each(|(b, chunk)| {
+                for (k, out) in chunk.iter_mut().enumerate() {
+                    let node = b * NODE_BLOCK + k;
+                    let mut acc = [0.0; 6];
+                    for inc in model.incident(node) {
+                        let f = &ff[inc.facet as usize];
+                        if inc.is_i {
+                            for d in 0..6 {
+                                acc[d] += f[d];
+                            }
+                        } else {
+                            for d in 0..3 {
+                                acc[d] -= f[d];
+                                acc[3 + d] += f[6 + d];
+                            }
+                        }
+                    }
+                    *out = acc;
+                }
+            });
+    }
+
+    /// Computes the internal forces at the state's `u` without advancing (start-up and the
+    /// patch tests). Returns the internal-work increment since the stored strains.
+    pub fn evaluate<L: FacetLaw>(
+        &mut self,
+        model: &Model,
+        law: &L,
+        s: &mut State<L::History>,
+    ) -> f64 {
+        let dw = self.update_facets(model, law, s);
+        self.assemble_internal_forces(model);
+        dw
+    }
+
+    /// One central-difference step.
+    pub fn step<L: FacetLaw>(
+        &mut self,
+        model: &Model,
+        law: &L,
+        cons: &Constraints,
+        s: &mut State<L::History>,
+    ) -> Result<(), StepError> {
+        let dt = self.dt;
+        let c = self.damping;
+        let dw = self.evaluate(model, law, s);
+        s.energy.internal += dw;
+        // Free update of every DOF, keeping v_{n−½} for the energies.
+        self.v_old.copy_from_slice(&s.v);
+        let v_old = &self.v_old;
+        let nf = &self.node_force;
+        s.v.par_chunks_mut(NODE_BLOCK)
+            .enumerate()
+            .for_each(|(b, chunk)| {
+                for (k, v) in chunk.iter_mut().enumerate() {
+                    let i = b * NODE_BLOCK + k;
+                    let m = &model.mass[i];
+                    for d in 0..6 {
+                        if m[d] > 0.0 {
+                            v[d] += dt * (nf[i][d] / m[d] - c * v[d]);
+                        }
+                    }
+                }
+            });
+        // Constrained DOFs: prescribed velocity at t + ½Δt, reaction = force needed.
+        let th = s.t + 0.5 * dt;
+        let mut ext = 0.0;
+        for p in s.plates.iter_mut() {
+            p.reaction = [0.0; 3];
+        }
+        for (r, dc) in self.reactions.iter_mut().zip(&cons.dofs) {
+            let (i, d) = (dc.node as usize, dc.dof as usize);
+            let vp = dc.motion.velocity(th);
+            let m = model.mass[i][d];
+            let vo = v_old[i][d];
+            *r = m * (vp - vo) / dt - nf[i][d] + c * m * vo;
+            s.v[i][d] = vp;
+            ext += *r * 0.5 * (vo + vp) * dt;
+            if let Owner::Plate(k) = dc.owner
+                && d < 3
+            {
+                s.plates[k].reaction[d] += *r;
+            }
+        }
+        // Positions, kinetic energy (leapfrog invariant) and damping loss.
+        let sums: Vec<(f64, f64)> =
+            s.u.par_chunks_mut(NODE_BLOCK)
+                .zip(s.v.par_chunks(NODE_BLOCK))
+                .enumerate()
+                .map(|(b, (uc, vc))| {
+                    let (mut ke, mut dmp) = (0.0, 0.0);
+                    for k in 0..uc.len() {
+                        let i = b * NODE_BLOCK + k;
+                        let (m, vo, vn) = (&model.mass[i], &v_old[i], &vc[k]);
+                        for d in 0..6 {
+                            uc[k][d] += dt * vn[d];
+                            ke += 0.5 * m[d] * vo[d] * vn[d];
+                            dmp += c * m[d] * vo[d] * 0.5 * (vo[d] + vn[d]) * dt;
+                        }
+                    }
+                    (ke, dmp)
+                })
+                .collect();
+        let ke: f64 = sums.iter().map(|x| x.0).sum();
+        let dmp: f64 = sums.iter().map(|x| x.1).sum();
+        s.energy.kinetic = ke;
+        s.energy.damping += dmp;
+        s.energy.external += ext;
+        for (p, def) in s.plates.iter_mut().zip(&cons.plates) {
+            p.velocity = def.motion.velocity(th);
+            p.displacement = def.motion.displacement(s.t + dt);
+        }
+        s.t += dt;
+        s.step += 1;
+        self.check_stability(s)
+    }
+
+    fn check_stability<H>(&self, s: &State<H>) -> Result<(), StepError> {
+        let e = &s.energy;
+        let stored = e.kinetic.abs() + e.internal;
+        let unstable = |what: String| {
+            Err(StepError::Unstable {
+                step: s.step,
+                t: s.t,
+                what,
+                dt_stable: self.dt_stable,
+            })
+        };
+        if !(stored.is_finite() && e.external.is_finite()) {
+            return unstable("the state is no longer finite".into());
+        }
+        let budget = s.energy0 + e.external.abs() + e.damping.abs();
+        if stored > 10.0 * budget && stored > 1e-6 {
+            return unstable(format!(
+                "the energy grew to {stored:.3e} N·mm, {:.1e} times the work put in",
+                stored / budget.max(1e-300)
+            ));
+        }
+        Ok(())
+    }
+
+    /// Sets the initial total energy (after initial velocities are set).
+    pub fn start<H>(&self, s: &mut State<H>, model: &Model) {
+        let mut ke = 0.0;
+        for (v, m) in s.v.iter().zip(&model.mass) {
+            for d in 0..6 {
+                ke += 0.5 * m[d] * v[d] * v[d];
+            }
+        }
+        s.energy0 = ke + s.energy.internal;
+    }
+}
+
+/// Stable-step estimates for a law's largest stiffnesses (§12.2).
+///
+/// Gershgorin: for each facet the 12×12 stiffness K_f = (A/ℓ) Σ_k D_k b_k b_kᵀ with
+/// b_k = [−e_k, −(c_I × e_k), e_k, c_J × e_k] (e_k = n, m, l; D = E_N, E_T, E_T); row sums
+/// of |K_f| are accumulated per DOF; λ_max(M⁻¹K) ≤ max_i Σ_j |K_ij| / M_ii. Power iteration
+/// runs 60 matrix-free products with the elastic force routine.
+pub fn stable_step<L: FacetLaw>(model: &Model, law: &L) -> StableStep {
+    let n = model.node_count();
+    let rows: Vec<[f64; 12]> = (0..model.facet_count())
+        .into_par_iter()
+        .with_min_len(FACET_BLOCK)
+        .map(|f| {
+            let g = &model.facet_geom[f];
+            let (en, et) = law.max_stiffness(f);
+            let mut b = [[0.0; 12]; 3];
+            for (k, e) in [g.n, g.m, g.l].into_iter().enumerate() {
+                let ri = cross(g.ci, e);
+                let rj = cross(g.cj, e);
+                for a in 0..3 {
+                    b[k][a] = -e[a];
+                    b[k][3 + a] = -ri[a];
+                    b[k][6 + a] = e[a];
+                    b[k][9 + a] = rj[a];
+                }
+            }
+            let d = [en, et, et];
+            let s = g.area / g.length;
+            let mut row = [0.0; 12];
+            for i in 0..12 {
+                let mut acc = 0.0;
+                for j in 0..12 {
+                    let kij: f64 = (0..3).map(|k| d[k] * b[k][i] * b[k][j]).sum();
+                    acc += kij.abs();
+                }
+                row[i] = s * acc;
+            }
+            row
+        })
+        .collect();
+    let mut sum = vec![[0.0f64; 6]; n];
+    for (f, r) in rows.iter().enumerate() {
+        let [i, j] = model.facet_nodes[f];
+        for d in 0..6 {
+            sum[i as usize][d] += r[d];
+            sum[j as usize][d] += r[6 + d];
+        }
+    }
+    let mut lam_g = 0.0f64;
+    for (s, m) in sum.iter().zip(&model.mass) {
+        for d in 0..6 {
+            if m[d] > 0.0 {
+                lam_g = lam_g.max(s[d] / m[d]);
+            }
+        }
+    }
+    let lam_p = power_iteration(model, law, 60);
+    StableStep {
+        gershgorin: 2.0 / lam_g.sqrt(),
+        power_iteration: if lam_p > 0.0 {
+            2.0 / lam_p.sqrt()
+        } else {
+            f64::INFINITY
+        },
+    }
+}
+
+/// λ_max of M⁻¹K for the elastic stiffness, by power iteration on M^{-½}KM^{-½}.
+fn power_iteration<L: FacetLaw>(model: &Model, law: &L, iters: usize) -> f64 {
+    let (en, et) = law.max_stiffness(0);
+    let elastic = crate::law::elastic::Elastic { e_n: en, e_t: et };
+    let cons = Constraints {
+        dofs: Vec::new(),
+        plates: Vec::new(),
+        overridden: 0,
+    };
+    let mut solver = Solver::new(model, &cons, 1.0, 0.0);
+    let mut s: State<()> = State::new(model, 0);
+    let n = model.node_count();
+    // Deterministic start vector.
+    let mut x: Vec<[f64; 6]> = (0..n)
+        .map(|i| {
+            let mut v = [0.0; 6];
+            for d in 0..6 {
+                let h = ldpm_formats::seed::splitmix64((i * 6 + d) as u64);
+                v[d] = (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            }
+            v
+        })
+        .collect();
+    let inv_sqrt_m: Vec<[f64; 6]> = model
+        .mass
+        .iter()
+        .map(|m| m.map(|v| if v > 0.0 { 1.0 / v.sqrt() } else { 0.0 }))
+        .collect();
+    let mut lambda = 0.0;
+    for _ in 0..iters {
+        let norm = x.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            return 0.0;
+        }
+        for (u, (xv, w)) in s.u.iter_mut().zip(x.iter().zip(&inv_sqrt_m)) {
+            for d in 0..6 {
+                u[d] = xv[d] / norm * w[d];
+            }
+        }
+        s.eps.iter_mut().for_each(|e| *e = [0.0; 3]);
+        s.sigma.iter_mut().for_each(|e| *e = [0.0; 3]);
+        solver.evaluate(model, &elastic, &mut s);
+        // y = M^{-½} K M^{-½} x̂ = −M^{-½} f_int
+        let mut rayleigh = 0.0;
+        for (k, (f, w)) in solver.node_force.iter().zip(&inv_sqrt_m).enumerate() {
+            for d in 0..6 {
+                let y = -f[d] * w[d];
+                rayleigh += y * x[k][d] / norm;
+                x[k][d] = y;
+            }
+        }
+        lambda = rayleigh;
+    }
+    lambda
+}

@@ -1,0 +1,140 @@
+//! Explicit dynamics: energy conservation, instability detection, thread-count identity.
+
+mod common;
+
+use ldpm_run::config::RunConfig;
+use ldpm_run::law::elastic::Elastic;
+use ldpm_run::run::Setup;
+use ldpm_run::solver::{Solver, State, StepError};
+
+fn setup(extra: &str, dt_factor: Option<f64>) -> (Setup, Elastic) {
+    let tess = common::box_tess([30.0, 30.0, 30.0], 5.0, 11);
+    let law = Elastic::new(60000.0, 0.25);
+    let mut text = common::ELASTIC_CONFIG.to_string() + extra;
+    if let Some(f) = dt_factor {
+        // Two passes: find the stable estimate, then fix dt at a multiple of it.
+        let s = Setup::new(
+            &tess,
+            None,
+            RunConfig::from_toml(&text).unwrap(),
+            &law,
+            false,
+        )
+        .unwrap();
+        text = text.replace(
+            "t_end = 1e-4",
+            &format!("t_end = 1e-4\ndt = {:e}", f * s.stable.gershgorin),
+        );
+        let cfg = RunConfig::from_toml(&text).unwrap();
+        return (Setup::new(&tess, None, cfg, &law, true).unwrap(), law);
+    }
+    (
+        Setup::new(
+            &tess,
+            None,
+            RunConfig::from_toml(&text).unwrap(),
+            &law,
+            false,
+        )
+        .unwrap(),
+        law,
+    )
+}
+
+/// Random initial velocities (a free vibration with no constraints).
+fn kick(s: &mut State<()>) {
+    for (k, v) in s.v.iter_mut().enumerate() {
+        let h = |d: u64| {
+            (ldpm_formats::seed::splitmix64(k as u64 * 6 + d) >> 11) as f64 / (1u64 << 53) as f64
+                - 0.5
+        };
+        *v = [
+            10.0 * h(0),
+            10.0 * h(1),
+            10.0 * h(2),
+            0.5 * h(3),
+            0.5 * h(4),
+            0.5 * h(5),
+        ];
+    }
+}
+
+fn free_vibration(dt_factor: f64, steps: u64) -> Result<(Vec<f64>, f64), StepError> {
+    let (su, law) = setup("", Some(dt_factor));
+    let mut solver = Solver::new(&su.model, &su.constraints, su.dt, 0.0);
+    solver.dt_stable = su.stable.gershgorin;
+    let mut s: State<()> = State::new(&su.model, 0);
+    kick(&mut s);
+    solver.start(&mut s, &su.model);
+    let mut totals = Vec::new();
+    for _ in 0..steps {
+        solver.step(&su.model, &law, &su.constraints, &mut s)?;
+        totals.push(s.energy.kinetic + s.energy.internal);
+    }
+    Ok((totals, s.energy0))
+}
+
+#[test]
+fn free_vibration_conserves_energy_at_0_9_of_the_stable_step() {
+    let (totals, e0) = free_vibration(0.9, 10_000).unwrap();
+    let (lo, hi) = totals
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &e| {
+            (a.min(e), b.max(e))
+        });
+    let drift = (totals.last().unwrap() - totals[0]).abs() / totals[0];
+    let spread = (hi - lo) / totals[0];
+    assert!(drift < 1e-3, "energy drift {drift:e} over 10,000 steps");
+    assert!(spread < 1e-3, "energy spread {spread:e}");
+    // The leapfrog energy starts from the kicked kinetic energy (within the first step).
+    assert!((totals[0] / e0 - 1.0).abs() < 0.05, "{} vs {e0}", totals[0]);
+}
+
+#[test]
+fn three_times_the_stable_step_is_detected() {
+    match free_vibration(3.0, 10_000) {
+        Err(StepError::Unstable { step, .. }) => assert!(step < 10_000),
+        Ok(_) => panic!("3 × the stable step ran 10,000 steps without blowing up"),
+    }
+}
+
+#[test]
+fn gershgorin_bound_is_below_the_true_critical_step() {
+    let (su, _) = setup("", None);
+    let st = su.stable;
+    assert!(st.gershgorin <= st.power_iteration * 1.0001, "{st:?}");
+    // and not absurdly conservative
+    assert!(st.gershgorin > 0.2 * st.power_iteration, "{st:?}");
+    assert!((su.dt / st.gershgorin - 0.9).abs() < 1e-12);
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let (su, law) = setup("", None);
+                let mut solver = Solver::new(&su.model, &su.constraints, su.dt, 1000.0);
+                let mut s: State<()> = State::new(&su.model, 0);
+                kick(&mut s);
+                solver.start(&mut s, &su.model);
+                for _ in 0..300 {
+                    solver
+                        .step(&su.model, &law, &su.constraints, &mut s)
+                        .unwrap();
+                }
+                let bits =
+                    |v: &[[f64; 6]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+                (
+                    bits(&s.u),
+                    bits(&s.v),
+                    s.energy.internal.to_bits(),
+                    s.energy.damping.to_bits(),
+                )
+            })
+    };
+    assert_eq!(run(1), run(2));
+}
