@@ -195,6 +195,15 @@ fn signs() -> &'static Signs {
     })
 }
 
+/// True when facet `fi` of the tet with global vertices `v` is the triangle (T, F, E) with
+/// its normal `(F − T) × (E − T)` pointing from node I to node J (`I < J`); false when it
+/// is (T, E, F).
+pub fn facet_is_tfe(v: [u32; 4], fi: usize) -> bool {
+    let (a, b) = EDGES[FACETS[fi].0];
+    let flip = if v[a] > v[b] { -1.0 } else { 1.0 };
+    signs().normal[fi] * flip > 0.0
+}
+
 /// Geometry of one facet.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FacetGeom {

@@ -2,15 +2,17 @@
 //! apart by the cell array `kind` (threshold on it in ParaView):
 //!
 //! * `kind = 0`: the tets (on the node points);
-//! * `kind = 1`: the facet triangles (three points of their own each), with `area`
+//! * `kind = 1`: the facet triangles (on the 11 construction points of their tet: six edge
+//!   points, four face points, the tet point), with `area`
 //!   (projected), `length`, `normal` (n, I → J), `sub_volume` (V_I + V_J) and one array per
 //!   material property (`mult_<property>`);
 //! * `kind = 2`: the surface triangles of the boundary sets, with `face` = the index of the
 //!   set in the artifact (`x-`, `x+`, … in file order; −1 elsewhere).
 //!
 //! Point arrays: `mass`, `cell_volume`, `diameter`, `node_kind` (0 vertex, 1 edge, 2 face,
-//! 3 interior; 255 for facet points). Cell arrays that do not apply to a kind hold 0 (−1
-//! for indices, 1 for multipliers).
+//! 3 interior; 255 for construction points). Cell arrays that do not apply to a kind hold 0
+//! (−1 for indices, 1 for multipliers). Visualisation arrays are `f32` to keep the file
+//! small; the exact values are in the `.tess`.
 
 use std::path::Path;
 
@@ -19,7 +21,7 @@ use ldpm_formats::tessellation::Tessellation;
 use ldpm_formats::vtk::Compression;
 use ldpm_formats::vtk::unstructured::{CellKind, UnstructuredMesh};
 
-use crate::ldpm::{TetPoints, facet_triangles};
+use crate::ldpm::{FACETS, TetPoints, facet_is_tfe};
 use crate::predicates::det6;
 
 /// The mesh model of a tessellation (see the module docs for its arrays).
@@ -28,21 +30,28 @@ pub fn mesh(tess: &Tessellation, points: &[TetPoints]) -> UnstructuredMesh {
     let nt = tess.tets.len();
     let nf = tess.facets.len();
     let nb: usize = tess.boundary.iter().map(|b| b.triangles.len()).sum();
-    let tris = facet_triangles(&tess.nodes.positions, &tess.tets, points);
     let mut pts = tess.nodes.positions.clone();
-    pts.reserve(3 * nf);
-    for t in &tris {
-        pts.extend_from_slice(t);
+    pts.reserve(11 * nt);
+    for p in points {
+        pts.extend_from_slice(&p.e);
+        pts.extend_from_slice(&p.f);
+        pts.push(p.t);
     }
     let mut m = UnstructuredMesh::new(&pts);
     m.title = "ldpmkit tessellation".into();
     m.add_cells(CellKind::Tetra, &tess.tets);
-    let facet_cells: Vec<[u32; 3]> = (0..nf)
-        .map(|f| {
-            let b = (n + 3 * f) as u32;
-            [b, b + 1, b + 2]
-        })
-        .collect();
+    let mut facet_cells: Vec<[u32; 3]> = Vec::with_capacity(nf);
+    for (t, v) in tess.tets.iter().enumerate() {
+        let base = (n + 11 * t) as u32;
+        for (fi, &(e, k)) in FACETS.iter().enumerate() {
+            let (tp, fp, ep) = (base + 10, base + 6 + k as u32, base + e as u32);
+            facet_cells.push(if facet_is_tfe(*v, fi) {
+                [tp, fp, ep]
+            } else {
+                [tp, ep, fp]
+            });
+        }
+    }
     m.add_cells(CellKind::Triangle, &facet_cells);
     let mut face = Vec::with_capacity(nt + nf + nb);
     face.resize(nt + nf, -1i32);
@@ -59,9 +68,10 @@ pub fn mesh(tess: &Tessellation, points: &[TetPoints]) -> UnstructuredMesh {
     tet.extend(0..nt as i32);
     tet.extend(tess.facets.tet.iter().map(|&t| t as i32));
     tet.resize(total, -1);
-    let pad = |mut v: Vec<f64>, fill: f64| {
-        v.resize(total, fill);
-        v
+    let pad = |v: Vec<f64>, fill: f64| {
+        let mut out: Vec<f32> = v.into_iter().map(|x| x as f32).collect();
+        out.resize(total, fill as f32);
+        out
     };
     let mut volume = Vec::with_capacity(total);
     for v in &tess.tets {
@@ -74,8 +84,8 @@ pub fn mesh(tess: &Tessellation, points: &[TetPoints]) -> UnstructuredMesh {
     length.extend(&tess.facets.length);
     let mut sub_volume = vec![0.0; nt];
     sub_volume.extend(tess.facets.sub_volumes.iter().map(|v| v[0] + v[1]));
-    let mut normal = vec![[0.0f64; 3]; nt];
-    normal.extend(&tess.facets.normal);
+    let mut normal = vec![[0.0f32; 3]; nt];
+    normal.extend(tess.facets.normal.iter().map(|v| v.map(|c| c as f32)));
     normal.resize(total, [0.0; 3]);
 
     m.cell_scalars("kind", kind);
@@ -94,8 +104,8 @@ pub fn mesh(tess: &Tessellation, points: &[TetPoints]) -> UnstructuredMesh {
 
     let np = pts.len();
     let extend = |v: &[f64], fill: f64| {
-        let mut out = v.to_vec();
-        out.resize(np, fill);
+        let mut out: Vec<f32> = v.iter().map(|&x| x as f32).collect();
+        out.resize(np, fill as f32);
         out
     };
     m.point_scalars("mass", extend(&tess.cells.mass, 0.0));
