@@ -229,6 +229,7 @@ impl Solver {
         }
         let u = &s.u;
         let eps_v = &self.eps_v;
+        let dt = self.dt;
         let work: Vec<f64> = s
             .eps
             .par_chunks_mut(FACET_BLOCK)
@@ -255,6 +256,7 @@ impl Solver {
                             0.0
                         },
                         length: g.length,
+                        dt,
                     };
                     let sn = law.stress(&input, &mut hist[k]);
                     let so = sig[k];

@@ -144,7 +144,14 @@ fn results_do_not_depend_on_the_thread_count() {
 fn throughput_probe() {
     let tess = common::box_tess([100.0, 100.0, 100.0], 4.0, 1);
     let law = Elastic::new(60000.0, 0.25);
-    let su = Setup::new(&tess, None, RunConfig::from_toml(common::ELASTIC_CONFIG).unwrap(), &law, false).unwrap();
+    let su = Setup::new(
+        &tess,
+        None,
+        RunConfig::from_toml(common::ELASTIC_CONFIG).unwrap(),
+        &law,
+        false,
+    )
+    .unwrap();
     let mut solver = Solver::new(&su.model, &su.constraints, su.dt, 0.0);
     let mut s: State<()> = State::new(&su.model, 0);
     kick(&mut s);
@@ -152,7 +159,9 @@ fn throughput_probe() {
     let t = std::time::Instant::now();
     let steps = 200;
     for _ in 0..steps {
-        solver.step(&su.model, &law, &su.constraints, &mut s).unwrap();
+        solver
+            .step(&su.model, &law, &su.constraints, &mut s)
+            .unwrap();
     }
     let per = t.elapsed().as_secs_f64() / steps as f64;
     eprintln!(

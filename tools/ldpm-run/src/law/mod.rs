@@ -4,6 +4,7 @@
 //! solver state, one `History` value per facet (struct-of-arrays with the strains and
 //! stresses).
 
+pub mod cusatis;
 pub mod elastic;
 
 use serde::Serialize;
@@ -24,6 +25,8 @@ pub struct FacetInput {
     pub eps_v: f64,
     /// Edge length ℓ, mm.
     pub length: f64,
+    /// Time step, s (for rate effects).
+    pub dt: f64,
 }
 
 /// A facet constitutive law.

@@ -1,0 +1,339 @@
+//! The Cusatis LDPM facet law (`ldpm-reference.md` §8): fracture and cohesion in tension and
+//! shear with exponential softening in effective stress, pore collapse, hardening and
+//! densification in compression driven by the tet volumetric strain, nonlinear friction,
+//! unloading with E_0 in effective stress down to zero stress in tension (the crack stays
+//! open, w = ℓ(ε − σ/E)), elastic unloading in compression; the optional strain-rate effect
+//! of §9.
+//!
+//! Per-facet material multipliers (from `tessellate --material-field`) scale E_0, σ_t, σ_s
+//! and σ_c0 facet by facet.
+
+use serde::{Deserialize, Serialize};
+
+use super::{FacetInput, FacetLaw};
+
+/// Parameters of the law (units MPa, mm; ratios dimensionless). Names follow
+/// `ldpm-reference.md` §10.1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CusatisParams {
+    /// Normal modulus E_0, MPa.
+    pub e0: f64,
+    /// Shear–normal coupling α.
+    pub alpha: f64,
+    /// Tensile strength σ_t, MPa.
+    pub sigma_t: f64,
+    /// Tensile characteristic length ℓ_t = 2E_0G_t/σ_t², mm.
+    pub lt: f64,
+    /// Shear/tensile strength ratio r_st = σ_s/σ_t.
+    pub r_st: f64,
+    /// Softening exponent n_t.
+    pub nt: f64,
+    /// Compressive yield stress σ_c0, MPa.
+    pub sigma_c0: f64,
+    /// Initial hardening modulus ratio H_c0/E_0.
+    pub hc0: f64,
+    /// Final hardening modulus ratio H_c1/E_0.
+    pub hc1: f64,
+    /// Transitional strain ratio κ_c0.
+    pub kc0: f64,
+    /// Deviatoric strain threshold ratio κ_c1.
+    pub kc1: f64,
+    /// Deviatoric damage parameter κ_c2.
+    pub kc2: f64,
+    /// ε_V0/ε_c0 (κ_c3, 0.1 in the reference codes).
+    pub kc3: f64,
+    /// Initial internal friction μ_0.
+    pub mu0: f64,
+    /// Asymptotic internal friction μ_∞.
+    pub muinf: f64,
+    /// Transitional normal stress σ_N0, MPa.
+    pub sigma_n0: f64,
+    /// Densification ratio E_d/E_0.
+    pub ed: f64,
+    /// Volumetric–deviatoric coupling β.
+    pub beta: f64,
+    /// Tensile unloading parameter k_t (0 = secant unloading to the origin).
+    pub kt: f64,
+    /// Shear softening modulus ratio r_s = H_s/E_0.
+    pub rs: f64,
+    /// Strain-rate effect on (§9).
+    pub rate_effect: bool,
+    /// Rate-effect velocity c_0, mm/s.
+    pub rate_c0: f64,
+    /// Rate-effect factor c_1.
+    pub rate_c1: f64,
+}
+
+/// The snap-back guard factor χ of §8.3 (as in the reference codes).
+pub const CHI: f64 = 0.99;
+/// Volumetric strain above which a facet carries no stress (§8.6).
+pub const EPS_V_FAIL: f64 = 0.2;
+
+/// Per-facet history.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct CusatisHistory {
+    /// Largest normal strain so far.
+    pub eps_n_max: f64,
+    /// Largest tangential strain so far.
+    pub eps_t_max: f64,
+    /// Work density ∫σ·dε, MPa.
+    pub work: f64,
+}
+
+/// Per-facet multipliers of the law's properties (1 where no field is given).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Multipliers {
+    /// On E_0 (and so E_T).
+    pub e0: Option<Vec<f64>>,
+    /// On σ_t.
+    pub sigma_t: Option<Vec<f64>>,
+    /// On σ_s.
+    pub sigma_s: Option<Vec<f64>>,
+    /// On σ_c0.
+    pub sigma_c0: Option<Vec<f64>>,
+}
+
+/// The law: parameters plus optional per-facet multipliers (internal facet order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cusatis {
+    /// Parameters.
+    pub p: CusatisParams,
+    /// Multipliers.
+    pub mult: Multipliers,
+}
+
+/// Facet-local values of the parameters that multipliers can change.
+#[derive(Debug, Clone, Copy)]
+struct Local {
+    e0: f64,
+    et: f64,
+    sigma_t: f64,
+    sigma_s: f64,
+    sigma_c0: f64,
+}
+
+#[inline]
+fn pick(v: &Option<Vec<f64>>, f: usize) -> f64 {
+    v.as_ref().map_or(1.0, |m| m[f])
+}
+
+impl Cusatis {
+    /// A law without multipliers.
+    pub fn new(p: CusatisParams) -> Self {
+        Self {
+            p,
+            mult: Multipliers::default(),
+        }
+    }
+
+    fn local(&self, f: usize) -> Local {
+        let e0 = self.p.e0 * pick(&self.mult.e0, f);
+        let sigma_t = self.p.sigma_t * pick(&self.mult.sigma_t, f);
+        Local {
+            e0,
+            et: self.p.alpha * e0,
+            sigma_t,
+            sigma_s: self.p.r_st
+                * self.p.sigma_t
+                * pick(&self.mult.sigma_s, f)
+                * pick(&self.mult.sigma_t, f),
+            sigma_c0: self.p.sigma_c0 * pick(&self.mult.sigma_c0, f),
+        }
+    }
+
+    /// Tensile strength and softening modulus of an edge of length ℓ, with the snap-back
+    /// guard: for ℓ ≥ χℓ_t the strength is lowered to σ_t√(χℓ_t/ℓ) so that the energy
+    /// dissipated per unit area stays G_t = ℓ_t σ_t²/(2E_0).
+    pub fn tensile_regularisation(&self, e0: f64, sigma_t: f64, length: f64) -> (f64, f64) {
+        let lt = self.p.lt;
+        if length < CHI * lt {
+            (sigma_t, 2.0 * e0 / (lt / length - 1.0))
+        } else {
+            (
+                sigma_t * (CHI * lt / length).sqrt(),
+                2.0 * e0 / (1.0 / CHI - 1.0),
+            )
+        }
+    }
+
+    /// Strength locus σ_0(ω) (singularity-free form).
+    pub fn sigma0(&self, sigma_t: f64, sigma_s: f64, omega: f64) -> f64 {
+        let (s, c) = omega.sin_cos();
+        let r = sigma_s / sigma_t;
+        2.0 * sigma_t / (s + (s * s + 4.0 * self.p.alpha * c * c / (r * r)).sqrt())
+    }
+
+    /// The compressive boundary σ_bc(ε_DV, r_DV) > 0 of facet `facet` (§8.4).
+    pub fn compressive_boundary(&self, facet: usize, eps_n: f64, eps_v: f64) -> f64 {
+        self.boundary_c(&self.local(facet), eps_n, eps_v)
+    }
+
+    fn boundary_c(&self, l: &Local, eps_n: f64, eps_v: f64) -> f64 {
+        let p = &self.p;
+        let ec0 = l.sigma_c0 / l.e0;
+        let ec1 = p.kc0 * ec0;
+        let ev0 = p.kc3 * ec0;
+        let ed = eps_n - eps_v;
+        let edv = eps_v + p.beta * ed;
+        let rdv = if eps_v <= 0.0 {
+            -ed.abs() / (eps_v - ev0)
+        } else {
+            ed.abs() / ev0
+        };
+        let (hc0, hc1) = (p.hc0 * l.e0, p.hc1 * l.e0);
+        let hc = (hc0 - hc1) / (1.0 + p.kc2 * (rdv - p.kc1).max(0.0)) + hc1;
+        let sc1 = l.sigma_c0 + (ec1 - ec0) * hc;
+        let x = -edv;
+        if x <= ec0 {
+            l.sigma_c0
+        } else if x <= ec1 {
+            l.sigma_c0 + (x - ec0) * hc
+        } else {
+            sc1 * ((x - ec1) * hc / sc1).exp()
+        }
+    }
+
+    /// The shear boundary σ_bs(σ_N) for σ_N ≤ 0 with cohesion σ_s' (§8.5).
+    pub fn shear_boundary(&self, sigma_s: f64, sigma_n: f64) -> f64 {
+        let p = &self.p;
+        sigma_s + (p.mu0 - p.muinf) * p.sigma_n0
+            - p.muinf * sigma_n
+            - (p.mu0 - p.muinf) * p.sigma_n0 * (sigma_n / p.sigma_n0).exp()
+    }
+
+    fn rate_factor(&self, input: &FacetInput) -> f64 {
+        if !self.p.rate_effect || input.dt <= 0.0 {
+            return 1.0;
+        }
+        let a = self.p.alpha;
+        let e = input.eps;
+        let o = input.eps_old;
+        let en = (e[0] * e[0] + a * (e[1] * e[1] + e[2] * e[2])).sqrt();
+        let eo = (o[0] * o[0] + a * (o[1] * o[1] + o[2] * o[2])).sqrt();
+        let x = input.length * (en - eo).abs() / (self.p.rate_c0 * input.dt);
+        1.0 + self.p.rate_c1 * x.asinh()
+    }
+
+    /// Crack opening (w_N, w_M, w_L), mm, of a facet in tension: ℓ(ε − σ/E) per component;
+    /// zero for a closed facet (ε_N ≤ 0).
+    pub fn crack_opening(
+        &self,
+        facet: usize,
+        length: f64,
+        eps: [f64; 3],
+        sigma: [f64; 3],
+    ) -> [f64; 3] {
+        if eps[0] <= 0.0 {
+            return [0.0; 3];
+        }
+        let l = self.local(facet);
+        [
+            length * (eps[0] - sigma[0] / l.e0),
+            length * (eps[1] - sigma[1] / l.et),
+            length * (eps[2] - sigma[2] / l.et),
+        ]
+    }
+
+    /// Energy dissipated so far per unit volume: the work minus the energy recovered by
+    /// elastic unloading, ½(σ_N²/E_N + (σ_M² + σ_L²)/E_T) (E_N = E_d beyond the compressive
+    /// yield stress).
+    pub fn dissipated_density(&self, facet: usize, h: &CusatisHistory, sigma: [f64; 3]) -> f64 {
+        let l = self.local(facet);
+        let en = if -sigma[0] > l.sigma_c0 {
+            self.p.ed * l.e0
+        } else {
+            l.e0
+        };
+        h.work
+            - 0.5 * (sigma[0] * sigma[0] / en + (sigma[1] * sigma[1] + sigma[2] * sigma[2]) / l.et)
+    }
+}
+
+impl FacetLaw for Cusatis {
+    type History = CusatisHistory;
+    const USES_VOLUMETRIC_STRAIN: bool = true;
+
+    fn name(&self) -> &'static str {
+        "cusatis"
+    }
+
+    fn stress(&self, input: &FacetInput, h: &mut CusatisHistory) -> [f64; 3] {
+        let p = &self.p;
+        let l = self.local(input.facet);
+        let a = p.alpha;
+        let e = input.eps;
+        let eo = input.eps_old;
+        let so = input.sigma_old;
+        let et_now = (e[1] * e[1] + e[2] * e[2]).sqrt();
+        h.eps_n_max = h.eps_n_max.max(e[0]);
+        h.eps_t_max = h.eps_t_max.max(et_now);
+        let sigma = if input.eps_v > EPS_V_FAIL {
+            [0.0; 3]
+        } else if e[0] > 0.0 {
+            // Fracture and cohesion (§8.3).
+            let fr = self.rate_factor(input);
+            let eff = (e[0] * e[0] + a * et_now * et_now).sqrt();
+            let eff_old = (eo[0] * eo[0] + a * (eo[1] * eo[1] + eo[2] * eo[2])).sqrt();
+            let omega = e[0].atan2(a.sqrt() * et_now);
+            let (st, ht) = self.tensile_regularisation(l.e0, l.sigma_t, input.length);
+            let s0 = self.sigma0(st, l.sigma_s, omega);
+            let hs = p.rs * l.e0;
+            let h0 = hs / a + (ht - hs / a) * (2.0 * omega / std::f64::consts::PI).powf(p.nt);
+            let eps0 = s0 / l.e0;
+            let eps_max = (h.eps_n_max * h.eps_n_max + a * h.eps_t_max * h.eps_t_max).sqrt();
+            let mut sbt = fr * s0 * (-h0 * (eps_max - fr * eps0).max(0.0) / s0).exp();
+            if p.kt > 0.0 && eff <= p.kt * (eps_max - sbt / l.e0) {
+                sbt = 0.0;
+            }
+            // A compressive σ_N of the previous step carries no tensile effective stress.
+            let sn_old = so[0].max(0.0);
+            let s_eff_old = (sn_old * sn_old + (so[1] * so[1] + so[2] * so[2]) / a).sqrt();
+            let s_eff = (s_eff_old + l.e0 * (eff - eff_old)).max(0.0).min(sbt);
+            if eff > 0.0 {
+                let k = s_eff / eff;
+                [k * e[0], a * k * e[1], a * k * e[2]]
+            } else {
+                [0.0; 3]
+            }
+        } else {
+            // Pore collapse, hardening, densification (§8.4).
+            let sbc = self.boundary_c(&l, e[0], input.eps_v);
+            let enc = if -so[0] <= l.sigma_c0 {
+                l.e0
+            } else {
+                p.ed * l.e0
+            };
+            let sn = (so[0] + enc * (e[0] - eo[0])).min(0.0).max(-sbc);
+            // Cohesion + friction (§8.5), with the new σ_N.
+            let fr = self.rate_factor(input);
+            let eps_max = (h.eps_n_max * h.eps_n_max + a * h.eps_t_max * h.eps_t_max).sqrt();
+            let ss0 = fr * l.sigma_s;
+            let x = eps_max / a.sqrt() - ss0 / l.et;
+            let ss = if p.rs > 0.0 && x > 0.0 {
+                ss0 * (-(p.rs * l.e0) * x / ss0).exp()
+            } else {
+                ss0
+            };
+            let sbs = self.shear_boundary(ss, sn).max(0.0);
+            let tm = so[1] + l.et * (e[1] - eo[1]);
+            let tl = so[2] + l.et * (e[2] - eo[2]);
+            let tn = (tm * tm + tl * tl).sqrt();
+            if tn > sbs && tn > 0.0 {
+                let k = sbs / tn;
+                [sn, k * tm, k * tl]
+            } else {
+                [sn, tm, tl]
+            }
+        };
+        h.work += 0.5
+            * ((so[0] + sigma[0]) * (e[0] - eo[0])
+                + (so[1] + sigma[1]) * (e[1] - eo[1])
+                + (so[2] + sigma[2]) * (e[2] - eo[2]));
+        sigma
+    }
+
+    fn max_stiffness(&self, facet: usize) -> (f64, f64) {
+        let l = self.local(facet);
+        (l.e0 * self.p.ed.max(1.0), l.et)
+    }
+}
