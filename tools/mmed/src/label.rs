@@ -1,11 +1,10 @@
 //! Connected-component labelling of a binary mask with per-component statistics.
 //!
-//! [`label_components`]: two raster passes with a union–find on provisional labels (the
-//! classic Rosenfeld–Pfaltz scheme with the decision tree of Wu, Otoo and Suzuki for
-//! 8-connectivity). Final labels are numbered 1, 2, … in the raster order of each
-//! component's first pixel, so they do not depend on anything but the mask. The second pass
-//! accumulates area, centroid, bounding box and boundary contact, so the default area fit
-//! needs no further pass over the image.
+//! [`label_components`]: run-based two-pass labelling with a union–find on provisional
+//! labels (Rosenfeld–Pfaltz on runs instead of pixels). Final labels are numbered 1, 2, … in
+//! the raster order of each component's first pixel, so they do not depend on anything but
+//! the mask. The second pass accumulates area, centroid, bounding box and boundary contact
+//! per run in closed form, so the default area fit needs no further pass over the image.
 //!
 //! [`label_components_periodic`]: the same on the torus (for periodic fields such as
 //! rfgen's): neighbours wrap around the edges, and a flood fill assigns each pixel its
@@ -116,71 +115,76 @@ fn union(parent: &mut [u32], a: u32, b: u32) -> u32 {
     r
 }
 
+/// A horizontal run of foreground pixels `[x0, x1)` in row `y`.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    y: u32,
+    x0: u32,
+    x1: u32,
+    label: u32,
+}
+
 /// Labels the non-zero pixels of `mask` (`width · height`, row-major).
 ///
+/// Works on runs: each row is cut into runs of foreground pixels, a run is joined to the
+/// runs of the previous row it overlaps (4-connectivity) or overlaps or touches at a corner
+/// (8-connectivity), and the statistics are accumulated per run in closed form. The result
+/// equals pixel-by-pixel labelling (tested against imageproc) at a fraction of the cost.
+///
 /// # Panics
-/// If `mask.len() != width · height` or the image has more than 2³² − 2 components.
+/// If `mask.len() != width · height` or the image has more than 2³² − 2 runs.
 pub fn label_components(mask: &[u8], width: usize, height: usize, conn: Connectivity) -> Labels {
     assert_eq!(mask.len(), width * height, "mask size");
-    let mut lab = vec![0u32; mask.len()];
-    // parent[0] is the background; provisional labels start at 1
+    // 8-connectivity joins runs whose column ranges are within one pixel
+    let reach = u32::from(conn == Connectivity::Eight);
+    let mut runs: Vec<Run> = Vec::new();
+    // parent[0] is unused; provisional labels start at 1
     let mut parent: Vec<u32> = vec![0];
-    let new_label = |parent: &mut Vec<u32>| {
-        let l = parent.len() as u32;
-        parent.push(l);
-        l
-    };
+    let mut prev = 0..0; // runs of the previous row
     for j in 0..height {
-        let row = j * width;
-        for i in 0..width {
-            let p = row + i;
-            if mask[p] == 0 {
+        let row = &mask[j * width..(j + 1) * width];
+        let start = runs.len();
+        let mut i = 0;
+        let mut k = prev.start; // first previous-row run that can still overlap
+        while i < width {
+            if row[i] == 0 {
+                i += 1;
                 continue;
             }
-            let w = if i > 0 { lab[p - 1] } else { 0 };
-            let l = if j == 0 {
-                if w != 0 { w } else { new_label(&mut parent) }
-            } else {
-                let n = lab[p - width];
-                match conn {
-                    Connectivity::Four => match (w != 0, n != 0) {
-                        (false, false) => new_label(&mut parent),
-                        (true, false) => w,
-                        (false, true) => n,
-                        (true, true) => {
-                            if w != n {
-                                union(&mut parent, w, n);
-                            }
-                            n
-                        }
-                    },
-                    Connectivity::Eight => {
-                        if n != 0 {
-                            // W, NW and NE are all neighbours of N: already in its component
-                            n
-                        } else {
-                            let ne = if i + 1 < width { lab[p - width + 1] } else { 0 };
-                            let nw = if i > 0 { lab[p - width - 1] } else { 0 };
-                            let left = if w != 0 { w } else { nw };
-                            match (ne != 0, left != 0) {
-                                (false, false) => new_label(&mut parent),
-                                (true, false) => ne,
-                                (false, true) => left,
-                                (true, true) => {
-                                    if ne != left {
-                                        union(&mut parent, ne, left);
-                                    }
-                                    ne
-                                }
-                            }
-                        }
-                    }
-                }
-            };
-            lab[p] = l;
+            let x0 = i;
+            while i < width && row[i] != 0 {
+                i += 1;
+            }
+            let (x0, x1) = (x0 as u32, i as u32);
+            // previous runs ending before x0 - reach can not touch this or later runs
+            while k < prev.end && runs[k].x1 + reach <= x0 {
+                k += 1;
+            }
+            let mut label = 0u32;
+            let mut q = k;
+            while q < prev.end && runs[q].x0 < x1 + reach {
+                let l = runs[q].label;
+                label = if label == 0 {
+                    l
+                } else {
+                    union(&mut parent, label, l)
+                };
+                q += 1;
+            }
+            if label == 0 {
+                label = parent.len() as u32;
+                parent.push(label);
+            }
+            runs.push(Run {
+                y: j as u32,
+                x0,
+                x1,
+                label,
+            });
         }
+        prev = start..runs.len();
     }
-    // Resolve provisional labels to final ones in order of the roots (= raster order).
+    // Final labels in order of the roots, which is the raster order of first pixels.
     let mut final_of = vec![0u32; parent.len()];
     let mut count = 0u32;
     for l in 1..parent.len() as u32 {
@@ -193,8 +197,8 @@ pub fn label_components(mask: &[u8], width: usize, height: usize, conn: Connecti
         }
     }
     struct Acc {
-        area: usize,
-        sx: u64,
+        area: u64,
+        sx2: u64, // twice the sum of x
         sy: u64,
         bbox: [i64; 4],
         border: bool,
@@ -202,43 +206,41 @@ pub fn label_components(mask: &[u8], width: usize, height: usize, conn: Connecti
     let mut acc: Vec<Acc> = (0..count)
         .map(|_| Acc {
             area: 0,
-            sx: 0,
+            sx2: 0,
             sy: 0,
             bbox: [i64::MAX, i64::MAX, i64::MIN, i64::MIN],
             border: false,
         })
         .collect();
-    for j in 0..height {
-        let row = j * width;
-        let edge_row = j == 0 || j + 1 == height;
-        for i in 0..width {
-            let p = row + i;
-            let l = lab[p];
-            if l == 0 {
-                continue;
-            }
-            let f = final_of[l as usize];
-            lab[p] = f;
-            let a = &mut acc[f as usize - 1];
-            a.area += 1;
-            a.sx += i as u64;
-            a.sy += j as u64;
-            let (x, y) = (i as i64, j as i64);
-            a.bbox[0] = a.bbox[0].min(x);
-            a.bbox[1] = a.bbox[1].min(y);
-            a.bbox[2] = a.bbox[2].max(x);
-            a.bbox[3] = a.bbox[3].max(y);
-            a.border |= edge_row || i == 0 || i + 1 == width;
-        }
+    // Every pixel is written once, in order: background gaps as 0, runs with their label.
+    let mut lab: Vec<u32> = Vec::with_capacity(mask.len());
+    let (w, h) = (width as u32, height as u32);
+    for r in &runs {
+        let f = final_of[r.label as usize];
+        let base = r.y as usize * width;
+        lab.resize(base + r.x0 as usize, 0);
+        lab.resize(base + r.x1 as usize, f);
+        let a = &mut acc[f as usize - 1];
+        let len = (r.x1 - r.x0) as u64;
+        a.area += len;
+        // Σ x for x in x0..x1 = len (x0 + x1 − 1) / 2
+        a.sx2 += len * (r.x0 as u64 + r.x1 as u64 - 1);
+        a.sy += len * r.y as u64;
+        a.bbox[0] = a.bbox[0].min(r.x0 as i64);
+        a.bbox[1] = a.bbox[1].min(r.y as i64);
+        a.bbox[2] = a.bbox[2].max(r.x1 as i64 - 1);
+        a.bbox[3] = a.bbox[3].max(r.y as i64);
+        a.border |= r.y == 0 || r.y + 1 == h || r.x0 == 0 || r.x1 == w;
     }
+    lab.resize(mask.len(), 0);
     let components = acc
         .into_iter()
         .enumerate()
         .map(|(k, a)| Component {
             label: k as u32 + 1,
-            area: a.area,
+            area: a.area as usize,
             centroid: [
-                a.sx as f64 / a.area as f64 + 0.5,
+                a.sx2 as f64 / (2 * a.area) as f64 + 0.5,
                 a.sy as f64 / a.area as f64 + 0.5,
             ],
             bbox: a.bbox,

@@ -81,7 +81,7 @@ pub enum MmedError {
     },
     /// Fewer than two components survived the filters: no nearest-neighbour distance.
     #[error(
-        "{source_desc}: only {kept} blob(s) left after the filters ({total} components, {boundary} touching the boundary, {small} smaller than {min_area} px, {fit_failed} without a circle); MMED needs at least {needed}: lower --min-area, use the other --phase, --boundary periodic for a periodic field, or a field with more blobs (smaller a or larger n)"
+        "{source_desc}: only {kept} blob(s) left after the filters ({total} components, {boundary} touching the boundary or winding around the torus, {small} smaller than {min_area} px, {fit_failed} without a circle); MMED needs at least {needed}: lower --min-area, use the other --phase, --boundary periodic for a periodic field, or a field with more blobs (smaller a or larger n)"
     )]
     TooFewBlobs {
         /// What was measured.
@@ -90,7 +90,7 @@ pub enum MmedError {
         kept: usize,
         /// Components found.
         total: usize,
-        /// Removed for touching the boundary.
+        /// Removed for touching the boundary (or, periodic, winding around the torus).
         boundary: usize,
         /// Removed as smaller than `min_area`.
         small: usize,

@@ -374,7 +374,7 @@ pub fn measure_mmed(slice: &Slice, params: &MmedParams) -> Result<Measurement, M
             source_desc: slice.source.clone(),
             kept: counts.kept,
             total: counts.total,
-            boundary: counts.touching_boundary,
+            boundary: counts.touching_boundary + counts.wrapping,
             small: counts.small,
             min_area,
             fit_failed: counts.fit_failed,

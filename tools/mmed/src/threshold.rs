@@ -13,9 +13,122 @@
 //! The low class is the bins `0..=k*`, the high class the bins above; ties between splits go
 //! to the first (lowest) split, as in imageproc.
 
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::MmedError;
+
+/// Pixels per parallel work item (histograms are integer counts, so the split does not
+/// change any result).
+const CHUNK: usize = 1 << 16;
+
+/// Maps a value to its histogram bin: `⌊min((v − min) · bins / (max − min), bins − 1)⌋`, in
+/// f32 (the same function bins the histogram and places the cut, so the split is exact).
+#[derive(Debug, Clone, Copy)]
+struct Binner {
+    lo: f32,
+    scale: f32,
+    last: usize,
+}
+
+impl Binner {
+    fn new(lo: f32, hi: f32, bins: usize) -> Self {
+        Self {
+            lo,
+            scale: (bins as f64 / (hi as f64 - lo as f64)) as f32,
+            last: bins - 1,
+        }
+    }
+
+    #[inline(always)]
+    fn of(&self, v: f32) -> usize {
+        // v ≥ lo, so the product is ≥ 0; `as` saturates, so the index is always in range
+        ((v - self.lo) * self.scale).min(self.last as f32) as u32 as usize
+    }
+
+    /// Counts per bin. Bins are computed a block at a time (a loop the compiler
+    /// vectorises), then counted into four interleaved sub-histograms, which breaks the
+    /// store-to-load chain of repeated bins.
+    fn histogram(&self, values: &[f32]) -> Vec<u64> {
+        let n = self.last + 1;
+        let mut h = vec![0u32; 4 * n];
+        let mut idx = [0u32; 1024];
+        for block in values.chunks(1024) {
+            let ids = &mut idx[..block.len()];
+            for (o, &v) in ids.iter_mut().zip(block) {
+                *o = self.of(v) as u32;
+            }
+            let mut it = ids.chunks_exact(4);
+            for q in &mut it {
+                h[q[0] as usize] += 1;
+                h[n + q[1] as usize] += 1;
+                h[2 * n + q[2] as usize] += 1;
+                h[3 * n + q[3] as usize] += 1;
+            }
+            for &b in it.remainder() {
+                h[b as usize] += 1;
+            }
+        }
+        (0..n)
+            .map(|b| h[b] as u64 + h[n + b] as u64 + h[2 * n + b] as u64 + h[3 * n + b] as u64)
+            .collect()
+    }
+
+    /// The smallest f32 `c` in `(lo, hi]` with `of(c) > k` (for `k < last`), so that
+    /// `of(v) > k ⇔ v ≥ c` for every value in `[lo, hi]`, because `of` is monotone (rounded
+    /// subtraction and multiplication and the floor all preserve order). Found by bisection
+    /// on the ordered bit patterns of the floats between `lo` and `hi`.
+    fn cut_above(&self, k: usize, hi: f32) -> f32 {
+        let (mut a, mut b) = (ordered(self.lo), ordered(hi));
+        // invariant: of(a) <= k < of(b)
+        while b - a > 1 {
+            let m = a + (b - a) / 2;
+            if self.of(from_ordered(m)) > k {
+                b = m;
+            } else {
+                a = m;
+            }
+        }
+        from_ordered(b)
+    }
+}
+
+/// A key with the order of the floats: `x < y ⇔ ordered(x) < ordered(y)` (−0 just below +0).
+fn ordered(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b & 0x8000_0000 != 0 {
+        !b
+    } else {
+        b | 0x8000_0000
+    }
+}
+
+/// The inverse of [`ordered`].
+fn from_ordered(k: u32) -> f32 {
+    f32::from_bits(if k & 0x8000_0000 != 0 {
+        k & 0x7fff_ffff
+    } else {
+        !k
+    })
+}
+
+/// Smallest and largest value (order-independent, so parallel).
+fn min_max(values: &[f32]) -> (f32, f32) {
+    values
+        .par_chunks(CHUNK)
+        .map(|c| {
+            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            for &v in c {
+                lo = if v < lo { v } else { lo };
+                hi = if v > hi { v } else { hi };
+            }
+            (lo, hi)
+        })
+        .reduce(
+            || (f32::INFINITY, f32::NEG_INFINITY),
+            |a, b| (a.0.min(b.0), a.1.max(b.1)),
+        )
+}
 use crate::input::Slice;
 
 /// Which class of the threshold is foreground (the blobs).
@@ -111,11 +224,7 @@ pub fn binarize(
             why: "the Otsu histogram needs 2..=65536 bins (default 256)".into(),
         });
     }
-    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-    for &v in &slice.values {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
+    let (lo, hi) = min_max(&slice.values);
     // (a NaN would also land here; fields and images are validated finite)
     let spread = hi > lo;
     if !spread {
@@ -133,10 +242,14 @@ pub fn binarize(
                     MmedError::BadInput(format!("{}: level buffer size", slice.source))
                 })?;
         let level = imageproc::contrast::otsu_level(&img);
-        let mask: Vec<u8> = levels
-            .iter()
-            .map(|&v| u8::from((v > level) == high))
-            .collect();
+        let mut mask = vec![0u8; n];
+        mask.par_chunks_mut(CHUNK)
+            .zip(levels.par_chunks(CHUNK))
+            .for_each(|(m, v)| {
+                for (m, &v) in m.iter_mut().zip(v) {
+                    *m = u8::from((v > level) == high);
+                }
+            });
         (
             "otsu on the 256 gray levels of the 8-bit image (imageproc otsu_level)".to_owned(),
             256,
@@ -145,28 +258,39 @@ pub fn binarize(
             mask,
         )
     } else {
-        let (lo64, span) = (lo as f64, hi as f64 - lo as f64);
-        let scale = bins as f64 / span;
-        let last = bins - 1;
-        let bin = |v: f32| (((v as f64 - lo64) * scale) as usize).min(last);
-        let mut hist = vec![0u64; bins];
-        for &v in &slice.values {
-            hist[bin(v)] += 1;
-        }
+        let bin = Binner::new(lo, hi, bins);
+        let hist = slice
+            .values
+            .par_chunks(CHUNK)
+            .map(|c| bin.histogram(c))
+            .reduce(
+                || vec![0u64; bins],
+                |mut a, b| {
+                    for (x, y) in a.iter_mut().zip(b) {
+                        *x += y;
+                    }
+                    a
+                },
+            );
         let k = otsu_bin(&hist).ok_or_else(|| MmedError::ConstantField {
             source_desc: slice.source.clone(),
-            value: lo64,
+            value: lo as f64,
         })?;
-        let mask: Vec<u8> = slice
-            .values
-            .iter()
-            .map(|&v| u8::from((bin(v) > k) == high))
-            .collect();
+        // bin(v) is monotone in v, so "bin(v) > k" is exactly "v >= cut"
+        let cut = bin.cut_above(k, hi);
+        let mut mask = vec![0u8; n];
+        mask.par_chunks_mut(CHUNK)
+            .zip(slice.values.par_chunks(CHUNK))
+            .for_each(|(m, v)| {
+                for (m, &v) in m.iter_mut().zip(v) {
+                    *m = u8::from((v >= cut) == high);
+                }
+            });
         (
             format!("otsu on a {bins}-bin histogram of the values over [min, max]"),
             bins,
             k,
-            lo64 + (k + 1) as f64 / scale,
+            lo as f64 + (k + 1) as f64 * (hi as f64 - lo as f64) / bins as f64,
             mask,
         )
     };
@@ -255,6 +379,42 @@ mod tests {
             assert_eq!(mask8, mask);
             assert!(t8.method.contains("imageproc"));
         }
+    }
+
+    #[test]
+    fn cut_value_reproduces_the_bin_split_exactly() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+        for case in 0..50 {
+            let lo = -3.0 + case as f32 * 0.37;
+            let hi = lo + 0.01 + case as f32 * case as f32 * 0.5;
+            let bins = 2 + case * 5;
+            let b = Binner::new(lo, hi, bins);
+            let vals: Vec<f32> = (0..5000)
+                .map(|_| lo + (hi - lo) * rng.random::<f32>())
+                .chain([lo, hi])
+                .collect();
+            for k in [0, bins / 3, bins / 2, bins - 2]
+                .into_iter()
+                .filter(|&k| k + 1 < bins)
+            {
+                let c = b.cut_above(k, hi);
+                assert!(
+                    b.of(c) > k && b.of(from_ordered(ordered(c) - 1)) <= k,
+                    "case {case} k {k} bins {bins} lo {lo} hi {hi} c {c} of(c) {} of(lo) {} of(hi) {}",
+                    b.of(c),
+                    b.of(lo),
+                    b.of(hi)
+                );
+                for &v in &vals {
+                    assert_eq!(b.of(v) > k, v >= c, "case {case} k {k} v {v} c {c}");
+                }
+            }
+        }
+        for x in [-2.5f32, -1e-30, -0.0, 0.0, 1e-40, 3.0, f32::MAX] {
+            assert_eq!(from_ordered(ordered(x)).to_bits(), x.to_bits());
+        }
+        assert!(ordered(-1.0) < ordered(-0.5) && ordered(-0.0) < ordered(0.0));
+        assert!(ordered(0.0) < ordered(1e-45) && ordered(1.0) < ordered(1.0 + f32::EPSILON));
     }
 
     #[test]
