@@ -243,6 +243,33 @@ mod tests {
         assert!(near > 0);
     }
 
+    /// Cube corners at mm scale and random offsets: many are exactly cospherical after
+    /// rounding; the filter must never claim a sign for those (`robust` is exact).
+    #[test]
+    fn filter_never_signs_an_exact_zero() {
+        use rand::{RngExt, SeedableRng};
+        let mut r = rand_pcg::Pcg64Mcg::seed_from_u64(8);
+        let mut zeros = 0;
+        for _ in 0..50_000 {
+            let s = 100.0 / 3.0;
+            let o = [0, 1, 2].map(|_| r.random::<f64>() * 50.0);
+            let c = |x: f64, y: f64, z: f64| [o[0] + s * x, o[1] + s * y, o[2] + s * z];
+            let t = [c(0., 0., 0.), c(1., 0., 0.), c(0., 1., 0.), c(0., 0., 1.)];
+            let q = c(1., 1., 1.);
+            let rs = robust::insphere(c3(&t[0]), c3(&t[1]), c3(&t[2]), c3(&t[3]), c3(&q));
+            let want = if rs < 0.0 {
+                1
+            } else if rs > 0.0 {
+                -1
+            } else {
+                0
+            };
+            assert_eq!(in_sphere_exact([&t[0], &t[1], &t[2], &t[3]], &q), want);
+            zeros += usize::from(want == 0);
+        }
+        assert!(zeros > 1000, "{zeros}");
+    }
+
     fn circumcenter(p: [&[f64; 3]; 4]) -> [f64; 3] {
         // solve 2 (p_i − p_0) · x = |p_i|² − |p_0|² by Cramer's rule
         let r = |i: usize| [0, 1, 2].map(|k| 2.0 * (p[i][k] - p[0][k]));

@@ -85,6 +85,43 @@ fn lattice_full_invariants_and_exact_volume() {
     );
 }
 
+/// Every point on one sphere (all 510 integer points of x² + y² + z² = 45²): the whole
+/// triangulation is decided by the symbolic perturbation.
+#[test]
+fn all_cospherical_points() {
+    let r2 = 45i64 * 45;
+    let mut p = Vec::new();
+    for x in -45i64..=45 {
+        for y in -45i64..=45 {
+            let z2 = r2 - x * x - y * y;
+            if z2 < 0 {
+                continue;
+            }
+            let z = (z2 as f64).sqrt() as i64;
+            if z * z == z2 {
+                p.push([x as f64, y as f64, z as f64]);
+                if z != 0 {
+                    p.push([x as f64, y as f64, -z as f64]);
+                }
+            }
+        }
+    }
+    assert_eq!(p.len(), 510);
+    let d = tetrahedralize(&p).unwrap();
+    check(&p, &d).unwrap();
+    assert!(d.stats.sos_decisions > 1000);
+}
+
+/// The 20³ lattice of the crate survey (`rust-deps.md` §1): TetGen gave 41,154 tets.
+#[test]
+fn lattice_20_matches_the_tetgen_count() {
+    let p = lattice(20, 1.0);
+    let d = tetrahedralize(&p).unwrap();
+    check(&p, &d).unwrap();
+    assert_eq!(total_volume(&p, &d.tets), 19f64.powi(3));
+    assert_eq!(d.tets.len(), 41_154);
+}
+
 #[test]
 fn ldpm_like_sets_full_invariants() {
     for (n, seed) in [(500, 1), (5000, 2), (30_000, 3)] {
