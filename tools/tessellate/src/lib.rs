@@ -262,6 +262,11 @@ pub fn tessellate(
 
     let t = Instant::now();
     let d = particles.specimen.largest_dimension();
+    if !materials.is_empty() && !(d.is_finite() && d > 0.0) {
+        return Err(input(format!(
+            "the specimen's largest dimension is {d} mm; a material field needs a positive size"
+        )));
+    }
     let mut mats = Vec::new();
     let mut mat_stats = Vec::new();
     for m in materials {
