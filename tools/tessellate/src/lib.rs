@@ -262,7 +262,8 @@ pub fn tessellate(
 
     let t = Instant::now();
     let d = particles.specimen.largest_dimension();
-    if !materials.is_empty() && !(d.is_finite() && d > 0.0) {
+    let has_size = d.is_finite() && d > 0.0;
+    if !materials.is_empty() && !has_size {
         return Err(input(format!(
             "the specimen's largest dimension is {d} mm; a material field needs a positive size"
         )));
