@@ -1,16 +1,22 @@
 """The MMED measurement in scikit-image + SciPy, the peer of `mmed` for docs/BENCHMARKS.md.
 
-Same steps as `mmed measure` with its defaults: Otsu threshold (256 bins), foreground above
-it, components touching the border removed, 4-connected labelling, components smaller than
-MIN_AREA pixels removed, centroid + equivalent-area radius per component (regionprops),
-nearest neighbours with a k-d tree (scipy.spatial.cKDTree), mean distance.
+Same steps and the same answer as `mmed measure` with its defaults: Otsu threshold
+(`threshold_otsu`, 256 bins over [min, max]), foreground above it, 4-connected labelling
+(`label(connectivity=1)`), components touching the border removed, components smaller than
+MIN_AREA pixels removed, centroid + equivalent-area radius per component (`regionprops`),
+nearest neighbours with a k-d tree (`scipy.spatial.cKDTree`), mean distance.
 
-    python bench/mmed_peer.py FIELD.npy [--reps 30] [--min-area 64]
+    python bench/mmed_peer.py FIELD.npy [--reps 30] [--min-area 64] [--skimage-defaults]
 
 Prints one JSON object: median and minimum wall time per measurement (ms) and the result.
-Known differences from mmed (they move MMED by a fraction of a percent, not the timing):
-skimage's threshold is the centre of the Otsu bin while mmed splits at the bin edge, and
-`clear_border` groups border objects with 8-connectivity.
+
+Two details are matched to mmed so both compute the same MMED (checked by bench/mmed.sh):
+skimage returns the *centre* of the Otsu bin, mmed splits at the bin's upper *edge* (pixels of
+bin k* are background), so the peer thresholds at centre + half a bin; and
+`skimage.segmentation.clear_border` re-labels with 8-connectivity, which would also remove
+4-connected blobs that touch a border blob at a corner, so the peer drops the labels found on
+the border itself. `--skimage-defaults` uses `img > threshold_otsu(img)` and `clear_border`
+as they are instead (same cost, a different answer).
 """
 import argparse
 import json
@@ -25,13 +31,20 @@ from skimage.measure import label, regionprops
 from skimage.segmentation import clear_border
 
 
-def mmed(img, min_area):
+def mmed(img, min_area, skimage_defaults=False):
     t = threshold_otsu(img, nbins=256)
-    mask = clear_border(img > t)
-    lab = label(mask, connectivity=1)
+    if skimage_defaults:
+        lab = label(clear_border(img > t), connectivity=1)
+    else:
+        edge = t + 0.5 * (float(img.max()) - float(img.min())) / 256.0
+        lab = label(img >= edge, connectivity=1)
+        border = np.unique(np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]]))
+        lab[np.isin(lab, border[border > 0])] = 0
+        t = edge
     props = regionprops(lab)
-    centres = np.array([p.centroid for p in props if p.area >= min_area])
-    radii = np.array([np.sqrt(p.area / np.pi) for p in props if p.area >= min_area])
+    kept = [p for p in props if p.area >= min_area]
+    centres = np.array([p.centroid for p in kept])
+    radii = np.array([np.sqrt(p.area / np.pi) for p in kept])
     d, _ = cKDTree(centres).query(centres, k=2)
     return t, len(props), len(centres), float(d[:, 1].mean()), float(radii.mean())
 
@@ -42,15 +55,17 @@ def main():
     ap.add_argument("--reps", type=int, default=30)
     ap.add_argument("--min-area", type=int, default=None,
                     help="pixels; default as mmed: max(1, round(h*w/128^2))")
+    ap.add_argument("--skimage-defaults", action="store_true",
+                    help="img > threshold_otsu(img) and clear_border as they are")
     a = ap.parse_args()
     img = np.load(a.npy)
     h, w = img.shape
     min_area = a.min_area if a.min_area is not None else max(1, round(h * w / 16384))
-    res = mmed(img, min_area)  # warm-up
+    res = mmed(img, min_area, a.skimage_defaults)  # warm-up
     times = []
     for _ in range(a.reps):
         t0 = time.perf_counter()
-        mmed(img, min_area)
+        mmed(img, min_area, a.skimage_defaults)
         times.append((time.perf_counter() - t0) * 1e3)
     times.sort()
     t, comps, kept, mean_nn, mean_r = res

@@ -470,10 +470,6 @@ fn run_sweep_cmd(a: SweepArgs) -> Result<(), CliError> {
         other => CliError::Input(other.to_string()),
     })?;
     bar.finish_and_clear();
-    for c in &a.chart {
-        sweep_chart(&rep).save(c)?;
-        log(m.quiet, &format!("chart written to {}", c.display()));
-    }
     if let Some(p) = &a.csv {
         write_text(p, &sweep_csv(&rep))?;
     }
@@ -492,6 +488,15 @@ fn run_sweep_cmd(a: SweepArgs) -> Result<(), CliError> {
                 rep.generate_s, rep.measure_s
             ),
         );
+    }
+    if !a.chart.is_empty() && rep.rows.iter().all(|r| r.ok == 0) {
+        return Err(CliError::Run(
+            "no exponent left a measurable realization, so no chart was written".into(),
+        ));
+    }
+    for c in &a.chart {
+        sweep_chart(&rep).save(c)?;
+        log(m.quiet, &format!("chart written to {}", c.display()));
     }
     Ok(())
 }

@@ -99,6 +99,8 @@ pub struct SweepRow {
     pub circles_mean: f64,
     /// Mean MMED in pixels.
     pub mmed_px_mean: f64,
+    /// Mean RAL × the specimen side, mm, when `--size` was given.
+    pub length_mm: Option<f64>,
     /// RAL of each realization (`None` when it failed).
     pub ral: Vec<Option<f64>>,
 }
@@ -255,6 +257,7 @@ pub fn run_sweep(
             } else {
                 f64::NAN
             },
+            length_mm: p.mmed.size_mm.filter(|_| ok > 0).map(|d| mean * d),
             ral: rals,
         });
     }
@@ -279,15 +282,8 @@ pub fn sweep_chart(rep: &SweepReport) -> ldpm_formats::chart::Chart {
         p.convention.name()
     ))
     .x_label("spectral exponent a of p(k) = 1/k^a [-]")
-    .y_label("relative autocorrelation length RAL [-]")
-    .series(
-        Series::line_markers(
-            "mean ± std",
-            good.iter().map(|r| r.a).collect(),
-            good.iter().map(|r| r.ral_mean).collect(),
-        )
-        .with_y_err(good.iter().map(|r| r.ral_std).collect()),
-    );
+    .y_label("relative autocorrelation length RAL [-]");
+    // realizations underneath, the mean on top
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
     for r in &rep.rows {
         for v in r.ral.iter().flatten() {
@@ -302,12 +298,25 @@ pub fn sweep_chart(rep: &SweepReport) -> ldpm_formats::chart::Chart {
                 .with_marker_size(2),
         );
     }
+    chart = chart.series(
+        Series::line_markers(
+            "mean ± std",
+            good.iter().map(|r| r.a).collect(),
+            good.iter().map(|r| r.ral_mean).collect(),
+        )
+        .with_y_err(good.iter().map(|r| r.ral_std).collect()),
+    );
     chart
 }
 
 /// The table as text: `a  RAL mean  std  ok/R  circles  MMED px`.
 pub fn sweep_table(rep: &SweepReport) -> String {
-    let mut s = String::from("    a   RAL mean    RAL std   ok/R   circles   MMED [px]\n");
+    let size = rep.params.mmed.size_mm;
+    let mut s = String::from("    a   RAL mean    RAL std   ok/R   circles   MMED [px]");
+    if let Some(d) = size {
+        s.push_str(&format!("   length [mm] (d = {d} mm)"));
+    }
+    s.push('\n');
     for r in &rep.rows {
         if r.ok == 0 {
             s.push_str(&format!(
@@ -317,7 +326,7 @@ pub fn sweep_table(rep: &SweepReport) -> String {
             continue;
         }
         s.push_str(&format!(
-            "{:5.2} {:10.5} {:10.5} {:>3}/{:<3} {:9.1} {:11.2}\n",
+            "{:5.2} {:10.5} {:10.5} {:>3}/{:<3} {:9.1} {:11.2}",
             r.a,
             r.ral_mean,
             r.ral_std,
@@ -326,16 +335,22 @@ pub fn sweep_table(rep: &SweepReport) -> String {
             r.circles_mean,
             r.mmed_px_mean
         ));
+        if let Some(l) = r.length_mm {
+            s.push_str(&format!(" {l:13.2}"));
+        }
+        s.push('\n');
     }
     s
 }
 
-/// The table as CSV (`a,ral_mean,ral_std,ok,failed,circles_mean,mmed_px_mean`).
+/// The table as CSV (`a,ral_mean,ral_std,ok,failed,circles_mean,mmed_px_mean,length_mm`;
+/// NaN for exponents without a measured realization, empty length without `--size`).
 pub fn sweep_csv(rep: &SweepReport) -> String {
-    let mut s = String::from("a,ral_mean,ral_std,ok,failed,circles_mean,mmed_px_mean\n");
+    let mut s = String::from("a,ral_mean,ral_std,ok,failed,circles_mean,mmed_px_mean,length_mm\n");
     for r in &rep.rows {
+        let l = r.length_mm.map(|v| v.to_string()).unwrap_or_default();
         s.push_str(&format!(
-            "{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{l}\n",
             r.a, r.ral_mean, r.ral_std, r.ok, r.failed, r.circles_mean, r.mmed_px_mean
         ));
     }
