@@ -107,6 +107,31 @@ pub struct PlateDef {
     pub nodes: Vec<u32>,
 }
 
+/// A contact plate: unilateral, frictional (§13.3).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactDef {
+    /// Index of the plate in [`Constraints::plates`].
+    pub plate: usize,
+    /// +1 when the specimen lies on the + side of the plate along its axis, −1 otherwise;
+    /// the plate pushes along `side` × axis.
+    pub side: f64,
+    /// Initial plate position along its axis, mm.
+    pub x0: f64,
+    /// μ_s.
+    pub mu_s: f64,
+    /// μ_d.
+    pub mu_d: f64,
+    /// s_0, mm.
+    pub s0: f64,
+}
+
+impl ContactDef {
+    /// μ(s) = μ_d + (μ_s − μ_d) s_0/(s + s_0).
+    pub fn mu(&self, slip: f64) -> f64 {
+        self.mu_d + (self.mu_s - self.mu_d) * self.s0 / (slip + self.s0)
+    }
+}
+
 /// All constraints of a run, sorted by (node, DOF); the first definition of a DOF wins
 /// (plates before constraints, in config order).
 #[derive(Debug, Clone, PartialEq)]
@@ -115,6 +140,8 @@ pub struct Constraints {
     pub dofs: Vec<DofConstraint>,
     /// The plates.
     pub plates: Vec<PlateDef>,
+    /// The contact plates (a subset of `plates`).
+    pub contacts: Vec<ContactDef>,
     /// DOF definitions dropped because an earlier one held the same DOF.
     pub overridden: usize,
 }
@@ -162,6 +189,16 @@ pub fn resolve_set(model: &Model, set: &NodeSet) -> Result<Vec<u32>, String> {
 }
 
 impl Constraints {
+    /// No constraints at all (free vibration, matrix-free products).
+    pub fn none() -> Self {
+        Self {
+            dofs: Vec::new(),
+            plates: Vec::new(),
+            contacts: Vec::new(),
+            overridden: 0,
+        }
+    }
+
     /// Resolves the config's plates and constraints on the model.
     pub fn new(model: &Model, cfg: &RunConfig) -> Result<Self, String> {
         let mut map: BTreeMap<(u32, u8), DofConstraint> = BTreeMap::new();
@@ -173,6 +210,7 @@ impl Constraints {
             }
         };
         let mut plates = Vec::new();
+        let mut contacts = Vec::new();
         for (k, p) in cfg.plates.iter().enumerate() {
             let nodes = resolve_set(model, &p.nodes).map_err(|e| format!("plate[{k}]: {e}"))?;
             let axis = axis_index(p.axis);
@@ -185,6 +223,37 @@ impl Constraints {
                 }
             };
             let owner = Owner::Plate(k);
+            if p.mode == PlateMode::Contact {
+                // `side` is the specimen's side of the plate; from a label, the z- face lies
+                // on a plate below it (side +), the z+ face on a plate above it (side −).
+                let side = match p.side {
+                    Some('-') => -1.0,
+                    Some(_) => 1.0,
+                    None if p.nodes.set.ends_with('+') => -1.0,
+                    None => 1.0,
+                };
+                let coords = nodes.iter().map(|&n| model.positions[n as usize][axis]);
+                let x0 = if side > 0.0 {
+                    coords.fold(f64::INFINITY, f64::min)
+                } else {
+                    coords.fold(f64::NEG_INFINITY, f64::max)
+                };
+                contacts.push(ContactDef {
+                    plate: k,
+                    side,
+                    x0,
+                    mu_s: p.mu_s,
+                    mu_d: p.mu_d,
+                    s0: p.s0,
+                });
+                plates.push(PlateDef {
+                    name: p.name.clone(),
+                    axis,
+                    motion,
+                    nodes,
+                });
+                continue;
+            }
             for &n in &nodes {
                 add(DofConstraint {
                     node: n,
@@ -263,6 +332,7 @@ impl Constraints {
         Ok(Self {
             dofs: map.into_values().collect(),
             plates,
+            contacts,
             overridden,
         })
     }

@@ -7,9 +7,12 @@ use std::time::Duration;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use ldpm_formats::cli::{CliError, input, set_threads};
-use ldpm_run::config::RunConfig;
+use ldpm_run::config::{LawKind, RunConfig};
+use ldpm_run::law::FacetLaw;
+use ldpm_run::law::cusatis::{Cusatis, CusatisHistory};
 use ldpm_run::law::elastic::Elastic;
 use ldpm_run::run::{self, Progress, RunError, RunInputs, RunOptions, Setup};
+use ldpm_run::solver::State;
 
 /// Explicit dynamic LDPM solver: runs a tessellation under a TOML run configuration and
 /// writes a run directory (curve.csv, summary.json, VTK snapshots + run.pvd, checkpoints).
@@ -24,6 +27,10 @@ struct Cli {
     /// Run directory (created; existing outputs in it are replaced).
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Material preset (TOML with a [material] table, e.g. pipelines/configs/materials/seed.toml);
+    /// keys of the config's own [material] table override it.
+    #[arg(short, long)]
+    material: Option<PathBuf>,
     /// Continue the run whose checkpoint is in DIR.
     #[arg(long, value_name = "DIR")]
     restart: Option<PathBuf>,
@@ -103,15 +110,17 @@ pub fn run() -> Result<(), CliError> {
         abort_after: cli.abort_after,
         progress: !cli.quiet && std::io::stderr().is_terminal(),
     };
-    let (dir, tess_path, config_text, resume) = match &cli.restart {
+    let (dir, tess_path, config_text, restart) = match &cli.restart {
         Some(dir) => {
-            let ck = run::load_checkpoint::<()>(dir).map_err(map_err)?;
-            (
-                dir.clone(),
-                PathBuf::from(&ck.tess_path),
-                ck.config_toml.clone(),
-                Some(ck),
-            )
+            let text = std::fs::read_to_string(dir.join("config.toml"))
+                .map_err(|e| input(format!("--restart {}: config.toml: {e}", dir.display())))?;
+            let tess = std::fs::read_to_string(dir.join("tessellation.path")).map_err(|e| {
+                input(format!(
+                    "--restart {}: tessellation.path: {e}",
+                    dir.display()
+                ))
+            })?;
+            (dir.clone(), PathBuf::from(tess.trim_end()), text, true)
         }
         None => {
             let tess = cli
@@ -126,17 +135,22 @@ pub fn run() -> Result<(), CliError> {
                 .output
                 .clone()
                 .ok_or_else(|| input("-o/--output: give the run directory"))?;
-            let text = std::fs::read_to_string(&cfg)
+            let mut text = std::fs::read_to_string(&cfg)
                 .map_err(|e| input(format!("{}: {e}", cfg.display())))?;
-            (out, tess, text, None)
+            if let Some(m) = &cli.material {
+                let preset = std::fs::read_to_string(m)
+                    .map_err(|e| input(format!("{}: {e}", m.display())))?;
+                text = ldpm_run::config::merge_material_preset(&text, &preset)
+                    .map_err(|e| input(format!("{} + {}: {e}", cfg.display(), m.display())))?;
+            }
+            (out, tess, text, false)
         }
     };
-    let cfg_name = cli
-        .config
-        .as_deref()
-        .unwrap_or(Path::new("config.toml"))
-        .display()
-        .to_string();
+    let cfg_name = match (&cli.restart, &cli.config) {
+        (Some(d), _) => d.join("config.toml").display().to_string(),
+        (None, Some(c)) => c.display().to_string(),
+        _ => "config".into(),
+    };
     let mut config =
         RunConfig::from_toml(&config_text).map_err(|e| input(format!("{cfg_name}: {e}")))?;
     if let Some(t) = cli.t_end {
@@ -146,41 +160,128 @@ pub fn run() -> Result<(), CliError> {
             .map_err(|e| input(format!("--t-end: {e}")))?;
     }
     let (tess, checksum) = run::load_tessellation(&tess_path).map_err(map_err)?;
-    if let Some(ck) = &resume
-        && ck.tess_checksum != checksum
-    {
-        return Err(input(format!(
-            "--restart {}: {} changed since the checkpoint (checksum differs); restart needs the same tessellation",
-            dir.display(),
-            tess_path.display()
-        )));
+    let ctx = Ctx {
+        cli: &cli,
+        options: &options,
+        dir: &dir,
+        tess_path: &tess_path,
+        checksum,
+        config_text: &config_text,
+        cfg_name: &cfg_name,
+        restart,
+    };
+    match config.material.law {
+        LawKind::Elastic => {
+            let law = Elastic::new(config.material.e0, config.material.alpha);
+            let none = |_: &State<()>| Vec::new();
+            let null = |_: &State<()>| serde_json::Value::Null;
+            drive(&ctx, &tess, config, &law, &none, &null, Vec::new())
+        }
+        LawKind::Cusatis => {
+            let params = config
+                .material
+                .cusatis()
+                .map_err(|e| input(format!("{cfg_name}: {e}")))?;
+            // The multipliers are in the model's internal facet order: build the model once
+            // here to map them (cheap next to a run).
+            let model = ldpm_run::model::Model::new(&tess, None);
+            let (law, unused) = Cusatis::with_fields(params, &tess, &model);
+            let beam = config.analysis.beam_crack;
+            let bbox = tess.specimen.bbox();
+            let d0 = tess.d0;
+            let arrays = |s: &State<CusatisHistory>| {
+                // The closure runs on the solver's model, whose facet order equals `model`'s.
+                ldpm_run::analysis::cusatis_arrays(&model, &law, s)
+            };
+            let post = |s: &State<CusatisHistory>| {
+                let w = ldpm_run::analysis::crack_openings(&model, &law, s);
+                let wmax = w.iter().copied().fold(0.0, f64::max);
+                let mut v = serde_json::json!({
+                    "dissipated_energy_Nmm": ldpm_run::analysis::dissipated_energy(&model, &law, s),
+                    "max_crack_opening_mm": wmax,
+                    "unused_material_fields": unused,
+                });
+                if beam {
+                    v["beam_crack"] =
+                        ldpm_run::analysis::beam_crack(&model, &w, bbox[2], bbox[0], d0.max(1.0));
+                }
+                v
+            };
+            drive(&ctx, &tess, config, &law, &arrays, &post, Vec::new())
+        }
     }
-    let law = Elastic::new(config.material.e0, config.material.alpha);
-    let vertices = (!config.output.no_vtk).then(|| ldpm_run::model::facet_vertices(&tess));
-    let setup = Setup::new(&tess, vertices.as_deref(), config, &law, options.force_dt).map_err(
-        |e| match e {
-            RunError::Input(m) => input(format!("{}: {m}", cfg_name)),
-            other => map_err(other),
-        },
-    )?;
-    std::fs::create_dir_all(&dir).map_err(|e| CliError::Run(format!("{}: {e}", dir.display())))?;
-    if resume.is_none() {
-        ldpm_formats::container::write_atomic(&dir.join("config.toml"), |w| {
-            std::io::Write::write_all(w, config_text.as_bytes())
+}
+
+struct Ctx<'a> {
+    cli: &'a Cli,
+    options: &'a RunOptions,
+    dir: &'a Path,
+    tess_path: &'a Path,
+    checksum: u64,
+    config_text: &'a str,
+    cfg_name: &'a str,
+    restart: bool,
+}
+
+type Arrays<'a, H> = &'a (dyn Fn(&State<H>) -> ldpm_run::output::ExtraFacetArrays + Sync);
+type Post<'a, H> = &'a (dyn Fn(&State<H>) -> serde_json::Value + Sync);
+
+fn drive<L: FacetLaw>(
+    ctx: &Ctx<'_>,
+    tess: &ldpm_formats::tessellation::Tessellation,
+    config: RunConfig,
+    law: &L,
+    arrays: Arrays<'_, L::History>,
+    post: Post<'_, L::History>,
+    _notes: Vec<String>,
+) -> Result<(), CliError> {
+    let resume = if ctx.restart {
+        let ck = run::load_checkpoint::<L::History>(ctx.dir).map_err(map_err)?;
+        if ck.tess_checksum != ctx.checksum {
+            return Err(input(format!(
+                "--restart {}: {} changed since the checkpoint (checksum differs); restart needs the same tessellation",
+                ctx.dir.display(),
+                ctx.tess_path.display()
+            )));
+        }
+        Some(ck)
+    } else {
+        None
+    };
+    let vertices = (!config.output.no_vtk).then(|| ldpm_run::model::facet_vertices(tess));
+    let setup =
+        Setup::new(tess, vertices.as_deref(), config, law, ctx.options.force_dt).map_err(|e| {
+            match e {
+                RunError::Input(m) => input(format!("{}: {m}", ctx.cfg_name)),
+                other => map_err(other),
+            }
         })?;
+    let dir = ctx.dir;
+    std::fs::create_dir_all(dir).map_err(|e| CliError::Run(format!("{}: {e}", dir.display())))?;
+    if !ctx.restart {
+        let write = |name: &str, text: &str| {
+            ldpm_formats::container::write_atomic(&dir.join(name), |w| {
+                std::io::Write::write_all(w, text.as_bytes())
+            })
+        };
+        write("config.toml", ctx.config_text)?;
+        write(
+            "tessellation.path",
+            &format!("{}\n", ctx.tess_path.display()),
+        )?;
     }
-    let tess_str = tess_path.to_string_lossy().into_owned();
-    let extra = |_: &ldpm_run::solver::State<()>| Vec::new();
+    let tess_str = ctx.tess_path.to_string_lossy().into_owned();
     let inputs = RunInputs {
         setup: &setup,
-        law: &law,
-        dir: &dir,
-        tess: (&tess_str, checksum),
-        config_toml: &config_text,
-        options: &options,
-        extra_arrays: &extra,
+        law,
+        dir,
+        tess: (&tess_str, ctx.checksum),
+        config_toml: ctx.config_text,
+        options: ctx.options,
+        extra_arrays: arrays,
+        analysis: post,
     };
-    let report = if options.progress {
+    let report = if ctx.options.progress {
         let pb = ProgressBar::new(1000);
         if let Ok(st) = ProgressStyle::with_template("{bar:40} {percent}% {msg} ETA {eta}") {
             pb.set_style(st);
@@ -193,18 +294,26 @@ pub fn run() -> Result<(), CliError> {
         run::run(&inputs, resume, &mut ())
     }
     .map_err(map_err)?;
+    if report.monitor.kinetic_ratio_prepeak > setup.config.end.kinetic_warning && !ctx.cli.quiet {
+        eprintln!(
+            "ldpm-run: warning: kinetic energy reached {:.1} % of the external work before the peak (limit {:.1} %); lower the loading rate or check the result",
+            100.0 * report.monitor.kinetic_ratio_prepeak,
+            100.0 * setup.config.end.kinetic_warning
+        );
+    }
     let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
-    if cli.json {
+    if ctx.cli.json {
         println!("{summary}");
     } else {
         println!(
-            "{}: {} steps to t = {:.4e} s ({}), dt {:.3e} s, peak {:.4e} N at {:.4e} mm, {:.1} s wall",
+            "{}: {} steps to t = {:.4e} s ({}), dt {:.3e} s, peak {:.4e} N ({:.4} MPa) at {:.4e} mm, {:.1} s wall",
             dir.display(),
             report.steps,
             report.t,
             report.stop_reason,
             setup.dt,
             report.peak.reaction,
+            report.peak.stress,
             report.peak.displacement,
             report.wall_s
         );

@@ -32,18 +32,189 @@ pub struct RunConfig {
     /// Which plate gives the load–displacement curve (default: the first moving plate).
     #[serde(default)]
     pub loading: LoadingConfig,
+    /// Post-processing.
+    #[serde(default)]
+    pub analysis: AnalysisConfig,
 }
 
-/// Elastic facet parameters.
+/// Which facet law a run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LawKind {
+    /// Linear elastic facets (E_0, α).
+    #[default]
+    Elastic,
+    /// The full Cusatis LDPM law (`ldpm-reference.md` §8).
+    Cusatis,
+}
+
+/// Facet material. `E0` and `alpha` are always needed; the law `cusatis` needs the rest
+/// (shipped presets: `pipelines/configs/materials/`, merged with `ldpm-run --material`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Material {
+    /// `elastic` (default) or `cusatis`.
+    #[serde(default)]
+    pub law: LawKind,
+    /// Preset name, informational (set by the preset files).
+    #[serde(default)]
+    pub name: Option<String>,
     /// Normal facet modulus E_0, MPa (> 0).
     #[serde(rename = "E0")]
     pub e0: f64,
     /// Shear-normal coupling α = E_T / E_N (≥ 0). Macroscopic E ≈ E_0(2+3α)/(4+α),
     /// ν ≈ (1−α)/(4+α).
     pub alpha: f64,
+    /// Tensile strength σ_t, MPa.
+    pub sigma_t: Option<f64>,
+    /// Tensile characteristic length ℓ_t, mm.
+    pub lt: Option<f64>,
+    /// Shear/tensile strength ratio σ_s/σ_t.
+    pub r_st: Option<f64>,
+    /// Softening exponent n_t.
+    pub nt: Option<f64>,
+    /// Compressive yield stress σ_c0, MPa.
+    pub sigma_c0: Option<f64>,
+    /// Initial hardening modulus ratio H_c0/E_0.
+    pub hc0: Option<f64>,
+    /// Final hardening modulus ratio H_c1/E_0 (default 0.1).
+    pub hc1: Option<f64>,
+    /// Transitional strain ratio κ_c0.
+    pub kc0: Option<f64>,
+    /// Deviatoric strain threshold ratio κ_c1.
+    pub kc1: Option<f64>,
+    /// Deviatoric damage parameter κ_c2.
+    pub kc2: Option<f64>,
+    /// ε_V0/ε_c0 (default 0.1).
+    pub kc3: Option<f64>,
+    /// Initial internal friction μ_0.
+    pub mu0: Option<f64>,
+    /// Asymptotic internal friction μ_∞ (default 0).
+    pub muinf: Option<f64>,
+    /// Transitional normal stress σ_N0, MPa.
+    pub sigma_n0: Option<f64>,
+    /// Densification ratio E_d/E_0 (default 1).
+    pub ed: Option<f64>,
+    /// Volumetric–deviatoric coupling β (default 0).
+    pub beta: Option<f64>,
+    /// Tensile unloading parameter k_t (default 0).
+    pub kt: Option<f64>,
+    /// Shear softening ratio r_s (default 0).
+    pub rs: Option<f64>,
+    /// Strain-rate effect (§9), default off.
+    #[serde(default)]
+    pub rate_effect: bool,
+    /// Rate-effect velocity c_0, mm/s (needed when `rate_effect`).
+    pub rate_c0: Option<f64>,
+    /// Rate-effect factor c_1 (needed when `rate_effect`).
+    pub rate_c1: Option<f64>,
+}
+
+impl Material {
+    /// The Cusatis parameters, or the name of the first missing or invalid one.
+    pub fn cusatis(&self) -> Result<crate::law::cusatis::CusatisParams, String> {
+        let need = |v: Option<f64>, name: &str| {
+            v.ok_or_else(|| format!("material.{name} is required by law = \"cusatis\" (see pipelines/configs/materials/)"))
+        };
+        let or = |v: Option<f64>, d: f64| v.unwrap_or(d);
+        let p = crate::law::cusatis::CusatisParams {
+            e0: self.e0,
+            alpha: self.alpha,
+            sigma_t: need(self.sigma_t, "sigma_t")?,
+            lt: need(self.lt, "lt")?,
+            r_st: need(self.r_st, "r_st")?,
+            nt: need(self.nt, "nt")?,
+            sigma_c0: need(self.sigma_c0, "sigma_c0")?,
+            hc0: need(self.hc0, "hc0")?,
+            hc1: or(self.hc1, 0.1),
+            kc0: need(self.kc0, "kc0")?,
+            kc1: need(self.kc1, "kc1")?,
+            kc2: need(self.kc2, "kc2")?,
+            kc3: or(self.kc3, 0.1),
+            mu0: need(self.mu0, "mu0")?,
+            muinf: or(self.muinf, 0.0),
+            sigma_n0: need(self.sigma_n0, "sigma_n0")?,
+            ed: or(self.ed, 1.0),
+            beta: or(self.beta, 0.0),
+            kt: or(self.kt, 0.0),
+            rs: or(self.rs, 0.0),
+            rate_effect: self.rate_effect,
+            rate_c0: if self.rate_effect {
+                need(self.rate_c0, "rate_c0")?
+            } else {
+                or(self.rate_c0, 1.0)
+            },
+            rate_c1: if self.rate_effect {
+                need(self.rate_c1, "rate_c1")?
+            } else {
+                or(self.rate_c1, 0.0)
+            },
+        };
+        let pos = [
+            ("sigma_t", p.sigma_t),
+            ("lt", p.lt),
+            ("r_st", p.r_st),
+            ("sigma_c0", p.sigma_c0),
+            ("kc0", p.kc0),
+            ("sigma_n0", p.sigma_n0),
+            ("ed", p.ed),
+            ("rate_c0", p.rate_c0),
+        ];
+        for (name, v) in pos {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("material.{name} = {v}: must be a positive number"));
+            }
+        }
+        let nonneg = [
+            ("nt", p.nt),
+            ("hc0", p.hc0),
+            ("hc1", p.hc1),
+            ("kc1", p.kc1),
+            ("kc2", p.kc2),
+            ("kc3", p.kc3),
+            ("mu0", p.mu0),
+            ("muinf", p.muinf),
+            ("beta", p.beta),
+            ("kt", p.kt),
+            ("rs", p.rs),
+            ("rate_c1", p.rate_c1),
+        ];
+        for (name, v) in nonneg {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("material.{name} = {v}: must be a number ≥ 0"));
+            }
+        }
+        if p.kc0 < 1.0 {
+            return Err(format!(
+                "material.kc0 = {}: must be ≥ 1 (ε_c1 = κ_c0 ε_c0)",
+                p.kc0
+            ));
+        }
+        if p.alpha <= 0.0 {
+            return Err("material.alpha must be > 0 for law = \"cusatis\"".into());
+        }
+        Ok(p)
+    }
+}
+
+/// Merges a material preset (a TOML text with a `[material]` table) under a run config:
+/// keys of the config's `[material]` override the preset's.
+pub fn merge_material_preset(config: &str, preset: &str) -> Result<String, String> {
+    let mut cfg: toml::Table =
+        toml::from_str(config).map_err(|e| format!("config: {}", e.message()))?;
+    let pre: toml::Table =
+        toml::from_str(preset).map_err(|e| format!("material preset: {}", e.message()))?;
+    let Some(toml::Value::Table(pm)) = pre.get("material").cloned() else {
+        return Err("material preset: no [material] table".into());
+    };
+    let mut merged = pm;
+    if let Some(toml::Value::Table(cm)) = cfg.get("material") {
+        for (k, v) in cm {
+            merged.insert(k.clone(), v.clone());
+        }
+    }
+    cfg.insert("material".into(), toml::Value::Table(merged));
+    toml::to_string(&cfg).map_err(|e| e.to_string())
 }
 
 /// Time step choice.
@@ -134,12 +305,44 @@ impl Default for OutputConfig {
 }
 
 /// End criteria.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EndConfig {
     /// Stop when the loading displacement reaches this value, mm (0 = no limit).
     #[serde(default)]
     pub max_displacement: f64,
+    /// Stop after the peak when the load has fallen below this fraction of the peak load
+    /// (0 = off; the shipped specimen configs use 0.7 for compression and 0.5 for beams).
+    #[serde(default)]
+    pub post_peak_fraction: f64,
+    /// Kinetic energy above this fraction of the external work before the peak raises a
+    /// warning in the summary (default 0.05).
+    #[serde(default = "default_ke_ratio")]
+    pub kinetic_warning: f64,
+}
+
+fn default_ke_ratio() -> f64 {
+    0.05
+}
+
+impl Default for EndConfig {
+    fn default() -> Self {
+        Self {
+            max_displacement: 0.0,
+            post_peak_fraction: 0.0,
+            kinetic_warning: default_ke_ratio(),
+        }
+    }
+}
+
+/// Post-processing of the results.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisConfig {
+    /// Locate the main crack of a beam: the x where the largest crack opening crosses the
+    /// bottom face, and its distance from mid-span.
+    #[serde(default)]
+    pub beam_crack: bool,
 }
 
 /// The curve's loading plate.
@@ -230,6 +433,10 @@ pub enum PlateMode {
     /// of the set (the one nearest the set's centroid) is also held in the plane so the
     /// specimen has no rigid-body drift.
     Frictionless,
+    /// Unilateral contact (no adhesion) with the friction law
+    /// μ(s) = μ_d + (μ_s − μ_d) s_0/(s + s_0), s the accumulated slip of each node
+    /// (`ldpm-reference.md` §13); `mu_s = mu_d = 0` is frictionless contact.
+    Contact,
 }
 
 /// A rigid plate moving along a coordinate axis.
@@ -251,6 +458,23 @@ pub struct Plate {
     /// Ramp time to reach the velocity, s.
     #[serde(default)]
     pub ramp: f64,
+    /// Contact: static friction coefficient μ_s.
+    #[serde(default)]
+    pub mu_s: f64,
+    /// Contact: dynamic friction coefficient μ_d.
+    #[serde(default)]
+    pub mu_d: f64,
+    /// Contact: characteristic slip s_0, mm.
+    #[serde(default = "default_s0")]
+    pub s0: f64,
+    /// Contact: the side of the plate the specimen is on, `+` or `-` along the axis
+    /// (default from the set label: `z-` → `+`, `z+` → `-`).
+    #[serde(default)]
+    pub side: Option<char>,
+}
+
+fn default_s0() -> f64 {
+    1.0
 }
 
 impl RunConfig {
@@ -288,6 +512,9 @@ impl RunConfig {
         };
         pos("material.E0", self.material.e0)?;
         nonneg("material.alpha", self.material.alpha)?;
+        if self.material.law == LawKind::Cusatis {
+            self.material.cusatis()?;
+        }
         match &self.time.dt {
             Dt::Auto(s) if s == "auto" => {}
             Dt::Auto(s) => {
@@ -306,6 +533,13 @@ impl RunConfig {
         pos("time.t_end", self.time.t_end)?;
         nonneg("damping.mass", self.damping.mass)?;
         nonneg("end.max_displacement", self.end.max_displacement)?;
+        if !(0.0..1.0).contains(&self.end.post_peak_fraction) {
+            return Err(format!(
+                "end.post_peak_fraction = {}: must be in [0, 1)",
+                self.end.post_peak_fraction
+            ));
+        }
+        nonneg("end.kinetic_warning", self.end.kinetic_warning)?;
         if self.output.curve_every == 0 {
             return Err("output.curve_every = 0: must be at least 1".into());
         }
@@ -326,6 +560,26 @@ impl RunConfig {
                 return Err(format!("plate[{k}].velocity: must be a number"));
             }
             nonneg(&format!("plate[{k}].ramp"), p.ramp)?;
+            if p.mode == PlateMode::Contact {
+                nonneg(&format!("plate[{k}].mu_s"), p.mu_s)?;
+                nonneg(&format!("plate[{k}].mu_d"), p.mu_d)?;
+                pos(&format!("plate[{k}].s0"), p.s0)?;
+                let side = p.side.or_else(|| {
+                    p.nodes
+                        .set
+                        .chars()
+                        .last()
+                        .filter(|c| matches!(c, '+' | '-'))
+                });
+                match side {
+                    Some('+') | Some('-') => {}
+                    _ => {
+                        return Err(format!(
+                            "plate[{k}].side: give side = \"+\" or \"-\" (the specimen's side of the plate along its axis)"
+                        ));
+                    }
+                }
+            }
             if self.plates[..k].iter().any(|q| q.name == p.name) {
                 return Err(format!(
                     "plate[{k}].name = '{}': names must be unique",
@@ -388,9 +642,9 @@ ramp = 0.0005
 
     #[test]
     fn unknown_keys_and_bad_values_are_named() {
-        let e = RunConfig::from_toml(&GOOD.replace("alpha = 0.25", "alpha = 0.25\nbeta = 1"))
+        let e = RunConfig::from_toml(&GOOD.replace("alpha = 0.25", "alpha = 0.25\nbetta = 1"))
             .unwrap_err();
-        assert!(e.contains("beta"), "{e}");
+        assert!(e.contains("betta"), "{e}");
         let e = RunConfig::from_toml(&GOOD.replace("E0 = 60000.0", "E0 = -5.0")).unwrap_err();
         assert!(e.contains("material.E0"), "{e}");
         let e = RunConfig::from_toml(&GOOD.replace("dt = \"auto\"", "dt = \"fast\"")).unwrap_err();

@@ -15,6 +15,7 @@
 //! Equations: `ldpm-reference.md` §6 (kinematics), §7 (forces, stiffness), §11 (mass),
 //! §12 (integration, stable step, damping). Units mm, N, MPa, s, t.
 
+pub mod analysis;
 pub mod bc;
 pub mod config;
 pub mod law;

@@ -218,6 +218,21 @@ pub struct Checkpoint<H> {
     pub max_balance_error: f64,
     /// Wall time spent before the checkpoint, s.
     pub wall_s: f64,
+    /// Monitors (kinetic energy ratio, peak snapshot).
+    pub monitor: Monitor,
+}
+
+/// Run monitors carried across checkpoints.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Monitor {
+    /// Largest E_kin/W_ext before the peak (once W_ext is significant).
+    pub kinetic_ratio_prepeak: f64,
+    /// The peak has risen since the last peak snapshot.
+    pub peak_dirty: bool,
+    /// Step of the snapshot taken just past the peak.
+    pub peak_snapshot_step: Option<u64>,
+    /// Set once the load fell below the post-peak fraction.
+    pub post_peak_reached: bool,
 }
 
 impl<H: Serialize + serde::de::DeserializeOwned> Artifact for Checkpoint<H> {
@@ -238,6 +253,8 @@ pub struct RunReport {
     pub peak: Peak,
     /// Wall time of the step loop, s.
     pub wall_s: f64,
+    /// Monitors.
+    pub monitor: Monitor,
 }
 
 /// Inputs of one run.
@@ -256,6 +273,8 @@ pub struct RunInputs<'a, L: FacetLaw> {
     pub options: &'a RunOptions,
     /// Extra per-facet arrays for snapshots.
     pub extra_arrays: &'a (dyn Fn(&State<L::History>) -> ExtraFacetArrays + Sync),
+    /// Law- or specimen-specific results added to `summary.json` under `analysis`.
+    pub analysis: &'a (dyn Fn(&State<L::History>) -> serde_json::Value + Sync),
 }
 
 impl<L: FacetLaw> std::fmt::Debug for RunInputs<'_, L> {
@@ -279,7 +298,7 @@ pub fn run<L: FacetLaw>(
     let dir = inp.dir;
     let mut solver = Solver::new(model, &setup.constraints, setup.dt, cfg.damping.mass);
     solver.dt_stable = setup.stable.gershgorin;
-    let (mut s, mut curve, mut snaps, mut peak, mut max_err, wall0) = match resume {
+    let (mut s, mut curve, mut snaps, mut peak, mut max_err, wall0, mut mon) = match resume {
         Some(c) => {
             let curve = CurveWriter::open(dir, Some(c.curve_bytes)).map_err(io_fail(dir))?;
             (
@@ -289,10 +308,11 @@ pub fn run<L: FacetLaw>(
                 c.peak,
                 c.max_balance_error,
                 c.wall_s,
+                c.monitor,
             )
         }
         None => {
-            let mut s = State::new(model, setup.constraints.plates.len());
+            let mut s = State::for_constraints(model, &setup.constraints);
             solver.start(&mut s, model);
             let mut curve = CurveWriter::open(dir, None).map_err(io_fail(dir))?;
             curve.row(&setup.curve_row(&s), &s).map_err(io_fail(dir))?;
@@ -300,7 +320,15 @@ pub fn run<L: FacetLaw>(
             if !cfg.output.no_vtk {
                 snaps.write(dir, model, &s, (inp.extra_arrays)(&s))?;
             }
-            (s, curve, snaps, Peak::default(), 0.0, 0.0)
+            (
+                s,
+                curve,
+                snaps,
+                Peak::default(),
+                0.0,
+                0.0,
+                Monitor::default(),
+            )
         }
     };
     let t_start = Instant::now();
@@ -328,8 +356,29 @@ pub fn run<L: FacetLaw>(
                 t: row.t,
                 step: row.step,
             };
+            mon.peak_dirty = true;
+            if s.energy.external > 1e-6 {
+                mon.kinetic_ratio_prepeak = mon
+                    .kinetic_ratio_prepeak
+                    .max(s.energy.kinetic / s.energy.external);
+            }
+        } else if mon.peak_dirty && row.reaction < (1.0 - 1e-3) * peak.reaction {
+            // Just past the peak (0.1 % below it): the peak snapshot.
+            mon.peak_dirty = false;
+            if !cfg.output.no_vtk {
+                snaps.write(dir, model, &s, (inp.extra_arrays)(&s))?;
+                mon.peak_snapshot_step = Some(s.step);
+            }
         }
-        let reached = max_disp > 0.0 && row.displacement >= max_disp;
+        let frac = cfg.end.post_peak_fraction;
+        let post_peak = frac > 0.0
+            && peak.reaction > 0.0
+            && s.step > peak.step
+            && row.reaction < frac * peak.reaction;
+        if post_peak {
+            mon.post_peak_reached = true;
+        }
+        let reached = (max_disp > 0.0 && row.displacement >= max_disp) || post_peak;
         let last = reached
             || s.t >= t_end * (1.0 - 1e-12)
             || (cfg.time.max_steps > 0 && s.step >= cfg.time.max_steps);
@@ -367,6 +416,7 @@ pub fn run<L: FacetLaw>(
                 peak,
                 max_balance_error: max_err,
                 wall_s: wall0 + t_start.elapsed().as_secs_f64(),
+                monitor: mon,
             };
             save(
                 dir.join(CHECKPOINT),
@@ -380,7 +430,11 @@ pub fn run<L: FacetLaw>(
             std::process::exit(1);
         }
         if reached {
-            stop_reason = "max_displacement".to_string();
+            stop_reason = if post_peak {
+                "post_peak".to_string()
+            } else {
+                "max_displacement".to_string()
+            };
             break;
         }
     }
@@ -396,6 +450,7 @@ pub fn run<L: FacetLaw>(
         stop_reason,
         peak,
         wall_s: wall,
+        monitor: mon,
     };
     write_summary(inp, &s, &report, max_err)?;
     Ok(report)
@@ -435,9 +490,17 @@ fn write_summary<L: FacetLaw>(
             "stress_MPa": r.peak.stress, "strain": r.peak.strain,
             "time_s": r.peak.t, "step": r.peak.step,
         },
+        "kinetic_energy_check": {
+            "max_ratio_to_external_work_before_peak": r.monitor.kinetic_ratio_prepeak,
+            "limit": setup.config.end.kinetic_warning,
+            "warning": r.monitor.kinetic_ratio_prepeak > setup.config.end.kinetic_warning,
+        },
+        "peak_snapshot_step": r.monitor.peak_snapshot_step,
+        "analysis": (inp.analysis)(s),
         "energy_Nmm": {
             "kinetic": s.energy.kinetic, "internal": s.energy.internal,
             "external": s.energy.external, "damping": s.energy.damping,
+            "friction": s.energy.friction,
             "balance_error_final": s.energy.balance_error(),
             "balance_error_max": max_err,
         },

@@ -37,12 +37,14 @@ pub struct Energies {
     pub external: f64,
     /// Energy removed by damping.
     pub damping: f64,
+    /// Energy dissipated by friction (and impacts) at contact plates.
+    pub friction: f64,
 }
 
 impl Energies {
-    /// |W_ext − (E_kin + W_int + W_damp)| / max(scale, 1e-30).
+    /// |W_ext − (E_kin + W_int + W_damp + D_fric)| / max(scale, 1e-30).
     pub fn balance_error(&self) -> f64 {
-        let stored = self.kinetic + self.internal + self.damping;
+        let stored = self.kinetic + self.internal + self.damping + self.friction;
         let scale = self.external.abs().max(stored.abs()).max(1e-30);
         (self.external - stored).abs() / scale
     }
@@ -82,6 +84,10 @@ pub struct State<H> {
     pub energy0: f64,
     /// Plates.
     pub plates: Vec<PlateState>,
+    /// Accumulated slip of every node of every contact plate, mm.
+    pub slip: Vec<Vec<f64>>,
+    /// Nodes in contact at the last step, per contact plate.
+    pub in_contact: Vec<u32>,
 }
 
 impl<H: Copy + Default> State<H> {
@@ -99,7 +105,21 @@ impl<H: Copy + Default> State<H> {
             energy: Energies::default(),
             energy0: 0.0,
             plates: vec![PlateState::default(); plates],
+            slip: Vec::new(),
+            in_contact: Vec::new(),
         }
+    }
+
+    /// A state at rest sized for the constraints (contact slip arrays included).
+    pub fn for_constraints(model: &Model, cons: &Constraints) -> Self {
+        let mut s = Self::new(model, cons.plates.len());
+        s.slip = cons
+            .contacts
+            .iter()
+            .map(|c| vec![0.0; cons.plates[c.plate].nodes.len()])
+            .collect();
+        s.in_contact = vec![0; cons.contacts.len()];
+        s
     }
 }
 
@@ -378,6 +398,71 @@ impl Solver {
                 s.plates[k].reaction[d] += *r;
             }
         }
+        // Contact plates: unilateral, frictional (ldpm-reference.md §13.3).
+        if s.slip.len() != cons.contacts.len() {
+            s.slip = cons
+                .contacts
+                .iter()
+                .map(|c| vec![0.0; cons.plates[c.plate].nodes.len()])
+                .collect();
+            s.in_contact = vec![0; cons.contacts.len()];
+        }
+        for (ci, c) in cons.contacts.iter().enumerate() {
+            let def = &cons.plates[c.plate];
+            let a = def.axis;
+            let vp = def.motion.velocity(th);
+            let xp = c.x0 + def.motion.displacement(s.t);
+            let mut reaction = [0.0; 3];
+            let mut count = 0u32;
+            for (k, &node) in def.nodes.iter().enumerate() {
+                let i = node as usize;
+                let m = model.mass[i][0];
+                let vo = [v_old[i][0], v_old[i][1], v_old[i][2]];
+                let vs = [s.v[i][0], s.v[i][1], s.v[i][2]];
+                let gap = c.side * (model.positions[i][a] + s.u[i][a] - xp);
+                let rel = c.side * (vs[a] - vp);
+                if gap + dt * rel >= 0.0 {
+                    continue;
+                }
+                count += 1;
+                // Normal: land on the plate at t + Δt; no adhesion (λ ≥ 0 by construction).
+                // (target − rel = −(gap + Δt·rel)/Δt > 0, so λ > 0.)
+                let target = -gap / dt;
+                let lambda = m * (target - rel) / dt;
+                let mut vn = vs;
+                vn[a] = vp + c.side * target;
+                // Tangential: stick if the needed force is inside the friction cone.
+                let t1 = (a + 1) % 3;
+                let t2 = (a + 2) % 3;
+                let fs = [-m * vs[t1] / dt, -m * vs[t2] / dt];
+                let fs_norm = (fs[0] * fs[0] + fs[1] * fs[1]).sqrt();
+                let cap = c.mu(s.slip[ci][k]) * lambda;
+                let ft = if fs_norm <= cap {
+                    fs
+                } else {
+                    [cap * fs[0] / fs_norm, cap * fs[1] / fs_norm]
+                };
+                vn[t1] = vs[t1] + dt * ft[0] / m;
+                vn[t2] = vs[t2] + dt * ft[1] / m;
+                s.slip[ci][k] += dt * (vn[t1] * vn[t1] + vn[t2] * vn[t2]).sqrt();
+                let mut f = [0.0; 3];
+                f[a] = c.side * lambda;
+                f[t1] = ft[0];
+                f[t2] = ft[1];
+                // Work of the plate (moving along its axis) and work done on the specimen;
+                // their difference is dissipated at the contact.
+                let w_plate = f[a] * vp * dt;
+                let w_spec: f64 = (0..3).map(|d| f[d] * 0.5 * (vo[d] + vn[d]) * dt).sum();
+                ext += w_plate;
+                s.energy.friction += w_plate - w_spec;
+                for d in 0..3 {
+                    s.v[i][d] = vn[d];
+                    reaction[d] += f[d];
+                }
+            }
+            s.plates[c.plate].reaction = reaction;
+            s.in_contact[ci] = count;
+        }
         // Positions, kinetic energy (leapfrog invariant) and damping loss.
         let sums: Vec<(f64, f64)> =
             s.u.par_chunks_mut(NODE_BLOCK)
@@ -414,6 +499,7 @@ impl Solver {
     fn check_stability<H>(&self, s: &State<H>) -> Result<(), StepError> {
         let e = &s.energy;
         let stored = e.kinetic.abs() + e.internal;
+        let budget_extra = e.friction.abs();
         let unstable = |what: String| {
             Err(StepError::Unstable {
                 step: s.step,
@@ -425,7 +511,7 @@ impl Solver {
         if !(stored.is_finite() && e.external.is_finite()) {
             return unstable("the state is no longer finite".into());
         }
-        let budget = s.energy0 + e.external.abs() + e.damping.abs();
+        let budget = s.energy0 + e.external.abs() + e.damping.abs() + budget_extra;
         if stored > 10.0 * budget && stored > 1e-6 {
             return unstable(format!(
                 "the energy grew to {stored:.3e} N·mm, {:.1e} times the work put in",
@@ -517,11 +603,7 @@ pub fn stable_step<L: FacetLaw>(model: &Model, law: &L) -> StableStep {
 fn power_iteration<L: FacetLaw>(model: &Model, law: &L, iters: usize) -> f64 {
     let (en, et) = law.max_stiffness(0);
     let elastic = crate::law::elastic::Elastic { e_n: en, e_t: et };
-    let cons = Constraints {
-        dofs: Vec::new(),
-        plates: Vec::new(),
-        overridden: 0,
-    };
+    let cons = Constraints::none();
     let mut solver = Solver::new(model, &cons, 1.0, 0.0);
     let mut s: State<()> = State::new(model, 0);
     let n = model.node_count();

@@ -104,11 +104,7 @@ fn internal_forces_are_globally_balanced() {
     // over a cell does not close; see docs/VALIDATION.md.)
     let m = model();
     let law = Elastic::new(60000.0, 0.25);
-    let cons = ldpm_run::bc::Constraints {
-        dofs: vec![],
-        plates: vec![],
-        overridden: 0,
-    };
+    let cons = ldpm_run::bc::Constraints::none();
     let mut solver = Solver::new(&m, &cons, 1.0, 0.0);
     let mut st: State<()> = State::new(&m, 0);
     for (k, u) in st.u.iter_mut().enumerate() {

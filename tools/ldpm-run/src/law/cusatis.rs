@@ -337,3 +337,36 @@ impl FacetLaw for Cusatis {
         (l.e0 * self.p.ed.max(1.0), l.et)
     }
 }
+
+/// The property names a `.tess` material field may carry, and what they scale.
+pub const PROPERTY_NAMES: &str = "E0|modulus|elastic_modulus (E_0), sigma_t|tensile_strength (σ_t and, with it, σ_s), sigma_s|shear_strength (σ_s), sigma_c0|compressive_yield|compressive_strength (σ_c0)";
+
+impl Cusatis {
+    /// The law with the per-facet multipliers of the tessellation's material fields (in the
+    /// model's internal facet order). Returns the names of fields the law does not use.
+    pub fn with_fields(
+        p: CusatisParams,
+        tess: &ldpm_formats::tessellation::Tessellation,
+        model: &crate::model::Model,
+    ) -> (Self, Vec<String>) {
+        let mut mult = Multipliers::default();
+        let mut unused = Vec::new();
+        for m in &tess.materials {
+            let v: Vec<f64> = model
+                .file_facet
+                .iter()
+                .map(|&f| m.multipliers[f as usize])
+                .collect();
+            match m.property.as_str() {
+                "E0" | "modulus" | "elastic_modulus" => mult.e0 = Some(v),
+                "sigma_t" | "tensile_strength" => mult.sigma_t = Some(v),
+                "sigma_s" | "shear_strength" => mult.sigma_s = Some(v),
+                "sigma_c0" | "compressive_yield" | "compressive_strength" => {
+                    mult.sigma_c0 = Some(v)
+                }
+                other => unused.push(other.to_string()),
+            }
+        }
+        (Self { p, mult }, unused)
+    }
+}

@@ -1,0 +1,100 @@
+//! Post-processing of a finished run: crack openings, dissipated energy, the main crack of a
+//! beam.
+
+use serde_json::json;
+
+use crate::law::cusatis::{Cusatis, CusatisHistory};
+use crate::model::Model;
+use crate::solver::State;
+
+/// Crack opening magnitude |w| (mm) of every facet (internal order).
+pub fn crack_openings(model: &Model, law: &Cusatis, s: &State<CusatisHistory>) -> Vec<f64> {
+    (0..model.facet_count())
+        .map(|f| {
+            let w = law.crack_opening(f, model.facet_geom[f].length, s.eps[f], s.sigma[f]);
+            (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt()
+        })
+        .collect()
+}
+
+/// VTK arrays of the law: crack opening (N, M, L and |w|, mm) and dissipated energy density
+/// (MPa = mJ/mm³) per facet.
+pub fn cusatis_arrays(
+    model: &Model,
+    law: &Cusatis,
+    s: &State<CusatisHistory>,
+) -> Vec<(String, u32, Vec<f32>)> {
+    let nf = model.facet_count();
+    let mut w3 = Vec::with_capacity(3 * nf);
+    let mut wn = Vec::with_capacity(nf);
+    let mut d = Vec::with_capacity(nf);
+    for f in 0..nf {
+        let w = law.crack_opening(f, model.facet_geom[f].length, s.eps[f], s.sigma[f]);
+        w3.extend(w.iter().map(|&x| x as f32));
+        wn.push((w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt() as f32);
+        d.push(law.dissipated_density(f, &s.history[f], s.sigma[f]) as f32);
+    }
+    vec![
+        ("crack_opening_NML_mm".into(), 3, w3),
+        ("crack_opening_mm".into(), 1, wn),
+        ("dissipated_density_MPa".into(), 1, d),
+    ]
+}
+
+/// Total dissipated energy Σ A ℓ D_f, N·mm.
+pub fn dissipated_energy(model: &Model, law: &Cusatis, s: &State<CusatisHistory>) -> f64 {
+    (0..model.facet_count())
+        .map(|f| {
+            let g = &model.facet_geom[f];
+            g.area * g.length * law.dissipated_density(f, &s.history[f], s.sigma[f])
+        })
+        .sum()
+}
+
+/// The main crack of a beam (x long, z up, span centred at `mid` = L/2): among the facets
+/// whose centroid lies in the bottom tenth of the height, the crack openings weighted by the
+/// facet areas are binned along x (bins of `bin` mm); the crack is at the opening-weighted
+/// mean x of the fullest bin and its two neighbours.
+pub fn beam_crack(
+    model: &Model,
+    openings: &[f64],
+    height: f64,
+    length: f64,
+    bin: f64,
+) -> serde_json::Value {
+    let nb = ((length / bin).ceil() as usize).max(1);
+    let mut sum = vec![0.0; nb];
+    let mut wx = vec![0.0; nb];
+    let mut wmax: f64 = 0.0;
+    for f in 0..model.facet_count() {
+        let [i, _] = model.facet_nodes[f];
+        let g = &model.facet_geom[f];
+        let x = model.positions[i as usize];
+        let c = [x[0] + g.ci[0], x[1] + g.ci[1], x[2] + g.ci[2]];
+        if c[2] > 0.1 * height || openings[f] <= 0.0 {
+            continue;
+        }
+        let b = ((c[0] / bin) as usize).min(nb - 1);
+        sum[b] += openings[f] * g.area;
+        wx[b] += openings[f] * g.area * c[0];
+        wmax = wmax.max(openings[f]);
+    }
+    let Some((best, _)) = sum.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else {
+        return json!(null);
+    };
+    if sum[best] <= 0.0 {
+        return json!({ "found": false });
+    }
+    let lo = best.saturating_sub(1);
+    let hi = (best + 1).min(nb - 1);
+    let (s, w): (f64, f64) = (lo..=hi)
+        .map(|b| (sum[b], wx[b]))
+        .fold((0.0, 0.0), |a, v| (a.0 + v.0, a.1 + v.1));
+    let x = w / s;
+    json!({
+        "found": true,
+        "x_mm": x,
+        "distance_from_midspan_mm": (x - 0.5 * length).abs(),
+        "max_bottom_opening_mm": wmax,
+    })
+}
