@@ -124,38 +124,72 @@ struct BoundaryFace {
 }
 
 /// Small open-addressing hash from an edge to the new tet face waiting for its partner.
+/// Entries are valid for one insertion only (generation stamp), so nothing is cleared;
+/// every cavity edge is seen exactly twice, so a matched entry is simply left in place.
 struct EdgeMap {
-    keys: Vec<u64>,
-    vals: Vec<(u32, u8)>,
-    used: Vec<usize>,
+    slots: Vec<EdgeSlot>,
     mask: usize,
-    /// Entries stored and not yet paired.
-    open: usize,
+    generation: u32,
+    /// Lookups and matches in this generation (a closed surface has ops = 2 × matches).
+    ops: usize,
+    matches: usize,
 }
 
-const EMPTY: u64 = u64::MAX;
+#[derive(Clone, Copy)]
+struct EdgeSlot {
+    key: u64,
+    generation: u32,
+    tet: u32,
+    face: u8,
+}
 
 impl EdgeMap {
     fn new() -> Self {
         Self {
-            keys: vec![EMPTY; 256],
-            vals: vec![(0, 0); 256],
-            used: Vec::new(),
+            slots: vec![
+                EdgeSlot {
+                    key: 0,
+                    generation: 0,
+                    tet: 0,
+                    face: 0
+                };
+                256
+            ],
             mask: 255,
-            open: 0,
+            generation: 0,
+            ops: 0,
+            matches: 0,
         }
     }
 
-    fn reserve(&mut self, entries: usize) {
+    /// Starts a new generation able to hold `entries` keys.
+    fn begin(&mut self, entries: usize) {
         let need = (entries * 2).next_power_of_two().max(256);
-        if need > self.keys.len() {
-            self.keys = vec![EMPTY; need];
-            self.vals = vec![(0, 0); need];
+        if need > self.slots.len() {
+            self.slots = vec![
+                EdgeSlot {
+                    key: 0,
+                    generation: 0,
+                    tet: 0,
+                    face: 0
+                };
+                need
+            ];
             self.mask = need - 1;
+            self.generation = 0;
         }
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            for s in &mut self.slots {
+                s.generation = 0;
+            }
+            self.generation = 1;
+        }
+        self.ops = 0;
+        self.matches = 0;
     }
 
-    /// Inserts `(a, b) → val`, or removes and returns the partner already stored there.
+    /// Stores `(a, b) → val`, or returns the partner stored earlier in this generation.
     #[inline]
     fn pair(&mut self, a: u32, b: u32, val: (u32, u8)) -> Option<(u32, u8)> {
         let key = if a < b {
@@ -163,32 +197,30 @@ impl EdgeMap {
         } else {
             (u64::from(b) << 32) | u64::from(a)
         };
+        self.ops += 1;
         let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as usize & self.mask;
         loop {
-            let k = self.keys[h];
-            if k == EMPTY {
-                self.keys[h] = key;
-                self.vals[h] = val;
-                self.used.push(h);
-                self.open += 1;
+            let s = &mut self.slots[h];
+            if s.generation != self.generation {
+                *s = EdgeSlot {
+                    key,
+                    generation: self.generation,
+                    tet: val.0,
+                    face: val.1,
+                };
                 return None;
             }
-            if k == key {
-                // Tombstone with an impossible key so probing chains stay intact.
-                self.keys[h] = EMPTY - 1;
-                self.open -= 1;
-                return Some(self.vals[h]);
+            if s.key == key {
+                self.matches += 1;
+                return Some((s.tet, s.face));
             }
             h = (h + 1) & self.mask;
         }
     }
 
-    fn clear(&mut self) {
-        for &h in &self.used {
-            self.keys[h] = EMPTY;
-        }
-        self.used.clear();
-        self.open = 0;
+    /// True when every edge was seen exactly twice.
+    fn closed(&self) -> bool {
+        self.ops == 2 * self.matches
     }
 }
 
@@ -254,7 +286,7 @@ impl Builder {
             [(1, 3), (0, 3), (0, 0), (0, 1)],
             [(1, 2), (0, 2), (0, 1), (0, 0)],
         ];
-        self.edges.reserve(self.created.len() * 3);
+        self.edges.begin(self.created.len() * 3);
         for ci in 0..self.created.len() {
             let (t, pos) = self.created[ci];
             let v = self.tets[t as usize].v;
@@ -269,9 +301,7 @@ impl Builder {
                 }
             }
         }
-        let open = self.edges.open;
-        self.edges.clear();
-        if open != 0 {
+        if !self.edges.closed() {
             return Err(DelaunayError::Internal(
                 "cavity boundary is not a closed surface".into(),
             ));
