@@ -53,6 +53,8 @@
 //! assert!((m.report.nn_px.mean - lambda / 2f64.sqrt()).abs() < 0.01 * lambda);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod fit;
 pub mod input;
 pub mod label;

@@ -146,3 +146,77 @@ pub fn write_overlay(
         other => MmedError::BadInput(other.to_string()),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::measure::{Boundary, MmedParams, measure_mmed};
+
+    /// Two square blobs and one cut by the border, drawn at scale 2 with y up.
+    fn setup() -> (Slice, Measurement) {
+        let (w, h) = (40, 30);
+        let mut values = vec![0.0f32; w * h];
+        for (x0, y0) in [(5, 5), (25, 8), (36, 20)] {
+            for j in y0..(y0 + 6).min(h) {
+                for i in x0..(x0 + 6).min(w) {
+                    values[i + w * j] = 1.0;
+                }
+            }
+        }
+        let s = Slice {
+            width: w,
+            height: h,
+            values,
+            side_px: w,
+            levels_u8: None,
+            y_up: true,
+            source: "t".into(),
+        };
+        let m = measure_mmed(&s, &MmedParams::default()).unwrap();
+        (s, m)
+    }
+
+    #[test]
+    fn colours_mark_kept_and_removed_blobs_circles_and_links() {
+        let (s, m) = setup();
+        assert_eq!(m.circles.len(), 2);
+        let img = render_overlay(&s, &m, 2).unwrap();
+        assert_eq!(img.dimensions(), (80, 60));
+        // kept blob pixel (6, 6) → image row (30 − 1 − 6) · 2, y up
+        assert_eq!(*img.get_pixel(12, (30 - 1 - 6) * 2), KEPT);
+        // the blob cut by the right border
+        assert_eq!(*img.get_pixel(39 * 2, (30 - 1 - 22) * 2), BOUNDARY);
+        assert_eq!(*img.get_pixel(0, 0), BACKGROUND);
+        let count = |c: Rgb<u8>| img.pixels().filter(|p| **p == c).count();
+        assert!(count(CIRCLE) > 50, "circles drawn");
+        assert!(count(LINK) > 20, "links drawn");
+        // periodic overlay of the same picture draws too
+        let mp = measure_mmed(
+            &s,
+            &MmedParams {
+                boundary: Boundary::Periodic,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(mp.circles.len(), 3);
+        assert!(render_overlay(&s, &mp, 1).is_ok());
+        assert!(render_overlay(&s, &m, 0).is_err());
+        assert_eq!(auto_scale(256, 256), 4);
+        assert_eq!(auto_scale(1024, 512), 1);
+    }
+
+    #[test]
+    fn written_png_reads_back() {
+        let (s, m) = setup();
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("o.png");
+        write_overlay(&p, &s, &m, 3).unwrap();
+        let back = image::open(&p).unwrap().to_rgb8();
+        assert_eq!(back, render_overlay(&s, &m, 3).unwrap());
+        assert!(matches!(
+            write_overlay(&d.path().join("no/o.png"), &s, &m, 1),
+            Err(MmedError::Io(_))
+        ));
+    }
+}
