@@ -28,7 +28,9 @@
 //! oriented (`det[b − a, c − a, d − a] > 0`); [`Delaunay::neighbors`]`[t][i]` is the tet
 //! across the face opposite vertex `i` of `t`, or [`NO_NEIGHBOR`] on the convex hull.
 
-use crate::predicates::{det6, in_sphere_exact, in_sphere_sos, orient};
+use crate::predicates::{
+    StaticBounds, det6, in_sphere_exact, in_sphere_sos, in_sphere_static, orient, orient_static,
+};
 use crate::sort::brio_order;
 
 /// Marks a hull face in [`Delaunay::neighbors`].
@@ -226,6 +228,7 @@ impl EdgeMap {
 
 struct Builder {
     pts: Vec<[f64; 3]>,
+    bounds: StaticBounds,
     keys: Vec<u32>,
     tets: Vec<Tet>,
     free: Vec<u32>,
@@ -338,7 +341,7 @@ impl Builder {
         let v = self.tets[t as usize].v;
         let p = [self.p(v[0]), self.p(v[1]), self.p(v[2]), self.p(v[3])];
         let pq = self.p(q);
-        match in_sphere_exact(p, pq) {
+        match in_sphere_static(p, pq, &self.bounds) {
             1 => true,
             -1 => false,
             _ => {
@@ -368,7 +371,7 @@ impl Builder {
                         c[k] = self.p(v[k]);
                     }
                 }
-                match orient(c[0], c[1], c[2], c[3]) {
+                match orient_static(c[0], c[1], c[2], c[3], &self.bounds) {
                     1 => true,
                     -1 => false,
                     _ => {
@@ -400,7 +403,7 @@ impl Builder {
                 }
                 let mut w = [&c[0], &c[1], &c[2], &c[3]];
                 w[i] = &pq;
-                if orient(w[0], w[1], w[2], w[3]) < 0 {
+                if orient_static(w[0], w[1], w[2], w[3], &self.bounds) < 0 {
                     prev = t;
                     t = nb;
                     continue 'walk;
@@ -562,9 +565,19 @@ pub fn tetrahedralize(points: &[[f64; 3]]) -> Result<Delaunay, DelaunayError> {
     debug_assert_eq!(&order[..4], &firsts);
 
     let pts: Vec<[f64; 3]> = order.iter().map(|&o| points[o as usize]).collect();
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &pts {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
     let cap = 7 * n + 64;
     let mut b = Builder {
         pts,
+        bounds: StaticBounds::for_extent(extent),
         keys: order,
         tets: Vec::with_capacity(cap),
         free: Vec::new(),

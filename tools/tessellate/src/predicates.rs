@@ -57,6 +57,25 @@ const ISPERRBOUND_A: f64 = (16.0 + 224.0 * f64::EPSILON / 2.0) * (f64::EPSILON /
 /// adapts up to exact arithmetic.
 #[inline(always)]
 pub fn in_sphere_exact(p: [&[f64; 3]; 4], q: &[f64; 3]) -> i8 {
+    let (det, m) = in_sphere_det(p, q);
+    // Outside [1e-40, 1e40] the bound could underflow/overflow: let `robust` decide.
+    if m > 1e-40 && m < 1e40 {
+        let m2 = m * m;
+        let bound = ISPERRBOUND_A * 73.0 * (m2 * m2 * m);
+        if det > bound {
+            return -1;
+        }
+        if det < -bound {
+            return 1;
+        }
+    }
+    in_sphere_adaptive(p, q)
+}
+
+/// The in-sphere determinant in Shewchuk's fast-stage evaluation order and the largest
+/// coordinate difference `M`.
+#[inline(always)]
+fn in_sphere_det(p: [&[f64; 3]; 4], q: &[f64; 3]) -> (f64, f64) {
     let (a, b, c, d) = (p[0], p[1], p[2], p[3]);
     let aex = a[0] - q[0];
     let bex = b[0] - q[0];
@@ -86,18 +105,84 @@ pub fn in_sphere_exact(p: [&[f64; 3]; 4], q: &[f64; 3]) -> i8 {
     let dlift = dex * dex + dey * dey + dez * dez;
     let det = (dlift * abc - clift * dab) + (blift * cda - alift * bcd);
     let m = max_abs([aex, bex, cex, dex, aey, bey, cey, dey, aez, bez, cez, dez]);
-    // Outside [1e-40, 1e40] the bound could underflow/overflow: let `robust` decide.
-    if m > 1e-40 && m < 1e40 {
-        let m2 = m * m;
-        let bound = ISPERRBOUND_A * 73.0 * (m2 * m2 * m);
-        if det > bound {
-            return -1;
+    (det, m)
+}
+
+/// Static error bounds for points whose coordinates all lie in a box of largest extent
+/// `extent`: every coordinate difference is at most `M = extent`, so Shewchuk's permanent
+/// bounds are at most `73 M⁵` (in-sphere) and `6.0001 M³` (orientation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticBounds {
+    /// In-sphere: `ISPERRBOUND_A · 73 M⁵`, or infinity when it would overflow.
+    pub in_sphere: f64,
+    /// Orientation: `O3DERRBOUND_A · 6.0001 M³`, or infinity.
+    pub orient: f64,
+}
+
+/// Shewchuk's error-bound coefficient of the fast orientation stage, `(7 + 56ε)ε`.
+const O3DERRBOUND_A: f64 = (7.0 + 56.0 * f64::EPSILON / 2.0) * (f64::EPSILON / 2.0);
+
+impl StaticBounds {
+    /// Bounds for coordinates spanning at most `extent` along every axis.
+    pub fn for_extent(extent: f64) -> Self {
+        let m = extent * (1.0 + 1e-12);
+        if !(m > 1e-40 && m < 1e40) {
+            return Self {
+                in_sphere: f64::INFINITY,
+                orient: f64::INFINITY,
+            };
         }
-        if det < -bound {
-            return 1;
+        let m2 = m * m;
+        Self {
+            in_sphere: ISPERRBOUND_A * 73.0 * (m2 * m2 * m) * (1.0 + 1e-12),
+            orient: O3DERRBOUND_A * 6.0001 * (m2 * m) * (1.0 + 1e-12),
         }
     }
-    in_sphere_adaptive(p, q)
+}
+
+/// [`in_sphere_exact`] with a static filter first (points inside the box of `bounds`).
+#[inline(always)]
+pub fn in_sphere_static(p: [&[f64; 3]; 4], q: &[f64; 3], bounds: &StaticBounds) -> i8 {
+    let (det, _) = in_sphere_det(p, q);
+    if det > bounds.in_sphere {
+        return -1;
+    }
+    if det < -bounds.in_sphere {
+        return 1;
+    }
+    in_sphere_exact(p, q)
+}
+
+/// [`orient`] with a static filter first (points inside the box of `bounds`); the
+/// determinant is evaluated as in Shewchuk's `orient3d`.
+#[inline(always)]
+pub fn orient_static(
+    a: &[f64; 3],
+    b: &[f64; 3],
+    c: &[f64; 3],
+    d: &[f64; 3],
+    bounds: &StaticBounds,
+) -> i8 {
+    let adx = a[0] - d[0];
+    let bdx = b[0] - d[0];
+    let cdx = c[0] - d[0];
+    let ady = a[1] - d[1];
+    let bdy = b[1] - d[1];
+    let cdy = c[1] - d[1];
+    let adz = a[2] - d[2];
+    let bdz = b[2] - d[2];
+    let cdz = c[2] - d[2];
+    let det = adz * (bdx * cdy - cdx * bdy)
+        + bdz * (cdx * ady - adx * cdy)
+        + cdz * (adx * bdy - bdx * ady);
+    // Shewchuk's sign: positive when d lies below abc, i.e. our negative
+    if det > bounds.orient {
+        return -1;
+    }
+    if det < -bounds.orient {
+        return 1;
+    }
+    orient(a, b, c, d)
 }
 
 /// Largest absolute value (plain comparisons: compiles to `maxsd`, unlike `f64::max`).
@@ -236,6 +321,27 @@ mod tests {
             };
             let got = in_sphere_exact([&a, &b, &c, &d], &q);
             assert_eq!(got, want, "{a:?} {b:?} {c:?} {d:?} {q:?}");
+            // static bounds from the box of these five points (near-sphere points can lie
+            // far outside the unit cube)
+            let all = [&a, &b, &c, &d, &q];
+            let ext = (0..3)
+                .map(|k| {
+                    let lo = all.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+                    let hi = all.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
+                    hi - lo
+                })
+                .fold(0.0, f64::max);
+            let sb = StaticBounds::for_extent(ext);
+            assert_eq!(in_sphere_static([&a, &b, &c, &d], &q, &sb), want);
+            let o = robust::orient3d(c3(&a), c3(&b), c3(&q), c3(&d));
+            let ow = if o < 0.0 {
+                1
+            } else if o > 0.0 {
+                -1
+            } else {
+                0
+            };
+            assert_eq!(orient_static(&a, &b, &q, &d, &sb), ow);
             if k % 2 == 1 {
                 near += 1;
             }
