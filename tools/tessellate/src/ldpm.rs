@@ -518,6 +518,31 @@ mod tests {
     }
 
     #[test]
+    fn triangle_orientation_matches_facet_is_tfe() {
+        let x = [
+            [0.0, 0.0, 0.0],
+            [3.0, 0.2, 0.1],
+            [0.4, 2.5, 0.3],
+            [0.2, 0.1, 2.8],
+        ];
+        for v in [[0u32, 1, 2, 3], [7, 2, 9, 4], [3, 2, 1, 0]] {
+            let p = tet_points(v, x, [0.3, 0.5, 0.2, 0.4]);
+            for (fi, g) in tet_facets(v, x, &p).iter().enumerate() {
+                let (e, k) = FACETS[fi];
+                let tfe = [p.t, p.f[k], p.e[e]];
+                assert_eq!(facet_is_tfe(v, fi), g.triangle == tfe, "{v:?} {fi}");
+                // the oriented normal points from I to J
+                let nr = cross(
+                    &sub(&g.triangle[1], &g.triangle[0]),
+                    &sub(&g.triangle[2], &g.triangle[0]),
+                );
+                assert!(dot(&nr, &g.n) > 0.0);
+                assert!(g.sub_volumes[0] > 0.0 && g.sub_volumes[1] > 0.0);
+            }
+        }
+    }
+
+    #[test]
     fn tangents_are_orthonormal() {
         for n in [
             [1.0, 0.0, 0.0],
