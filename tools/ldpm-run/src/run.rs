@@ -214,7 +214,7 @@ pub struct Checkpoint<H> {
     pub snapshots: Snapshots,
     /// Peak so far.
     pub peak: Peak,
-    /// Largest energy-balance error so far (after the first output).
+    /// Largest |W_ext − (E_kin + W_int + W_damp + D_fric)| so far, N·mm.
     pub max_balance_error: f64,
     /// Wall time spent before the checkpoint, s.
     pub wall_s: f64,
@@ -347,6 +347,7 @@ pub fn run<L: FacetLaw>(
         }
         solver.step(model, inp.law, &setup.constraints, &mut s)?;
         let row = setup.curve_row(&s);
+        max_err = max_err.max(s.energy.discrepancy().abs());
         if row.reaction > peak.reaction {
             peak = Peak {
                 reaction: row.reaction,
@@ -384,9 +385,6 @@ pub fn run<L: FacetLaw>(
             || (cfg.time.max_steps > 0 && s.step >= cfg.time.max_steps);
         if s.step % cfg.output.curve_every == 0 || last {
             curve.row(&row, &s).map_err(io_fail(dir))?;
-            if s.energy.external.abs() > 1e-9 {
-                max_err = f64::max(max_err, s.energy.balance_error());
-            }
         }
         if !cfg.output.no_vtk && cfg.output.vtk_every > 0 && s.step % cfg.output.vtk_every == 0 {
             snaps.write(dir, model, &s, (inp.extra_arrays)(&s))?;
@@ -502,7 +500,8 @@ fn write_summary<L: FacetLaw>(
             "external": s.energy.external, "damping": s.energy.damping,
             "friction": s.energy.friction,
             "balance_error_final": s.energy.balance_error(),
-            "balance_error_max": max_err,
+            "balance_error_max": max_err / s.energy.external.abs().max(1e-30),
+            "balance_error_definition": "largest |W_ext - (E_kin + W_int + W_damp + D_fric)| over the run divided by the final W_ext",
         },
         "timings": {
             "wall_s": r.wall_s, "per_step_s": per_step,

@@ -42,6 +42,11 @@ pub struct Energies {
 }
 
 impl Energies {
+    /// W_ext − (E_kin + W_int + W_damp + D_fric), N·mm.
+    pub fn discrepancy(&self) -> f64 {
+        self.external - (self.kinetic + self.internal + self.damping + self.friction)
+    }
+
     /// |W_ext − (E_kin + W_int + W_damp + D_fric)| / max(scale, 1e-30).
     pub fn balance_error(&self) -> f64 {
         let stored = self.kinetic + self.internal + self.damping + self.friction;
@@ -455,8 +460,8 @@ impl Solver {
                 let w_spec: f64 = (0..3).map(|d| f[d] * 0.5 * (vo[d] + vn[d]) * dt).sum();
                 ext += w_plate;
                 s.energy.friction += w_plate - w_spec;
+                s.v[i][..3].copy_from_slice(&vn);
                 for d in 0..3 {
-                    s.v[i][d] = vn[d];
                     reaction[d] += f[d];
                 }
             }
