@@ -47,6 +47,10 @@ struct Cli {
     /// Testing aid: exit abruptly after this step, as if killed.
     #[arg(long, hide = true)]
     abort_after: Option<u64>,
+    /// Tag the run for `mcstats` grouping: KEY=VALUE, repeatable (e.g. --tag geometry=cube
+    /// --tag scheme=pggf-r --tag a=3.0 --tag realization=7); recorded in summary.json.
+    #[arg(long, value_name = "KEY=VALUE")]
+    tag: Vec<String>,
     /// Print the summary JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -160,7 +164,21 @@ pub fn run() -> Result<(), CliError> {
             .map_err(|e| input(format!("--t-end: {e}")))?;
     }
     let (tess, checksum) = run::load_tessellation(&tess_path).map_err(map_err)?;
+    let mut tags = serde_json::Map::new();
+    for t in &cli.tag {
+        let (k, v) = t
+            .split_once('=')
+            .filter(|(k, _)| !k.is_empty())
+            .ok_or_else(|| input(format!("--tag {t}: give KEY=VALUE")))?;
+        tags.insert(k.to_string(), serde_json::Value::String(v.to_string()));
+    }
+    if restart && let Ok(text) = std::fs::read_to_string(dir.join("tags.json")) {
+        if let Ok(serde_json::Value::Object(m)) = serde_json::from_str(&text) {
+            tags = m;
+        }
+    }
     let ctx = Ctx {
+        tags,
         cli: &cli,
         options: &options,
         dir: &dir,
@@ -213,6 +231,7 @@ pub fn run() -> Result<(), CliError> {
 }
 
 struct Ctx<'a> {
+    tags: serde_json::Map<String, serde_json::Value>,
     cli: &'a Cli,
     options: &'a RunOptions,
     dir: &'a Path,
@@ -280,6 +299,7 @@ fn drive<L: FacetLaw>(
         options: ctx.options,
         extra_arrays: arrays,
         analysis: post,
+        tags: serde_json::Value::Object(ctx.tags.clone()),
     };
     let report = if ctx.options.progress {
         let pb = ProgressBar::new(1000);

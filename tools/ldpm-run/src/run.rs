@@ -86,6 +86,8 @@ pub struct Setup {
     pub area: f64,
     /// Specimen length along the loading axis, mm.
     pub height: f64,
+    /// The specimen.
+    pub specimen: Specimen,
 }
 
 /// Nominal cross-section and length of a specimen along an axis.
@@ -144,6 +146,7 @@ impl Setup {
             loading,
             area,
             height,
+            specimen: tess.specimen.clone(),
         })
     }
 
@@ -275,6 +278,8 @@ pub struct RunInputs<'a, L: FacetLaw> {
     pub extra_arrays: &'a (dyn Fn(&State<L::History>) -> ExtraFacetArrays + Sync),
     /// Law- or specimen-specific results added to `summary.json` under `analysis`.
     pub analysis: &'a (dyn Fn(&State<L::History>) -> serde_json::Value + Sync),
+    /// User tags (`--tag KEY=VALUE`), written to `summary.json` under `tags`.
+    pub tags: serde_json::Value,
 }
 
 impl<L: FacetLaw> std::fmt::Debug for RunInputs<'_, L> {
@@ -472,6 +477,8 @@ fn write_summary<L: FacetLaw>(
         "version": env!("CARGO_PKG_VERSION"),
         "tessellation": { "path": inp.tess.0, "checksum": format!("{:016x}", inp.tess.1) },
         "law": inp.law.name(),
+        "tags": inp.tags,
+        "specimen": setup.specimen,
         "config": setup.config,
         "model": { "nodes": m.node_count(), "facets": m.facet_count(), "tets": m.tets.len(),
                    "constrained_dofs": setup.constraints.dofs.len(),

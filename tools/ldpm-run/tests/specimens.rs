@@ -41,6 +41,7 @@ fn run_case(tess: &Tessellation, config: &str) -> (RunReport, serde_json::Value,
         options: &opts,
         extra_arrays: &none,
         analysis: &post,
+        tags: serde_json::Value::Null,
     };
     let r = ldpm_run::run::run(&inp, None, &mut ()).unwrap();
     let summary: serde_json::Value =
