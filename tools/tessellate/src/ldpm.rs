@@ -123,14 +123,21 @@ pub fn tet_points(v: [u32; 4], x: [[f64; 3]; 4], r: [f64; 4]) -> TetPoints {
         let (i, j) = if v[a] < v[b] { (a, b) } else { (b, a) };
         e[k] = edge_point(&x[i], r[i], &x[j], r[j]);
     }
-    let edge_of = |a: usize, b: usize| -> usize {
-        let (a, b) = (a.min(b), a.max(b));
-        EDGES.iter().position(|&p| p == (a, b)).unwrap()
-    };
+    /// Index into EDGES of the edge between local vertices a and b.
+    const EDGE_INDEX: [[usize; 4]; 4] = [[9, 0, 1, 2], [0, 9, 3, 4], [1, 3, 9, 5], [2, 4, 5, 9]];
     let mut f = [[0.0; 3]; 4];
     for (k, fk) in f.iter_mut().enumerate() {
-        let mut face: Vec<usize> = (0..4).filter(|&q| q != k).collect();
-        face.sort_by_key(|&q| v[q]);
+        // the face's vertices in increasing global index
+        let mut face = [(k + 1) % 4, (k + 2) % 4, (k + 3) % 4];
+        if v[face[0]] > v[face[1]] {
+            face.swap(0, 1);
+        }
+        if v[face[1]] > v[face[2]] {
+            face.swap(1, 2);
+        }
+        if v[face[0]] > v[face[1]] {
+            face.swap(0, 1);
+        }
         let mut acc = [0.0; 3];
         for (s, &vv) in face.iter().enumerate() {
             let (o1, o2) = match s {
@@ -138,7 +145,7 @@ pub fn tet_points(v: [u32; 4], x: [[f64; 3]; 4], r: [f64; 4]) -> TetPoints {
                 1 => (face[0], face[2]),
                 _ => (face[0], face[1]),
             };
-            let p = halfway_to_surface(&e[edge_of(o1, o2)], &x[vv], r[vv]);
+            let p = halfway_to_surface(&e[EDGE_INDEX[o1][o2]], &x[vv], r[vv]);
             acc = add(&acc, &p);
         }
         *fk = scale(&acc, 1.0 / 3.0);

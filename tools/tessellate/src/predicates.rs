@@ -49,33 +49,77 @@ const ISPERRBOUND_A: f64 = (16.0 + 224.0 * f64::EPSILON / 2.0) * (f64::EPSILON /
 /// Exact sign of the in-sphere determinant for a positively oriented tet `p[0..4]` and a
 /// query `q`: +1 strictly inside, −1 strictly outside, 0 cospherical (no perturbation).
 ///
-/// A semi-static filter decides first: the determinant is evaluated exactly as in
-/// Shewchuk's fast stage, and Shewchuk's bound `ISPERRBOUND_A × permanent` is replaced by
-/// the larger `ISPERRBOUND_A × 73 M⁵`, `M` the largest coordinate difference (the
-/// permanent is a sum of 24 products of three differences and a squared length, so it is at
-/// most `72 M⁵` even after rounding). Uncertain cases go to `robust::insphere`, which
-/// adapts up to exact arithmetic.
+/// Shewchuk's fast stage is evaluated here, his permanent error bound included (the
+/// `robust` crate zero-fills large scratch arrays on every call, which costs more than the
+/// predicate); only the cases it cannot decide go to `robust::insphere`, which adapts up to
+/// exact arithmetic.
 #[inline(always)]
 pub fn in_sphere_exact(p: [&[f64; 3]; 4], q: &[f64; 3]) -> i8 {
-    let (det, m) = in_sphere_det(p, q);
-    // Outside [1e-40, 1e40] the bound could underflow/overflow: let `robust` decide.
-    if m > 1e-40 && m < 1e40 {
-        let m2 = m * m;
-        let bound = ISPERRBOUND_A * 73.0 * (m2 * m2 * m);
-        if det > bound {
-            return -1;
-        }
-        if det < -bound {
-            return 1;
-        }
+    let (a, b, c, d) = (p[0], p[1], p[2], p[3]);
+    let aex = a[0] - q[0];
+    let bex = b[0] - q[0];
+    let cex = c[0] - q[0];
+    let dex = d[0] - q[0];
+    let aey = a[1] - q[1];
+    let bey = b[1] - q[1];
+    let cey = c[1] - q[1];
+    let dey = d[1] - q[1];
+    let aez = a[2] - q[2];
+    let bez = b[2] - q[2];
+    let cez = c[2] - q[2];
+    let dez = d[2] - q[2];
+    let aexbey = aex * bey;
+    let bexaey = bex * aey;
+    let bexcey = bex * cey;
+    let cexbey = cex * bey;
+    let cexdey = cex * dey;
+    let dexcey = dex * cey;
+    let dexaey = dex * aey;
+    let aexdey = aex * dey;
+    let aexcey = aex * cey;
+    let cexaey = cex * aey;
+    let bexdey = bex * dey;
+    let dexbey = dex * bey;
+    let ab = aexbey - bexaey;
+    let bc = bexcey - cexbey;
+    let cd = cexdey - dexcey;
+    let da = dexaey - aexdey;
+    let ac = aexcey - cexaey;
+    let bd = bexdey - dexbey;
+    let abc = aez * bc - bez * ac + cez * ab;
+    let bcd = bez * cd - cez * bd + dez * bc;
+    let cda = cez * da + dez * ac + aez * cd;
+    let dab = dez * ab + aez * bd + bez * da;
+    let alift = aex * aex + aey * aey + aez * aez;
+    let blift = bex * bex + bey * bey + bez * bez;
+    let clift = cex * cex + cey * cey + cez * cez;
+    let dlift = dex * dex + dey * dey + dez * dez;
+    let det = (dlift * abc - clift * dab) + (blift * cda - alift * bcd);
+    // Shewchuk's permanent, term by term as in his fast stage
+    let (aez, bez, cez, dez) = (aez.abs(), bez.abs(), cez.abs(), dez.abs());
+    let abp = aexbey.abs() + bexaey.abs();
+    let bcp = bexcey.abs() + cexbey.abs();
+    let cdp = cexdey.abs() + dexcey.abs();
+    let dap = dexaey.abs() + aexdey.abs();
+    let acp = aexcey.abs() + cexaey.abs();
+    let bdp = bexdey.abs() + dexbey.abs();
+    let permanent = (cdp * bez + bdp * cez + bcp * dez) * alift
+        + (dap * cez + acp * dez + cdp * aez) * blift
+        + (abp * dez + bdp * aez + dap * bez) * clift
+        + (bcp * aez + acp * bez + abp * cez) * dlift;
+    let bound = ISPERRBOUND_A * permanent;
+    if det > bound {
+        return -1;
+    }
+    if det < -bound {
+        return 1;
     }
     in_sphere_adaptive(p, q)
 }
 
-/// The in-sphere determinant in Shewchuk's fast-stage evaluation order and the largest
-/// coordinate difference `M`.
+/// The in-sphere determinant in Shewchuk's fast-stage evaluation order.
 #[inline(always)]
-fn in_sphere_det(p: [&[f64; 3]; 4], q: &[f64; 3]) -> (f64, f64) {
+fn in_sphere_det(p: [&[f64; 3]; 4], q: &[f64; 3]) -> f64 {
     let (a, b, c, d) = (p[0], p[1], p[2], p[3]);
     let aex = a[0] - q[0];
     let bex = b[0] - q[0];
@@ -103,9 +147,7 @@ fn in_sphere_det(p: [&[f64; 3]; 4], q: &[f64; 3]) -> (f64, f64) {
     let blift = bex * bex + bey * bey + bez * bez;
     let clift = cex * cex + cey * cey + cez * cez;
     let dlift = dex * dex + dey * dey + dez * dez;
-    let det = (dlift * abc - clift * dab) + (blift * cda - alift * bcd);
-    let m = max_abs([aex, bex, cex, dex, aey, bey, cey, dey, aez, bez, cez, dez]);
-    (det, m)
+    (dlift * abc - clift * dab) + (blift * cda - alift * bcd)
 }
 
 /// Static error bounds for points whose coordinates all lie in a box of largest extent
@@ -143,7 +185,7 @@ impl StaticBounds {
 /// [`in_sphere_exact`] with a static filter first (points inside the box of `bounds`).
 #[inline(always)]
 pub fn in_sphere_static(p: [&[f64; 3]; 4], q: &[f64; 3], bounds: &StaticBounds) -> i8 {
-    let (det, _) = in_sphere_det(p, q);
+    let det = in_sphere_det(p, q);
     if det > bounds.in_sphere {
         return -1;
     }
@@ -183,17 +225,6 @@ pub fn orient_static(
         return 1;
     }
     orient(a, b, c, d)
-}
-
-/// Largest absolute value (plain comparisons: compiles to `maxsd`, unlike `f64::max`).
-#[inline(always)]
-fn max_abs<const N: usize>(x: [f64; N]) -> f64 {
-    let mut m = 0.0f64;
-    for v in x {
-        let a = v.abs();
-        m = if a > m { a } else { m };
-    }
-    m
 }
 
 #[cold]
