@@ -172,11 +172,13 @@ pub fn run() -> Result<(), CliError> {
             .ok_or_else(|| input(format!("--tag {t}: give KEY=VALUE")))?;
         tags.insert(k.to_string(), serde_json::Value::String(v.to_string()));
     }
-    if restart && let Ok(text) = std::fs::read_to_string(dir.join("tags.json")) {
-        if let Ok(serde_json::Value::Object(m)) = serde_json::from_str(&text) {
-            tags = m;
-        }
+    if restart
+        && let Ok(text) = std::fs::read_to_string(dir.join("tags.json"))
+        && let Ok(serde_json::Value::Object(m)) = serde_json::from_str(&text)
+    {
+        tags = m;
     }
+
     let ctx = Ctx {
         tags,
         cli: &cli,
