@@ -44,9 +44,9 @@ echo
 python3 - "$last_peers" <<'PYEOF'
 import json, sys
 p = json.loads(sys.argv[1])
-print(f"Ours: \`tetrahedralize\` (BRIO/Hilbert order, exact predicates + SoS), median of the runs, 1 thread. "
-      f"CGAL {p['cgal_version']}: \`Delaunay_triangulation_3.insert(list)\` from Python (point conversion excluded), median of 3. "
-      f"TetGen: \`tetgen -VNF\` ({'its own Delaunay timer' if p['tetgen_timer'] == 'internal' else 'process wall time, file reading included'}), median of 3. "
+print(f"Ours: `tetrahedralize` (BRIO/Hilbert order, exact predicates + SoS), median of the runs, 1 thread. "
+      f"CGAL {p['cgal_version']}: `Delaunay_triangulation_3.insert(list)` from Python (point conversion excluded), median of 3. "
+      f"TetGen: `tetgen -VNF` ({'its own Delaunay timer' if p['tetgen_timer'] == 'internal' else 'process wall time, file reading included'}), median of 3. "
       "Ratios below 1 mean we are faster.")
 PYEOF
 echo

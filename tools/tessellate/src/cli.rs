@@ -237,7 +237,7 @@ pub fn run() -> Result<(), CliError> {
             tessellate::TessellateError::Input(m) => input(format!("{}: {m}", cli.input.display())),
             tessellate::TessellateError::Internal(m) => CliError::Run(m),
         })?;
-    let mut report = out.report;
+    let report = out.report;
 
     let t = Instant::now();
     save(&cli.output, &prov, &out.tess)?;
@@ -248,7 +248,7 @@ pub fn run() -> Result<(), CliError> {
         tessellate::vtk::write_vtu(v, &out.tess, &out.points)?;
         t_vtk = t.elapsed().as_secs_f64();
     }
-    report.timings.total = t0.elapsed().as_secs_f64();
+    let process_s = t0.elapsed().as_secs_f64();
     let doc = json!({
         "input": path_str(&cli.input),
         "output": path_str(&cli.output),
@@ -256,6 +256,7 @@ pub fn run() -> Result<(), CliError> {
         "report": report,
         "write_s": t_save,
         "vtk_s": t_vtk,
+        "process_s": process_s,
     });
     if let Some(r) = &cli.report {
         let text = serde_json::to_string_pretty(&doc).map_err(|e| CliError::Run(e.to_string()))?;
@@ -278,7 +279,7 @@ pub fn run() -> Result<(), CliError> {
         &format!(
             "wrote {} in {:.3} s (write {:.3} s, vtk {:.3} s)",
             cli.output.display(),
-            report.timings.total,
+            process_s,
             t_save,
             t_vtk
         ),
