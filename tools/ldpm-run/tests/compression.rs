@@ -39,8 +39,12 @@ ramp = 2e-4
 
 /// Runs a cube of edge `l` quasi-statically; returns (E_app, ν_app, nodes, facets).
 fn measure(l: f64, d0: f64, seed: u64) -> (f64, f64, usize, usize) {
+    measure_with(l, d0, seed, E0, ALPHA)
+}
+
+fn measure_with(l: f64, d0: f64, seed: u64, e0: f64, alpha: f64) -> (f64, f64, usize, usize) {
     let tess = common::box_tess([l, l, l], d0, seed);
-    let law = Elastic::new(60000.0, 0.25);
+    let law = Elastic::new(e0, alpha);
     // Keep the strain rate and the ramp (in transit times) the same for every size.
     let v = 20.0 * l / 40.0;
     let text = CONFIG
@@ -132,4 +136,17 @@ fn apparent_modulus_and_poisson_ratio_match_the_lattice_formulas() {
         e_small < e,
         "E_app(L/d0 = 8) = {e_small:.0} should be below E_app(L/d0 = 16) = {e:.0}"
     );
+}
+
+#[test]
+#[ignore = "measurement for docs/VALIDATION.md (seed material elastic slope)"]
+fn measure_seed_material_elastic_slope() {
+    for (name, e0, alpha) in [("seed (E0 = 41000, α = 0.237)", 41000.0, 0.237), ("seed_macro (E0 = 64062.5, α = 0.237)", 64062.5, 0.237)] {
+        let th = e0 * (2.0 + 3.0 * alpha) / (4.0 + alpha);
+        let nu_th = (1.0 - alpha) / (4.0 + alpha);
+        for seed in [1, 2] {
+            let (e, nu, _, _) = measure_with(80.0, 5.0, seed, e0, alpha);
+            eprintln!("{name} seed {seed}: E_app {e:.0} MPa (lattice formula {th:.0}), nu_app {nu:.4} ({nu_th:.4})");
+        }
+    }
 }
