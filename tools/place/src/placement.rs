@@ -1,0 +1,789 @@
+//! Placement of the particles, largest to smallest: IRPP and PGGF.
+//!
+//! # Rules a position must pass (both schemes)
+//!
+//! For a particle of radius `r` at `x`, with the gap factor δ_s:
+//!
+//! * **particles**: the clear gap to every placed particle `k` is at least
+//!   `δ_s·(r + r_k)`, i.e. `|x − x_k| ≥ (1 + δ_s)(r + r_k)` (the seed's minimum-distance rule);
+//! * **surface nodes**: the same rule against every surface node, which counts with the
+//!   radius `r_s` it gets in the tessellation (`r_s = 0.55·d_0` by default, half of the
+//!   fictitious diameter 1.1·d_0), so that no particle reaches into a surface node's cell;
+//! * **boundary**: the particle lies inside with a clear gap of at least `δ_s·r` to the
+//!   surface (the wall counts as a partner of radius 0): `distance(x, surface) ≥ (1 + δ_s)·r`.
+//!
+//! # IRPP (independent random particle placement)
+//!
+//! Each particle draws uniform random positions until one passes the rules, so its position
+//! is uniform over the region still admissible for it. Two samplers give that same
+//! distribution at different costs (`sampler`):
+//!
+//! * `uniform`: positions uniform in the specimen shrunk by `(1 + δ_s)·r` (the region the
+//!   boundary rule allows), i.e. drawing in the whole specimen and rejecting boundary
+//!   crossings without the wasted draws;
+//! * `voxel` (default): as `uniform` until 80 % of the dead-voxel map ([`crate::deadmap`]) is
+//!   dead, then positions uniform in the live voxels. Dead voxels hold no admissible point,
+//!   so this is again uniform over the admissible region; near saturation it needs about
+//!   ten times fewer draws.
+//!
+//! Before the grid query every test looks the position up in the dead-voxel map; a dead
+//! voxel means the grid query would reject it too, so this only saves time.
+//!
+//! # PGGF (particle generation governed by a field), the seed's §4.1
+//!
+//! `N_0` random positions (uniform in the specimen, `N_0` = the number of particles) get their
+//! intensities from the field and enter a max-priority queue. The particle at the head of the
+//! size list takes the position at the head of the queue; if it conflicts with the boundary,
+//! a placed particle or a surface node, the position is discarded for good and a fresh random
+//! position is drawn, evaluated and pushed into the queue (no re-sort). Ties in intensity go
+//! to the older position. Fresh positions are uniform in the whole specimen, as the seed
+//! describes, so the free-space sampler of IRPP does not apply; candidates that fall in a
+//! dead voxel are kept in a second, lighter queue with their priority only (they can only be
+//! discarded), which gives the same sequence of placements at a lower cost per discard.
+//!
+//! # Jamming
+//!
+//! A particle that fails `max_attempts` consecutive positions ends the placement: the result
+//! carries the particles placed so far and where it stopped.
+//!
+//! The placement is sequential by nature (each particle sees the ones before it) and runs on
+//! one thread; its random streams are tied to the run seed, not to threads.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use ldpm_formats::field::Field;
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+use crate::deadmap::DeadMap;
+use crate::geometry::Geometry;
+use crate::grid::SphereGrid;
+
+/// IRPP draws from the live voxels once this fraction of the dead-voxel map is dead.
+pub const LIVE_SAMPLING_ABOVE: f64 = 0.8;
+
+/// Random stream of the candidate positions.
+pub const STREAM_POSITIONS: u64 = 2;
+
+/// Placement scheme.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Scheme {
+    /// Independent random particle placement.
+    #[default]
+    Irpp,
+    /// Particle generation governed by a field (the seed's §4.1).
+    Pggf,
+}
+
+impl Scheme {
+    /// Name as written in configs and artifacts.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Irpp => "irpp",
+            Scheme::Pggf => "pggf",
+        }
+    }
+}
+
+/// The rules of a placement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rules {
+    /// Gap factor δ_s (clear gap ≥ δ_s·(r_1 + r_2)).
+    pub gap_factor: f64,
+    /// Radius a surface node counts with in the gap rule, mm.
+    pub surface_node_radius: f64,
+    /// Consecutive failed positions after which a particle jams.
+    pub max_attempts: u64,
+    /// IRPP position sampler.
+    pub sampler: Sampler,
+    /// Use the dead-voxel map (faster; the same placement for PGGF and for IRPP with the
+    /// `uniform` sampler; off only to check that claim). The `voxel` sampler needs it.
+    pub dead_voxels: bool,
+}
+
+/// How IRPP draws positions (both are uniform over the admissible region).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Sampler {
+    /// Uniform in the specimen, then uniform in the live voxels near saturation.
+    #[default]
+    Voxel,
+    /// Uniform in the specimen throughout.
+    Uniform,
+}
+
+impl Sampler {
+    /// Name as written in configs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Sampler::Voxel => "voxel",
+            Sampler::Uniform => "uniform",
+        }
+    }
+}
+
+/// What the placement tried.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct AttemptStats {
+    /// Positions tested.
+    pub total: u64,
+    /// Positions rejected by the boundary rule.
+    pub rejected_boundary: u64,
+    /// Positions rejected by the grid test for a placed particle.
+    pub rejected_particle: u64,
+    /// Positions rejected by the grid test for a surface node.
+    pub rejected_surface_node: u64,
+    /// Positions rejected by the dead-voxel pre-test (for a particle or a surface node).
+    pub rejected_dead_voxel: u64,
+    /// Most positions one particle needed.
+    pub max_for_one_particle: u64,
+    /// PGGF: random positions generated (the initial N_0 plus one per discard).
+    pub candidates_generated: u64,
+    /// IRPP: positions drawn from the live voxels (the `voxel` sampler).
+    pub drawn_from_live_voxels: u64,
+    /// Fraction of the dead-voxel map marked at the end.
+    pub dead_voxel_fraction: f64,
+}
+
+/// Result of a placement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Placed {
+    /// Centres of the placed particles, in placement order (largest first), mm.
+    pub positions: Vec<[f64; 3]>,
+    /// Field intensity at each placed centre (empty without a field).
+    pub intensity: Vec<f32>,
+    /// Attempt counters.
+    pub stats: AttemptStats,
+    /// If the placement jammed: the index (in the size list) of the particle that found no
+    /// position, and the attempts spent on it.
+    pub jam: Option<(usize, u64)>,
+}
+
+/// A field that governs (PGGF) or is only recorded at the nodes (IRPP): the field and the
+/// length `d` its unit box maps onto.
+///
+/// [`FieldMap::at`] returns exactly (bit for bit) what [`Field::sample_physical`] returns
+/// (a test checks it); it repeats its arithmetic with the lattice constants hoisted and
+/// without the out-of-line `floor` calls, because PGGF evaluates the field once per
+/// candidate, tens of millions of times for a fine mesh.
+#[derive(Debug, Clone, Copy)]
+pub struct FieldMap<'a> {
+    /// The field (3D).
+    pub field: &'a Field,
+    /// Physical edge of the field's box, mm (the specimen's largest dimension).
+    pub d: f64,
+    h: f64,
+}
+
+impl<'a> FieldMap<'a> {
+    /// The field `field` mapped onto `[0, d]^3`.
+    pub fn new(field: &'a Field, d: f64) -> Self {
+        Self {
+            field,
+            d,
+            h: field.spacing(),
+        }
+    }
+
+    /// Intensity at `x` (mm): trilinear interpolation, clamped outside the sample centres.
+    #[inline]
+    pub fn at(&self, x: [f64; 3]) -> f64 {
+        let f = self.field;
+        let p = [x[0] / self.d, x[1] / self.d, x[2] / self.d];
+        let mut i0 = [0usize; 3];
+        let mut t = [0f64; 3];
+        for a in 0..3 {
+            let n = f.shape[a];
+            if n == 1 {
+                continue;
+            }
+            let v = (p[a] / self.h - 0.5).clamp(0.0, (n - 1) as f64);
+            // v ≥ 0, so truncation equals floor
+            let fl = (v as usize).min(n - 2);
+            i0[a] = fl;
+            t[a] = v - fl as f64;
+        }
+        let step = |a: usize| usize::from(f.shape[a] > 1);
+        let mut acc = 0.0;
+        for c in 0..8usize {
+            let (dx, dy, dz) = (c & 1, (c >> 1) & 1, (c >> 2) & 1);
+            if (dx > step(0)) || (dy > step(1)) || (dz > step(2)) {
+                continue;
+            }
+            let w = (if dx == 1 { t[0] } else { 1.0 - t[0] })
+                * (if dy == 1 { t[1] } else { 1.0 - t[1] })
+                * (if dz == 1 { t[2] } else { 1.0 - t[2] });
+            if w != 0.0 {
+                let idx = (i0[0] + dx) + f.shape[0] * ((i0[1] + dy) + f.shape[1] * (i0[2] + dz));
+                acc += w * f.values[idx] as f64;
+            }
+        }
+        acc
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Outcome {
+    Accept,
+    Boundary,
+    DeadVoxel,
+    Overlap,
+}
+
+struct Placer<'a> {
+    geometry: &'a dyn Geometry,
+    grid: SphereGrid,
+    /// Dead-voxel map for the smallest radius of the list (see `deadmap`).
+    dead: Option<DeadMap>,
+    n_surface: u32,
+    factor: f64,
+    stats: AttemptStats,
+}
+
+impl<'a> Placer<'a> {
+    fn new(
+        geometry: &'a dyn Geometry,
+        surface: &[[f64; 3]],
+        diameters: &[f64],
+        rules: &Rules,
+    ) -> Self {
+        let (d_max, d_min) = extremes(diameters);
+        let factor = 1.0 + rules.gap_factor;
+        let reach_min = factor * 0.5 * d_min;
+        let reach_max = factor * (0.5 * d_max).max(rules.surface_node_radius);
+        let mut grid = SphereGrid::new(geometry.bbox(), reach_max, 2.0 * reach_min);
+        let mut dead = (rules.dead_voxels && !diameters.is_empty()).then(|| {
+            let mut m = DeadMap::new(geometry.bbox(), reach_min);
+            m.mark_outside(geometry);
+            m
+        });
+        let rs = factor * rules.surface_node_radius;
+        for &p in surface {
+            grid.insert(p, rs);
+            if let Some(m) = dead.as_mut() {
+                m.mark_ball(p, rs);
+            }
+        }
+        Self {
+            geometry,
+            grid,
+            dead,
+            n_surface: surface.len() as u32,
+            factor,
+            stats: AttemptStats::default(),
+        }
+    }
+
+    /// Tests a position for a particle of radius `r` (at least the list's smallest).
+    #[inline]
+    fn test(&mut self, x: [f64; 3], r: f64, boundary_known_ok: bool) -> bool {
+        self.check(x, r, boundary_known_ok) == Outcome::Accept
+    }
+
+    #[inline]
+    fn check(&mut self, x: [f64; 3], r: f64, boundary_known_ok: bool) -> Outcome {
+        self.stats.total += 1;
+        let reach = self.factor * r;
+        if !boundary_known_ok && !self.geometry.contains(x, reach) {
+            self.stats.rejected_boundary += 1;
+            return Outcome::Boundary;
+        }
+        if self.dead.as_ref().is_some_and(|m| m.is_dead(x)) {
+            self.stats.rejected_dead_voxel += 1;
+            return Outcome::DeadVoxel;
+        }
+        match self.grid.first_conflict(x, reach) {
+            None => Outcome::Accept,
+            Some(id) if id < self.n_surface => {
+                self.stats.rejected_surface_node += 1;
+                Outcome::Overlap
+            }
+            Some(_) => {
+                self.stats.rejected_particle += 1;
+                Outcome::Overlap
+            }
+        }
+    }
+
+    fn commit(&mut self, x: [f64; 3], r: f64) {
+        let reach = self.factor * r;
+        self.grid.insert(x, reach);
+        if let Some(m) = self.dead.as_mut() {
+            m.mark_ball(x, reach);
+        }
+    }
+
+    fn finish(&mut self) -> AttemptStats {
+        if let Some(m) = &self.dead {
+            self.stats.dead_voxel_fraction = m.dead_fraction();
+        }
+        self.stats
+    }
+}
+
+fn uniform_in(lo: [f64; 3], hi: [f64; 3], rng: &mut Pcg64Mcg) -> [f64; 3] {
+    [
+        lo[0] + (hi[0] - lo[0]) * rng.random::<f64>(),
+        lo[1] + (hi[1] - lo[1]) * rng.random::<f64>(),
+        lo[2] + (hi[2] - lo[2]) * rng.random::<f64>(),
+    ]
+}
+
+/// Places `diameters` (largest first) with independent random positions (IRPP).
+///
+/// `field`, if given, is only sampled at the placed centres (recorded, not governing).
+pub fn place_irpp(
+    geometry: &dyn Geometry,
+    surface: &[[f64; 3]],
+    diameters: &[f64],
+    rules: &Rules,
+    field: Option<FieldMap<'_>>,
+    seed: u64,
+    progress: &mut dyn FnMut(usize),
+) -> Placed {
+    let mut rng = Pcg64Mcg::seed_from_u64(ldpm_formats::seed::derive(seed, STREAM_POSITIONS));
+    let mut placer = Placer::new(geometry, surface, diameters, rules);
+    let mut positions = Vec::with_capacity(diameters.len());
+    let box_like = is_box(geometry);
+    let mut jam = None;
+    for (i, &d) in diameters.iter().enumerate() {
+        let r = 0.5 * d;
+        let (lo, hi) = geometry.sampling_box(placer.factor * r);
+        let mut tries = 0u64;
+        // once most voxels are dead, draw from the live ones only (see `deadmap`)
+        let live = rules.sampler == Sampler::Voxel
+            && placer
+                .dead
+                .as_ref()
+                .is_some_and(|m| m.dead_fraction() > LIVE_SAMPLING_ABOVE);
+        let found = loop {
+            if tries >= rules.max_attempts {
+                break None;
+            }
+            tries += 1;
+            if live {
+                let m = placer.dead.as_ref().expect("live sampling needs the map");
+                let Some(x) = m.sample_live(&mut rng) else {
+                    break None; // no voxel can take even the smallest particle
+                };
+                placer.stats.drawn_from_live_voxels += 1;
+                match placer.check(x, r, false) {
+                    Outcome::Accept => break Some(x),
+                    Outcome::Boundary => {
+                        if let Some(m) = placer.dead.as_mut() {
+                            m.mark_if_in_margin(x, geometry);
+                        }
+                    }
+                    Outcome::Overlap | Outcome::DeadVoxel => {}
+                }
+            } else {
+                let x = uniform_in(lo, hi, &mut rng);
+                if placer.test(x, r, box_like) {
+                    break Some(x);
+                }
+            }
+        };
+        placer.stats.max_for_one_particle = placer.stats.max_for_one_particle.max(tries);
+        match found {
+            Some(x) => {
+                placer.commit(x, r);
+                positions.push(x);
+            }
+            None => {
+                jam = Some((i, tries));
+                break;
+            }
+        }
+        if i % 1024 == 1023 {
+            progress(i + 1);
+        }
+    }
+    progress(positions.len());
+    let intensity = match field {
+        Some(f) => positions.iter().map(|&x| f.at(x) as f32).collect(),
+        None => Vec::new(),
+    };
+    Placed {
+        positions,
+        intensity,
+        stats: placer.finish(),
+        jam,
+    }
+}
+
+/// A candidate position of PGGF, ordered by intensity (then older first).
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    intensity: f64,
+    seq: u64,
+    x: [f64; 3],
+}
+
+impl PartialEq for Candidate {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == Ordering::Equal
+    }
+}
+impl Eq for Candidate {}
+impl PartialOrd for Candidate {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Candidate {
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.intensity
+            .total_cmp(&o.intensity)
+            .then_with(|| o.seq.cmp(&self.seq))
+    }
+}
+
+/// The priority of a candidate without its position (for candidates known to be unusable).
+#[derive(Debug, Clone, Copy)]
+struct Key {
+    intensity: f64,
+    seq: u64,
+}
+
+impl Key {
+    fn cmp_candidate(&self, c: &Candidate) -> Ordering {
+        self.intensity
+            .total_cmp(&c.intensity)
+            .then_with(|| c.seq.cmp(&self.seq))
+    }
+}
+
+impl PartialEq for Key {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == Ordering::Equal
+    }
+}
+impl Eq for Key {}
+impl PartialOrd for Key {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Key {
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.intensity
+            .total_cmp(&o.intensity)
+            .then_with(|| o.seq.cmp(&self.seq))
+    }
+}
+
+/// The stream of fresh PGGF candidates: uniform positions in the specimen, in the order the
+/// generator gives them, with their intensities and whether they fall in a dead voxel.
+///
+/// Candidates are prepared a batch at a time so that the memory reads of the field and the
+/// dead-voxel map overlap (the reads dominate the cost). A candidate flagged dead stays dead
+/// (the map only grows); one flagged live that has died meanwhile is caught by the full test.
+/// The sequence of positions is that of drawing one at a time.
+struct CandidateSource<'a> {
+    geometry: &'a dyn Geometry,
+    field: FieldMap<'a>,
+    lo: [f64; 3],
+    hi: [f64; 3],
+    seq: u64,
+    buf: Vec<(Candidate, bool)>,
+    next: usize,
+}
+
+const BATCH: usize = 32;
+
+impl<'a> CandidateSource<'a> {
+    fn new(geometry: &'a dyn Geometry, field: FieldMap<'a>) -> Self {
+        let (lo, hi) = geometry.sampling_box(0.0);
+        Self {
+            geometry,
+            field,
+            lo,
+            hi,
+            seq: 0,
+            buf: Vec::with_capacity(BATCH),
+            next: 0,
+        }
+    }
+
+    fn next(&mut self, rng: &mut Pcg64Mcg, map: Option<&DeadMap>) -> (Candidate, bool) {
+        if self.next == self.buf.len() {
+            self.buf.clear();
+            self.next = 0;
+            for _ in 0..BATCH {
+                let x = loop {
+                    let x = uniform_in(self.lo, self.hi, rng);
+                    if self.geometry.contains(x, 0.0) {
+                        break x;
+                    }
+                };
+                self.seq += 1;
+                self.buf.push((
+                    Candidate {
+                        intensity: 0.0,
+                        seq: self.seq,
+                        x,
+                    },
+                    false,
+                ));
+            }
+            for (c, dead) in self.buf.iter_mut() {
+                c.intensity = self.field.at(c.x);
+                *dead = map.is_some_and(|m| m.is_dead(c.x));
+            }
+        }
+        self.next += 1;
+        self.buf[self.next - 1]
+    }
+}
+
+/// Places `diameters` (largest first) with the seed's PGGF algorithm governed by `field`.
+pub fn place_pggf(
+    geometry: &dyn Geometry,
+    surface: &[[f64; 3]],
+    diameters: &[f64],
+    rules: &Rules,
+    field: FieldMap<'_>,
+    seed: u64,
+    progress: &mut dyn FnMut(usize),
+) -> Placed {
+    let mut rng = Pcg64Mcg::seed_from_u64(ldpm_formats::seed::derive(seed, STREAM_POSITIONS));
+    let mut placer = Placer::new(geometry, surface, diameters, rules);
+    let mut source = CandidateSource::new(geometry, field);
+    let n0 = diameters.len();
+    // Candidates in a voxel that is dead for the smallest radius can never be used: they
+    // keep only their place in the priority order (intensity, seq), in a lighter heap.
+    let mut live: BinaryHeap<Candidate> = BinaryHeap::with_capacity(n0);
+    let mut dead: BinaryHeap<Key> = BinaryHeap::new();
+    let push = |(c, is_dead): (Candidate, bool),
+                live: &mut BinaryHeap<Candidate>,
+                dead: &mut BinaryHeap<Key>| {
+        if is_dead {
+            dead.push(Key {
+                intensity: c.intensity,
+                seq: c.seq,
+            });
+        } else {
+            live.push(c);
+        }
+    };
+    for _ in 0..n0 {
+        let c = source.next(&mut rng, placer.dead.as_ref());
+        push(c, &mut live, &mut dead);
+    }
+    placer.stats.candidates_generated = n0 as u64;
+    let mut positions = Vec::with_capacity(n0);
+    let mut intensity = Vec::with_capacity(n0);
+    let mut jam = None;
+    for (i, &d) in diameters.iter().enumerate() {
+        let r = 0.5 * d;
+        let mut tries = 0u64;
+        let found = loop {
+            if tries >= rules.max_attempts {
+                break None;
+            }
+            tries += 1;
+            let from_dead = match (live.peek(), dead.peek()) {
+                (Some(l), Some(k)) => k.cmp_candidate(l) == Ordering::Greater,
+                (None, Some(_)) => true,
+                (Some(_), None) => false,
+                (None, None) => unreachable!("one candidate per unplaced particle"),
+            };
+            if from_dead {
+                dead.pop();
+                placer.stats.total += 1;
+                placer.stats.rejected_dead_voxel += 1;
+            } else {
+                let c = live.pop().expect("peeked");
+                if placer.test(c.x, r, false) {
+                    break Some(c);
+                }
+            }
+            let c = source.next(&mut rng, placer.dead.as_ref());
+            push(c, &mut live, &mut dead);
+            placer.stats.candidates_generated += 1;
+        };
+        placer.stats.max_for_one_particle = placer.stats.max_for_one_particle.max(tries);
+        match found {
+            Some(c) => {
+                placer.commit(c.x, r);
+                positions.push(c.x);
+                intensity.push(c.intensity as f32);
+            }
+            None => {
+                jam = Some((i, tries));
+                break;
+            }
+        }
+        if i % 1024 == 1023 {
+            progress(i + 1);
+        }
+    }
+    progress(positions.len());
+    Placed {
+        positions,
+        intensity,
+        stats: placer.finish(),
+        jam,
+    }
+}
+
+fn extremes(ds: &[f64]) -> (f64, f64) {
+    let mut max: f64 = 0.0;
+    let mut min = f64::INFINITY;
+    for &d in ds {
+        max = max.max(d);
+        min = min.min(d);
+    }
+    if ds.is_empty() {
+        (1.0, 1.0)
+    } else {
+        (max, min)
+    }
+}
+
+/// True when the sampling box equals the allowed region (no extra inside test needed).
+fn is_box(g: &dyn Geometry) -> bool {
+    matches!(
+        g.specimen(),
+        ldpm_formats::particles::Specimen::Cube { .. }
+            | ldpm_formats::particles::Specimen::Prism { .. }
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{BoxSpecimen, CylinderSpecimen};
+
+    fn rules() -> Rules {
+        Rules {
+            gap_factor: 0.1,
+            surface_node_radius: 1.1,
+            max_attempts: 100_000,
+            sampler: Sampler::Voxel,
+            dead_voxels: true,
+        }
+    }
+
+    fn brute_ok(g: &dyn Geometry, surf: &[[f64; 3]], ds: &[f64], xs: &[[f64; 3]], r: &Rules) {
+        let f = 1.0 + r.gap_factor;
+        let dist = |a: [f64; 3], b: [f64; 3]| {
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+        };
+        for i in 0..xs.len() {
+            let ri = 0.5 * ds[i];
+            assert!(
+                g.signed_distance(xs[i]) >= f * ri - 1e-9,
+                "particle {i} crosses the boundary"
+            );
+            for j in 0..i {
+                let rj = 0.5 * ds[j];
+                assert!(
+                    dist(xs[i], xs[j]) >= f * (ri + rj) * (1.0 - 1e-12),
+                    "pair {i} {j}"
+                );
+            }
+            for s in surf {
+                assert!(dist(xs[i], *s) >= f * (ri + r.surface_node_radius) * (1.0 - 1e-12));
+            }
+        }
+    }
+
+    fn sizes(n: usize) -> Vec<f64> {
+        let mut v: Vec<f64> = (0..n)
+            .map(|i| 2.0 + 6.0 * ((i * 7919) % n) as f64 / n as f64)
+            .collect();
+        v.sort_by(|a, b| b.total_cmp(a));
+        v
+    }
+
+    #[test]
+    fn irpp_obeys_every_rule_brute_force() {
+        let g = BoxSpecimen {
+            l: [40.0, 30.0, 35.0],
+            cube: false,
+        };
+        let surf = crate::surface::build_surface(&g, 2.0, 1).positions;
+        let ds = sizes(100);
+        let p = place_irpp(&g, &surf, &ds, &rules(), None, 5, &mut |_| {});
+        assert!(p.jam.is_none());
+        assert_eq!(p.positions.len(), ds.len());
+        brute_ok(&g, &surf, &ds, &p.positions, &rules());
+    }
+
+    #[test]
+    fn pggf_obeys_every_rule_and_follows_the_field() {
+        let g = CylinderSpecimen { r: 20.0, h: 40.0 };
+        let surf = crate::surface::build_surface(&g, 2.0, 1).positions;
+        let ds = sizes(100);
+        // intensity = z / d (a +z gradient)
+        let field = Field::from_fn([4, 4, 16], |_, _, k| (k as f32 + 0.5) / 16.0);
+        let fm = FieldMap::new(&field, 40.0);
+        let p = place_pggf(&g, &surf, &ds, &rules(), fm, 5, &mut |_| {});
+        assert!(p.jam.is_none());
+        brute_ok(&g, &surf, &ds, &p.positions, &rules());
+        assert_eq!(p.intensity.len(), p.positions.len());
+        for (x, i) in p.positions.iter().zip(&p.intensity) {
+            assert!((fm.at(*x) as f32 - i).abs() < 1e-6);
+        }
+        // the first (largest) particles sit high
+        let top: f64 = p.positions[..10].iter().map(|x| x[2]).sum::<f64>() / 10.0;
+        assert!(top > 26.0, "mean z of the 10 largest = {top}");
+        assert!(p.stats.candidates_generated >= ds.len() as u64);
+    }
+
+    #[test]
+    fn jam_is_reported_with_the_stuck_particle() {
+        let g = BoxSpecimen {
+            l: [20.0; 3],
+            cube: true,
+        };
+        let ds = vec![6.0; 400];
+        let r = Rules {
+            max_attempts: 2000,
+            ..rules()
+        };
+        let p = place_irpp(&g, &[], &ds, &r, None, 1, &mut |_| {});
+        let (i, tries) = p.jam.expect("400 spheres of 6 mm do not fit in 20 mm");
+        assert_eq!(i, p.positions.len());
+        assert_eq!(tries, 2000);
+        assert!(i > 5 && i < 100, "{i}");
+    }
+
+    #[test]
+    fn field_map_equals_field_sample_physical_bit_for_bit() {
+        use rand::RngExt;
+        let mut rng = Pcg64Mcg::seed_from_u64(4);
+        for shape in [[8, 8, 8], [5, 7, 3], [1, 6, 4], [16, 16, 16]] {
+            let field = Field::from_fn(shape, |i, j, k| {
+                ((i * 31 + j * 17 + k * 7) % 13) as f32 * 0.37 - 2.0
+            });
+            let fm = FieldMap::new(&field, 150.0);
+            for _ in 0..5000 {
+                let x = [0, 1, 2].map(|_| -10.0 + 170.0 * rng.random::<f64>());
+                assert_eq!(
+                    fm.at(x).to_bits(),
+                    field.sample_physical(x, 150.0).to_bits(),
+                    "{shape:?} {x:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn same_seed_same_positions() {
+        let g = BoxSpecimen {
+            l: [30.0; 3],
+            cube: true,
+        };
+        let ds = sizes(200);
+        let a = place_irpp(&g, &[], &ds, &rules(), None, 77, &mut |_| {});
+        let b = place_irpp(&g, &[], &ds, &rules(), None, 77, &mut |_| {});
+        let c = place_irpp(&g, &[], &ds, &rules(), None, 78, &mut |_| {});
+        assert_eq!(a, b);
+        assert_ne!(a.positions, c.positions);
+    }
+}

@@ -1,0 +1,675 @@
+//! The two runs of the tool: [`generate`] (sizes → surface nodes → placement) and
+//! [`import_particles`] (a list from elsewhere, validated), both ending in
+//! [`Outcome`]: the `Particles` artifact, its provenance and the report.
+
+use std::time::Instant;
+
+use ldpm_formats::Provenance;
+use ldpm_formats::field::Field;
+use ldpm_formats::particles::{Grading, NodeKind, Particles};
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use crate::config::Resolved;
+use crate::error::{JamInfo, PlaceError, input};
+use crate::geometry::{self, Geometry};
+use crate::grading::{self, Fuller, sphere_volume};
+use crate::import::CsvData;
+use crate::mix::MixReport;
+use crate::placement::{self, AttemptStats, FieldMap, Rules, Scheme};
+use crate::report::{
+    Counts, FaceSummary, FieldReport, GradingReport, Report, SurfaceReport, Timings, VolumeReport,
+};
+use crate::surface::{self, Surface};
+use crate::verify;
+
+/// Random stream of the particle sizes.
+pub const STREAM_SIZES: u64 = 1;
+/// Random stream of the points used to average the field over the specimen (report only).
+pub const STREAM_FIELD_MEAN: u64 = 3;
+
+/// A field read from a file.
+#[derive(Debug, Clone)]
+pub struct FieldInput {
+    /// The field.
+    pub field: Field,
+    /// The path as given.
+    pub path: String,
+    /// Its payload checksum.
+    pub checksum: u64,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The meso-structure.
+    pub particles: Particles,
+    /// Its provenance.
+    pub provenance: Provenance,
+    /// The report.
+    pub report: Report,
+}
+
+/// Sizes and target of a configuration, without placing anything (`--dry-run`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Plan {
+    /// Specimen description.
+    pub specimen: String,
+    /// Specimen volume, mm³.
+    pub specimen_volume: f64,
+    /// Mix design, both routes.
+    pub mix: MixReport,
+    /// Target simulated aggregate volume, mm³.
+    pub target_volume: f64,
+    /// Target simulated aggregate fraction.
+    pub target_fraction: f64,
+    /// Expected number of particles (target volume over the mean particle volume).
+    pub expected_particles: f64,
+    /// Surface node spacing, mm.
+    pub surface_spacing: f64,
+    /// Expected number of surface nodes (about 0.7 per h² of surface).
+    pub expected_surface_nodes: f64,
+}
+
+/// The plan of a configuration.
+pub fn plan(cfg: &Resolved) -> Result<Plan, PlaceError> {
+    let g = geometry::from_specimen(&cfg.specimen).map_err(input)?;
+    let mix = cfg.mix.evaluate().map_err(input)?;
+    let target = g.volume() * mix.aggregate_fraction * cfg.grading.simulated_share();
+    let h = cfg.surface_spacing_mm();
+    let area: f64 = (0..g.face_labels().len()).map(|f| g.face_area(f)).sum();
+    Ok(Plan {
+        specimen: g.describe(),
+        specimen_volume: g.volume(),
+        target_volume: target,
+        target_fraction: target / g.volume(),
+        expected_particles: target / cfg.grading.mean_particle_volume(),
+        surface_spacing: h,
+        expected_surface_nodes: 0.7 * area / (h * h),
+        mix,
+    })
+}
+
+fn check_field(field: &FieldInput) -> Result<(), PlaceError> {
+    if field.field.dim != 3 {
+        return Err(input(format!(
+            "{}: the field is {}D; placement needs a 3D field (make one with rfgen --dim 3)",
+            field.path, field.field.dim
+        )));
+    }
+    Ok(())
+}
+
+/// Generates a meso-structure: sizes by inverse-CDF sampling, surface nodes, placement by
+/// the configured scheme. A jam is an error ([`PlaceError::Jammed`]) unless
+/// `allow_partial`, in which case the partial set is returned with a warning in the report.
+/// `progress(placed, total)` is called now and then during the placement.
+pub fn generate(
+    cfg: &Resolved,
+    field: Option<&FieldInput>,
+    allow_partial: bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Outcome, PlaceError> {
+    let t0 = Instant::now();
+    let geom = geometry::from_specimen(&cfg.specimen).map_err(input)?;
+    let mix = cfg.mix.evaluate().map_err(input)?;
+    if let Some(f) = field {
+        check_field(f)?;
+    }
+    let scheme = cfg.placement.scheme;
+    if scheme == Scheme::Pggf && field.is_none() {
+        return Err(input(
+            "--scheme pggf needs a governing field: pass --field FILE.field (from rfgen random or rfgen gradient)",
+        ));
+    }
+    let seed = cfg.placement.seed;
+    let target = geom.volume() * mix.aggregate_fraction * cfg.grading.simulated_share();
+    let mut rng = Pcg64Mcg::seed_from_u64(ldpm_formats::seed::derive(seed, STREAM_SIZES));
+    let diameters = grading::sample_diameters(&cfg.grading, target, &mut rng);
+    let t_sizes = t0.elapsed().as_secs_f64();
+    let surf = surface::build_surface(geom.as_ref(), cfg.surface_spacing_mm(), seed);
+    let t_surface = t0.elapsed().as_secs_f64() - t_sizes;
+    let rules = Rules {
+        gap_factor: cfg.placement.gap_factor,
+        surface_node_radius: cfg.surface_node_radius_mm(),
+        max_attempts: cfg.placement.max_attempts,
+        sampler: cfg.placement.sampler,
+        dead_voxels: true,
+    };
+    let fmap = field.map(|f| FieldMap::new(&f.field, geom.bbox().into_iter().fold(0.0, f64::max)));
+    let n = diameters.len();
+    let mut prog = |k: usize| progress(k, n);
+    let placed = match scheme {
+        Scheme::Irpp => placement::place_irpp(
+            geom.as_ref(),
+            &surf.positions,
+            &diameters,
+            &rules,
+            fmap,
+            seed,
+            &mut prog,
+        ),
+        Scheme::Pggf => placement::place_pggf(
+            geom.as_ref(),
+            &surf.positions,
+            &diameters,
+            &rules,
+            fmap.expect("checked above"),
+            seed,
+            &mut prog,
+        ),
+    };
+    let t_place = t0.elapsed().as_secs_f64() - t_sizes - t_surface;
+    let mut warnings = Vec::new();
+    let jam = placed.jam.map(|(i, attempts)| {
+        let reached: f64 = diameters[..placed.positions.len()]
+            .iter()
+            .map(|&d| sphere_volume(d))
+            .sum();
+        JamInfo {
+            placed: placed.positions.len(),
+            total: n,
+            diameter: diameters[i],
+            attempts,
+            fraction_reached: reached / geom.volume(),
+            fraction_target: target / geom.volume(),
+        }
+    });
+    if let Some(j) = &jam {
+        if !allow_partial {
+            return Err(PlaceError::Jammed(Box::new(j.clone())));
+        }
+        warnings.push(format!(
+            "partial placement kept (--allow-partial): {} of {} particles, aggregate fraction {:.4} of the target {:.4}",
+            j.placed, j.total, j.fraction_reached, j.fraction_target
+        ));
+    }
+    let ds = diameters[..placed.positions.len()].to_vec();
+    let intensity = if placed.intensity.is_empty() {
+        vec![0.0; ds.len()]
+    } else {
+        placed.intensity.clone()
+    };
+    assemble(Assembly {
+        cfg,
+        geometry: geom.as_ref(),
+        mix,
+        surface: surf,
+        surface_source: "generated",
+        positions: placed.positions,
+        diameters: ds,
+        particle_intensity: intensity,
+        field,
+        fmap,
+        scheme: scheme.name(),
+        command: "generate",
+        attempts: placed.stats,
+        planned: n,
+        target,
+        jam,
+        warnings,
+        timings: Timings {
+            sizes: t_sizes,
+            surface: t_surface,
+            placement: t_place,
+            verify: 0.0,
+            total: 0.0,
+        },
+        t0,
+        extra_params: None,
+    })
+}
+
+/// Builds a meso-structure from an imported list (see [`crate::import`]). Particles are
+/// sorted largest first; surface nodes from the list are classified by the faces they lie
+/// on (or generated when the list has none). Centres outside the specimen and surface nodes
+/// off the surface are errors; gap-rule violations are reported, and are errors with
+/// `strict`.
+pub fn import_particles(
+    cfg: &Resolved,
+    data: &CsvData,
+    csv_path: &str,
+    field: Option<&FieldInput>,
+    strict: bool,
+) -> Result<Outcome, PlaceError> {
+    let t0 = Instant::now();
+    let geom = geometry::from_specimen(&cfg.specimen).map_err(input)?;
+    let mix = cfg.mix.evaluate().map_err(input)?;
+    if let Some(f) = field {
+        check_field(f)?;
+    }
+    let mut warnings = Vec::new();
+    if !data.ignored_columns.is_empty() {
+        warnings.push(format!(
+            "{csv_path}: columns ignored: {}",
+            data.ignored_columns.join(", ")
+        ));
+    }
+    // particles, largest first (stable)
+    let mut parts: Vec<(usize, [f64; 3], f64)> = data
+        .rows
+        .iter()
+        .filter(|r| r.kind == Some(NodeKind::Interior))
+        .map(|r| (r.line, r.x, r.d))
+        .collect();
+    let outside: Vec<usize> = parts
+        .iter()
+        .filter(|(_, x, _)| geom.signed_distance(*x) < 0.0)
+        .map(|(l, _, _)| *l)
+        .collect();
+    if let Some(first) = outside.first() {
+        return Err(input(format!(
+            "{csv_path}: {} particle centres lie outside the {} (first on line {first}); the list must \
+             use the specimen frame (bounding box from the origin, mm) — check --shape and the dimensions",
+            outside.len(),
+            geom.describe()
+        )));
+    }
+    parts.sort_by(|a, b| b.2.total_cmp(&a.2));
+    // surface nodes
+    let tol = 1e-5 * geom.bbox().into_iter().fold(0.0, f64::max);
+    let srows: Vec<_> = data
+        .rows
+        .iter()
+        .filter(|r| r.kind != Some(NodeKind::Interior))
+        .collect();
+    let (surf, source) = if srows.is_empty() {
+        (
+            surface::build_surface(geom.as_ref(), cfg.surface_spacing_mm(), cfg.placement.seed),
+            "generated",
+        )
+    } else {
+        let mut classified: Vec<(NodeKind, [f64; 3], Vec<usize>)> = Vec::with_capacity(srows.len());
+        let mut off = Vec::new();
+        let mut relabelled = 0;
+        for r in &srows {
+            let faces = geom.faces_at(r.x, tol);
+            let kind = match faces.len() {
+                0 => {
+                    off.push(r.line);
+                    continue;
+                }
+                1 => NodeKind::Face,
+                2 => NodeKind::Edge,
+                _ => NodeKind::Vertex,
+            };
+            if r.kind.is_some_and(|k| k != kind) {
+                relabelled += 1;
+            }
+            classified.push((kind, r.x, faces));
+        }
+        if let Some(first) = off.first() {
+            return Err(input(format!(
+                "{csv_path}: {} surface nodes are not on the surface of the {} within {tol:.1e} mm \
+                 (first on line {first}); fix their coordinates or mark them interior",
+                off.len(),
+                geom.describe()
+            )));
+        }
+        if relabelled > 0 {
+            warnings.push(format!(
+                "{relabelled} surface nodes were relabelled by the faces they lie on (vertex: 3+, edge: 2, face: 1)"
+            ));
+        }
+        classified.sort_by_key(|(k, _, _)| *k as u8);
+        let positions: Vec<[f64; 3]> = classified.iter().map(|c| c.1).collect();
+        let kinds: Vec<NodeKind> = classified.iter().map(|c| c.0).collect();
+        let faces = geom
+            .face_labels()
+            .iter()
+            .enumerate()
+            .map(|(fi, label)| {
+                let ids: Vec<u32> = classified
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| c.2.contains(&fi))
+                    .map(|(i, _)| i as u32)
+                    .collect();
+                ldpm_formats::particles::SurfaceFace {
+                    label: label.to_string(),
+                    triangles: surface::triangulate_face(geom.as_ref(), fi, &ids, &positions),
+                    nodes: ids,
+                }
+            })
+            .collect();
+        (
+            Surface {
+                positions,
+                kinds,
+                faces,
+            },
+            "imported",
+        )
+    };
+    let t_surface = t0.elapsed().as_secs_f64();
+    let positions: Vec<[f64; 3]> = parts.iter().map(|p| p.1).collect();
+    let diameters: Vec<f64> = parts.iter().map(|p| p.2).collect();
+    let d_field = geom.bbox().into_iter().fold(0.0, f64::max);
+    let fmap = field.map(|f| FieldMap::new(&f.field, d_field));
+    let intensity = match fmap {
+        Some(f) => positions.iter().map(|&x| f.at(x) as f32).collect(),
+        None => vec![0.0; positions.len()],
+    };
+    let target = geom.volume() * mix.aggregate_fraction * cfg.grading.simulated_share();
+    let below = diameters
+        .iter()
+        .filter(|&&d| d < cfg.grading.d0 * (1.0 - 1e-12))
+        .count();
+    let above = diameters
+        .iter()
+        .filter(|&&d| d > cfg.grading.da * (1.0 + 1e-12))
+        .count();
+    if below + above > 0 {
+        warnings.push(format!(
+            "{below} particles are smaller than d0 = {} mm and {above} larger than da = {} mm",
+            cfg.grading.d0, cfg.grading.da
+        ));
+    }
+    let n = positions.len();
+    let out = assemble(Assembly {
+        cfg,
+        geometry: geom.as_ref(),
+        mix,
+        surface: surf,
+        surface_source: source,
+        positions,
+        diameters,
+        particle_intensity: intensity,
+        field,
+        fmap,
+        scheme: "import",
+        command: "import",
+        attempts: AttemptStats::default(),
+        planned: n,
+        target,
+        jam: None,
+        warnings,
+        timings: Timings {
+            sizes: 0.0,
+            surface: t_surface,
+            placement: 0.0,
+            verify: 0.0,
+            total: 0.0,
+        },
+        t0,
+        extra_params: Some((csv_path.to_string(), data.checksum)),
+    })?;
+    let g = &out.report.gaps;
+    let violations = g.pair_violations + g.surface_node_violations + g.boundary_violations;
+    if strict && violations > 0 {
+        return Err(input(format!(
+            "{csv_path}: {} pairs closer than the gap rule (δ_s = {}), {} particles too close to surface \
+             nodes, {} too close to the boundary ({} overlapping pairs, {} crossing the boundary); \
+             drop --strict to keep the list, or fix it",
+            g.pair_violations,
+            cfg.placement.gap_factor,
+            g.surface_node_violations,
+            g.boundary_violations,
+            g.overlaps,
+            g.crossing_boundary
+        )));
+    }
+    Ok(out)
+}
+
+/// Everything [`assemble`] needs.
+struct Assembly<'a> {
+    cfg: &'a Resolved,
+    geometry: &'a dyn Geometry,
+    mix: MixReport,
+    surface: Surface,
+    surface_source: &'static str,
+    positions: Vec<[f64; 3]>,
+    diameters: Vec<f64>,
+    particle_intensity: Vec<f32>,
+    field: Option<&'a FieldInput>,
+    fmap: Option<FieldMap<'a>>,
+    scheme: &'static str,
+    command: &'static str,
+    attempts: AttemptStats,
+    planned: usize,
+    target: f64,
+    jam: Option<JamInfo>,
+    warnings: Vec<String>,
+    timings: Timings,
+    t0: Instant,
+    extra_params: Option<(String, u64)>,
+}
+
+fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    if a.len() < 2 {
+        return 0.0;
+    }
+    let ma = a.iter().sum::<f64>() / n;
+    let mb = b.iter().sum::<f64>() / n;
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    if saa == 0.0 || sbb == 0.0 {
+        0.0
+    } else {
+        sab / (saa * sbb).sqrt()
+    }
+}
+
+fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
+    let cfg = a.cfg;
+    let geom = a.geometry;
+    let volume = geom.volume();
+    let t_verify = Instant::now();
+    let gaps = verify::check_gaps(
+        geom,
+        &a.surface.positions,
+        cfg.surface_node_radius_mm(),
+        &a.positions,
+        &a.diameters,
+        cfg.placement.gap_factor,
+    );
+    let verify_s = t_verify.elapsed().as_secs_f64();
+    let mut warnings = a.warnings;
+    if gaps.pair_violations + gaps.surface_node_violations + gaps.boundary_violations > 0 {
+        warnings.push(format!(
+            "gap rule violated: {} pairs, {} particles near surface nodes, {} near the boundary \
+             ({} overlapping pairs, {} crossing the boundary)",
+            gaps.pair_violations,
+            gaps.surface_node_violations,
+            gaps.boundary_violations,
+            gaps.overlaps,
+            gaps.crossing_boundary
+        ));
+    }
+    let placed: f64 = a.diameters.iter().map(|&d| sphere_volume(d)).sum();
+    let ns = a.surface.len();
+    let count = |k: NodeKind| a.surface.kinds.iter().filter(|&&x| x == k).count();
+    let counts = Counts {
+        vertex: count(NodeKind::Vertex),
+        edge: count(NodeKind::Edge),
+        face: count(NodeKind::Face),
+        surface: ns,
+        interior: a.positions.len(),
+        total: ns + a.positions.len(),
+    };
+    let faces = a
+        .surface
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(fi, f)| {
+            let area: f64 = f
+                .triangles
+                .iter()
+                .map(|t| {
+                    let [p, q, r] = t.map(|i| a.surface.positions[i as usize]);
+                    let n = surface::cross(surface::sub(q, p), surface::sub(r, p));
+                    0.5 * surface::dot(n, n).sqrt()
+                })
+                .sum();
+            FaceSummary {
+                label: f.label.clone(),
+                nodes: f.nodes.len(),
+                triangles: f.triangles.len(),
+                area_ratio: area / geom.face_area(fi),
+            }
+        })
+        .collect::<Vec<_>>();
+    for f in &faces {
+        if (f.area_ratio - 1.0).abs() > 0.02 {
+            warnings.push(format!(
+                "the triangles of face {} cover {:.3} of its area; the surface is not closed there",
+                f.label, f.area_ratio
+            ));
+        }
+    }
+    let surface_intensity: Vec<f32> = match a.fmap {
+        Some(f) => a
+            .surface
+            .positions
+            .iter()
+            .map(|&x| f.at(x) as f32)
+            .collect(),
+        None => vec![0.0; ns],
+    };
+    let field_report = match (a.field, a.fmap) {
+        (Some(fi), Some(fm)) => {
+            let mut rng = Pcg64Mcg::seed_from_u64(ldpm_formats::seed::derive(
+                cfg.placement.seed,
+                STREAM_FIELD_MEAN,
+            ));
+            let (lo, hi) = geom.sampling_box(0.0);
+            let (mut sum, mut k) = (0.0, 0usize);
+            while k < 20_000 {
+                let x = [0, 1, 2].map(|i| lo[i] + (hi[i] - lo[i]) * rng.random::<f64>());
+                if geom.contains(x, 0.0) {
+                    sum += fm.at(x);
+                    k += 1;
+                }
+            }
+            let ints: Vec<f64> = a.particle_intensity.iter().map(|&v| v as f64).collect();
+            let vols: Vec<f64> = a.diameters.iter().map(|&d| sphere_volume(d)).collect();
+            let np = ints.len().max(1) as f64;
+            Some(FieldReport {
+                path: fi.path.clone(),
+                checksum: fi.checksum,
+                shape: fi.field.shape,
+                governing: a.scheme == "pggf",
+                mean_in_specimen: sum / 20_000.0,
+                mean_at_particles: ints.iter().sum::<f64>() / np,
+                volume_weighted_mean_at_particles: ints
+                    .iter()
+                    .zip(&vols)
+                    .map(|(i, v)| i * v)
+                    .sum::<f64>()
+                    / vols.iter().sum::<f64>().max(f64::MIN_POSITIVE),
+                diameter_intensity_correlation: pearson(&a.diameters, &ints),
+            })
+        }
+        _ => None,
+    };
+    let fuller: &Fuller = &cfg.grading;
+    let ks = grading::ks_statistic(&a.diameters, |d| fuller.cdf(d));
+    let largest = sphere_volume(fuller.da);
+    let report = Report {
+        tool: "place".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        command: a.command.into(),
+        specimen: geom.describe(),
+        scheme: a.scheme.into(),
+        sampler: if a.scheme == "irpp" {
+            cfg.placement.sampler.name().into()
+        } else {
+            String::new()
+        },
+        seed: cfg.placement.seed,
+        gap_factor: cfg.placement.gap_factor,
+        mix: a.mix.clone(),
+        grading: GradingReport {
+            fuller_n: fuller.n,
+            d0: fuller.d0,
+            da: fuller.da,
+            simulated_share: fuller.simulated_share(),
+            mean_particle_volume: fuller.mean_particle_volume(),
+            ks_statistic: ks,
+            ks_critical_1pct: grading::ks_critical_1pct(a.diameters.len().max(1)),
+        },
+        counts,
+        surface: SurfaceReport {
+            spacing: cfg.surface_spacing_mm(),
+            node_radius: cfg.surface_node_radius_mm(),
+            source: a.surface_source.into(),
+            faces,
+        },
+        volume: VolumeReport {
+            specimen: volume,
+            target: a.target,
+            placed,
+            target_fraction: a.target / volume,
+            reached_fraction: placed / volume,
+            shortfall_in_largest_particles: (a.target - placed) / largest,
+            particles_planned: a.planned,
+            particles_placed: a.positions.len(),
+        },
+        gaps,
+        attempts: a.attempts,
+        field: field_report,
+        partial: a.jam.is_some(),
+        jam: a.jam,
+        warnings,
+        sieve: grading::sieve_curve(fuller, &a.diameters, 25),
+        timings: Timings {
+            verify: verify_s,
+            total: a.t0.elapsed().as_secs_f64(),
+            ..a.timings
+        },
+    };
+    let mut positions = a.surface.positions;
+    let mut diameters = vec![0.0; ns];
+    let mut kinds = a.surface.kinds;
+    let mut intensity = surface_intensity;
+    positions.extend_from_slice(&a.positions);
+    diameters.extend_from_slice(&a.diameters);
+    kinds.resize(ns + a.positions.len(), NodeKind::Interior);
+    intensity.extend_from_slice(&a.particle_intensity);
+    let particles = Particles {
+        specimen: geom.specimen(),
+        grading: Grading {
+            fuller_n: fuller.n,
+            d0: fuller.d0,
+            da: fuller.da,
+        },
+        aggregate_fraction: a.mix.aggregate_fraction,
+        target_volume: a.target,
+        placed_volume: placed,
+        scheme: a.scheme.into(),
+        gap_factor: cfg.placement.gap_factor,
+        positions,
+        diameters,
+        kinds,
+        intensity,
+        faces: a.surface.faces,
+    };
+    let params = serde_json::json!({
+        "config": cfg,
+        "csv": a.extra_params.as_ref().map(|(p, _)| p),
+    });
+    let mut provenance = Provenance::new(
+        "place",
+        env!("CARGO_PKG_VERSION"),
+        &params.to_string(),
+        Some(cfg.placement.seed),
+    );
+    if let Some(f) = a.field {
+        provenance = provenance.with_input(&f.path, "field", f.checksum);
+    }
+    if let Some((p, sum)) = &a.extra_params {
+        provenance = provenance.with_input(p, "csv", *sum);
+    }
+    Ok(Outcome {
+        particles,
+        provenance,
+        report,
+    })
+}
