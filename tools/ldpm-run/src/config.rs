@@ -243,6 +243,17 @@ pub struct TimeConfig {
     /// Step limit (0 = none).
     #[serde(default)]
     pub max_steps: u64,
+    /// Uniform mass scaling factor (≥ 1; the stable step grows like its square root).
+    #[serde(default = "one")]
+    pub mass_scaling: f64,
+    /// Selective mass scaling: raise the masses of the DOFs that would need a step below
+    /// this one (s; 0 = off). With `dt = "auto"` the run then uses `safety × target_dt`.
+    #[serde(default)]
+    pub target_dt: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 fn default_dt() -> Dt {
@@ -262,6 +273,8 @@ impl Default for TimeConfig {
             safety: default_safety(),
             t_end: default_t_end(),
             max_steps: 0,
+            mass_scaling: 1.0,
+            target_dt: 0.0,
         }
     }
 }
@@ -345,13 +358,26 @@ pub struct AnalysisConfig {
     pub beam_crack: bool,
 }
 
-/// The curve's loading plate.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+/// The curve's loading plate and the loading-rate knob.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LoadingConfig {
     /// Name of the plate (default: the first plate with a non-zero velocity).
     #[serde(default)]
     pub plate: Option<String>,
+    /// Multiplies every plate and constraint velocity and divides every ramp time (default 1;
+    /// > 1 is faster and cheaper, with more dynamic overshoot).
+    #[serde(default = "one")]
+    pub rate_scale: f64,
+}
+
+impl Default for LoadingConfig {
+    fn default() -> Self {
+        Self {
+            plate: None,
+            rate_scale: 1.0,
+        }
+    }
 }
 
 /// A node set: a face label of the tessellation (`x-` … `z+`, `side`), `surface` (all
@@ -531,6 +557,14 @@ impl RunConfig {
             ));
         }
         pos("time.t_end", self.time.t_end)?;
+        if !(self.time.mass_scaling.is_finite() && self.time.mass_scaling >= 1.0) {
+            return Err(format!(
+                "time.mass_scaling = {}: must be ≥ 1",
+                self.time.mass_scaling
+            ));
+        }
+        nonneg("time.target_dt", self.time.target_dt)?;
+        pos("loading.rate_scale", self.loading.rate_scale)?;
         nonneg("damping.mass", self.damping.mass)?;
         nonneg("end.max_displacement", self.end.max_displacement)?;
         if !(0.0..1.0).contains(&self.end.post_peak_fraction) {

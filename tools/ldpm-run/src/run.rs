@@ -88,6 +88,8 @@ pub struct Setup {
     pub height: f64,
     /// The specimen.
     pub specimen: Specimen,
+    /// Mass added by mass scaling, as a fraction of the physical mass.
+    pub added_mass: f64,
 }
 
 /// Nominal cross-section and length of a specimen along an axis.
@@ -112,14 +114,40 @@ impl Setup {
         law: &L,
         force_dt: bool,
     ) -> Result<Self, RunError> {
-        let model = Model::new(tess, facet_vertices);
+        let mut model = Model::new(tess, facet_vertices);
         if let Some(i) = model.mass.iter().position(|m| !(m[0] > 0.0)) {
             return Err(RunError::Input(format!(
                 "node {} has no mass (cell volume 0); re-run tessellate",
                 model.file_node[i]
             )));
         }
-        let constraints = Constraints::new(&model, &config).map_err(RunError::Input)?;
+        let mut constraints = Constraints::new(&model, &config).map_err(RunError::Input)?;
+        let rs = config.loading.rate_scale;
+        if rs != 1.0 {
+            use crate::bc::Motion;
+            let scale = |m: &mut Motion| match m {
+                Motion::Velocity { v, ramp } => {
+                    *v *= rs;
+                    *ramp /= rs;
+                }
+                Motion::Displacement { ramp, .. } => *ramp /= rs,
+                Motion::Fixed => {}
+            };
+            constraints
+                .dofs
+                .iter_mut()
+                .for_each(|d| scale(&mut d.motion));
+            constraints
+                .plates
+                .iter_mut()
+                .for_each(|p| scale(&mut p.motion));
+        }
+        let added_mass = crate::solver::scale_masses(
+            &mut model,
+            law,
+            config.time.mass_scaling,
+            config.time.target_dt,
+        );
         let stable = stable_step(&model, law);
         let dt_safe = config.time.safety * stable.gershgorin;
         let dt = match config.time.dt {
@@ -147,6 +175,7 @@ impl Setup {
             area,
             height,
             specimen: tess.specimen.clone(),
+            added_mass,
         })
     }
 
@@ -487,6 +516,14 @@ fn write_summary<L: FacetLaw>(
                        "stable_power_iteration_s": setup.stable.power_iteration,
                        "safety": setup.config.time.safety },
         "nominal": { "area_mm2": setup.area, "length_mm": setup.height },
+        "knobs": {
+            "safety": setup.config.time.safety,
+            "mass_scaling": setup.config.time.mass_scaling,
+            "target_dt_s": setup.config.time.target_dt,
+            "added_mass_fraction": setup.added_mass,
+            "rate_scale": setup.config.loading.rate_scale,
+            "curve_every": setup.config.output.curve_every,
+        },
         "steps": r.steps,
         "t_end_s": r.t,
         "stop_reason": r.stop_reason,

@@ -545,6 +545,28 @@ impl Solver {
 /// of |K_f| are accumulated per DOF; λ_max(M⁻¹K) ≤ max_i Σ_j |K_ij| / M_ii. Power iteration
 /// runs 60 matrix-free products with the elastic force routine.
 pub fn stable_step<L: FacetLaw>(model: &Model, law: &L) -> StableStep {
+    let sum = gershgorin_rows(model, law);
+    let mut lam_g = 0.0f64;
+    for (s, m) in sum.iter().zip(&model.mass) {
+        for d in 0..6 {
+            if m[d] > 0.0 {
+                lam_g = lam_g.max(s[d] / m[d]);
+            }
+        }
+    }
+    let lam_p = power_iteration(model, law, 60);
+    StableStep {
+        gershgorin: 2.0 / lam_g.sqrt(),
+        power_iteration: if lam_p > 0.0 {
+            2.0 / lam_p.sqrt()
+        } else {
+            f64::INFINITY
+        },
+    }
+}
+
+/// Σ_j |K_ij| of every DOF (the Gershgorin row sums of the assembled stiffness bound).
+pub fn gershgorin_rows<L: FacetLaw>(model: &Model, law: &L) -> Vec<[f64; 6]> {
     let n = model.node_count();
     let rows: Vec<[f64; 12]> = (0..model.facet_count())
         .into_par_iter()
@@ -585,23 +607,33 @@ pub fn stable_step<L: FacetLaw>(model: &Model, law: &L) -> StableStep {
             sum[j as usize][d] += r[6 + d];
         }
     }
-    let mut lam_g = 0.0f64;
-    for (s, m) in sum.iter().zip(&model.mass) {
-        for d in 0..6 {
-            if m[d] > 0.0 {
-                lam_g = lam_g.max(s[d] / m[d]);
+    sum
+}
+
+/// Mass scaling (`ldpm-reference.md` §12.3): multiplies every mass by `uniform` (≥ 1), then,
+/// when `target_dt` > 0, raises the mass of every DOF whose Gershgorin bound would need a step
+/// below `target_dt` to just what that step needs (selective scaling). Returns the added mass
+/// as a fraction of the translational mass.
+pub fn scale_masses<L: FacetLaw>(model: &mut Model, law: &L, uniform: f64, target_dt: f64) -> f64 {
+    let m0: f64 = model.mass.iter().map(|m| m[0]).sum();
+    for m in model.mass.iter_mut() {
+        for v in m.iter_mut() {
+            *v *= uniform;
+        }
+    }
+    if target_dt > 0.0 {
+        let rows = gershgorin_rows(model, law);
+        let lam = (2.0 / target_dt).powi(2);
+        for (m, r) in model.mass.iter_mut().zip(&rows) {
+            for d in 0..6 {
+                if r[d] / m[d] > lam {
+                    m[d] = r[d] / lam;
+                }
             }
         }
     }
-    let lam_p = power_iteration(model, law, 60);
-    StableStep {
-        gershgorin: 2.0 / lam_g.sqrt(),
-        power_iteration: if lam_p > 0.0 {
-            2.0 / lam_p.sqrt()
-        } else {
-            f64::INFINITY
-        },
-    }
+    let m1: f64 = model.mass.iter().map(|m| m[0]).sum();
+    (m1 - m0) / m0
 }
 
 /// λ_max of M⁻¹K for the elastic stiffness, by power iteration on M^{-½}KM^{-½}.

@@ -141,12 +141,17 @@ fn apparent_modulus_and_poisson_ratio_match_the_lattice_formulas() {
 #[test]
 #[ignore = "measurement for docs/VALIDATION.md (seed material elastic slope)"]
 fn measure_seed_material_elastic_slope() {
-    for (name, e0, alpha) in [("seed (E0 = 41000, α = 0.237)", 41000.0, 0.237), ("seed_macro (E0 = 64062.5, α = 0.237)", 64062.5, 0.237)] {
+    for (name, e0, alpha) in [
+        ("seed (E0 = 41000, α = 0.237)", 41000.0, 0.237),
+        ("seed_macro (E0 = 64062.5, α = 0.237)", 64062.5, 0.237),
+    ] {
         let th = e0 * (2.0 + 3.0 * alpha) / (4.0 + alpha);
         let nu_th = (1.0 - alpha) / (4.0 + alpha);
         for seed in [1, 2] {
             let (e, nu, _, _) = measure_with(80.0, 5.0, seed, e0, alpha);
-            eprintln!("{name} seed {seed}: E_app {e:.0} MPa (lattice formula {th:.0}), nu_app {nu:.4} ({nu_th:.4})");
+            eprintln!(
+                "{name} seed {seed}: E_app {e:.0} MPa (lattice formula {th:.0}), nu_app {nu:.4} ({nu_th:.4})"
+            );
         }
     }
 }

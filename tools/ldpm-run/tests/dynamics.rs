@@ -10,7 +10,8 @@ use ldpm_run::solver::{Solver, State, StepError};
 fn setup(extra: &str, dt_factor: Option<f64>) -> (Setup, Elastic) {
     let tess = common::box_tess([30.0, 30.0, 30.0], 5.0, 11);
     let law = Elastic::new(60000.0, 0.25);
-    let mut text = common::ELASTIC_CONFIG.to_string() + extra;
+    let mut text =
+        common::ELASTIC_CONFIG.replace("t_end = 1e-4", &format!("t_end = 1e-4\n{extra}"));
     if let Some(f) = dt_factor {
         // Two passes: find the stable estimate, then fix dt at a multiple of it.
         let s = Setup::new(
@@ -171,4 +172,27 @@ fn throughput_probe() {
         per * 1e3,
         per * 1e9 / su.model.facet_count() as f64
     );
+}
+
+#[test]
+fn uniform_and_selective_mass_scaling_raise_the_stable_step() {
+    let (base, _) = setup("", None);
+    let g0 = base.stable.gershgorin;
+    let (uni, _) = setup("mass_scaling = 4.0\n", None);
+    assert!(
+        (uni.stable.gershgorin / g0 - 2.0).abs() < 1e-9,
+        "×4 mass doubles the step"
+    );
+    assert!((uni.added_mass - 3.0).abs() < 1e-12);
+    let target = 3.0 * g0;
+    let (sel, _) = setup(&format!("target_dt = {target:e}\n"), None);
+    assert!(
+        sel.stable.gershgorin >= target * (1.0 - 1e-9),
+        "{} vs {target}",
+        sel.stable.gershgorin
+    );
+    assert!((sel.dt / (0.9 * sel.stable.gershgorin) - 1.0).abs() < 1e-12);
+    assert!(sel.added_mass > 0.0, "selective scaling adds mass");
+    // Selective scaling adds far less mass than the uniform factor giving the same step (9).
+    assert!(sel.added_mass < 8.0, "added {}", sel.added_mass);
 }
