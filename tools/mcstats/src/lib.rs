@@ -1,0 +1,1 @@
+//! mcstats (work in progress).
