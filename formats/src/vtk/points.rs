@@ -11,12 +11,16 @@
 //! Cell data: `face` (Int32: −1 for the vertex cells, else the index of the triangle's face
 //! in [`Particles::faces`]). To see the particles, apply ParaView's *Glyph* filter with a
 //! sphere, scale array `glyph_diameter`, scale factor 1.
+//!
+//! meshio cannot read PolyData, so [`write_particles_vtk`] also writes the same content as an
+//! UnstructuredGrid (`.vtu`: one `VERTEX` cell per node, then the `TRIANGLE`s), chosen by
+//! the file extension.
 
 use std::path::Path;
 
 use vtkio::model::{
-    Attribute, Attributes, ByteOrder, DataArray, DataSet, Piece, PolyDataPiece, Version,
-    VertexNumbers, Vtk,
+    Attribute, Attributes, ByteOrder, CellType, Cells, DataArray, DataSet, Piece, PolyDataPiece,
+    UnstructuredGridPiece, Version, VertexNumbers, Vtk,
 };
 
 use crate::container::Error;
@@ -27,27 +31,24 @@ use crate::vtk::{Compression, write_xml};
 /// for `glyph_diameter`.
 pub const SURFACE_NODE_GLYPH_FACTOR: f64 = 1.1;
 
-/// The PolyData model of a particle set (see the module documentation for the arrays).
-pub fn particles_to_poly_data(p: &Particles) -> Vtk {
+/// Points, triangle connectivity and attributes shared by both models.
+struct Parts {
+    points: Vec<f64>,
+    triangles: Vec<u64>,
+    data: Attributes,
+}
+
+fn parts(p: &Particles) -> Parts {
     let n = p.len();
     let points: Vec<f64> = p.positions.iter().flatten().copied().collect();
-    let verts = VertexNumbers::XML {
-        connectivity: (0..n as u64).collect(),
-        offsets: (1..=n as u64).collect(),
-    };
-    let mut conn = Vec::new();
+    let mut triangles = Vec::new();
     let mut face_id: Vec<i32> = vec![-1; n];
     for (fi, f) in p.faces.iter().enumerate() {
         for t in &f.triangles {
-            conn.extend(t.iter().map(|&i| i as u64));
+            triangles.extend(t.iter().map(|&i| i as u64));
             face_id.push(fi as i32);
         }
     }
-    let ntri = conn.len() / 3;
-    let polys = (ntri > 0).then(|| VertexNumbers::XML {
-        connectivity: conn,
-        offsets: (1..=ntri as u64).map(|k| 3 * k).collect(),
-    });
     let glyph: Vec<f64> = p
         .diameters
         .iter()
@@ -72,23 +73,97 @@ pub fn particles_to_poly_data(p: &Particles) -> Vtk {
             DataArray::scalars("face", 1).with_data(face_id),
         )],
     };
+    Parts {
+        points,
+        triangles,
+        data,
+    }
+}
+
+fn vtk(data: DataSet) -> Vtk {
     Vtk {
         version: Version::new_xml(1, 0),
         title: String::from("ldpmkit particles"),
         byte_order: ByteOrder::LittleEndian,
         file_path: None,
-        data: DataSet::PolyData {
-            meta: None,
-            pieces: vec![Piece::Inline(Box::new(PolyDataPiece {
-                points: points.into(),
-                verts: Some(verts),
-                lines: None,
-                polys,
-                strips: None,
-                data,
-            }))],
-        },
+        data,
     }
+}
+
+/// The PolyData model of a particle set (see the module documentation for the arrays).
+pub fn particles_to_poly_data(p: &Particles) -> Vtk {
+    let n = p.len() as u64;
+    let Parts {
+        points,
+        triangles,
+        data,
+    } = parts(p);
+    let ntri = triangles.len() as u64 / 3;
+    let verts = VertexNumbers::XML {
+        connectivity: (0..n).collect(),
+        offsets: (1..=n).collect(),
+    };
+    let polys = (ntri > 0).then(|| VertexNumbers::XML {
+        connectivity: triangles,
+        offsets: (1..=ntri).map(|k| 3 * k).collect(),
+    });
+    vtk(DataSet::PolyData {
+        meta: None,
+        pieces: vec![Piece::Inline(Box::new(PolyDataPiece {
+            points: points.into(),
+            verts: Some(verts),
+            lines: None,
+            polys,
+            strips: None,
+            data,
+        }))],
+    })
+}
+
+/// The same content as an UnstructuredGrid (`VERTEX` cells, then `TRIANGLE`s), for readers
+/// without PolyData support such as meshio.
+pub fn particles_to_unstructured(p: &Particles) -> Vtk {
+    let n = p.len() as u64;
+    let Parts {
+        points,
+        triangles,
+        data,
+    } = parts(p);
+    let ntri = triangles.len() as u64 / 3;
+    let mut connectivity: Vec<u64> = (0..n).collect();
+    connectivity.extend(triangles);
+    let offsets: Vec<u64> = (1..=n).chain((1..=ntri).map(|k| n + 3 * k)).collect();
+    let mut types = vec![CellType::Vertex; n as usize];
+    types.resize((n + ntri) as usize, CellType::Triangle);
+    vtk(DataSet::UnstructuredGrid {
+        meta: None,
+        pieces: vec![Piece::Inline(Box::new(UnstructuredGridPiece {
+            points: points.into(),
+            cells: Cells {
+                cell_verts: VertexNumbers::XML {
+                    connectivity,
+                    offsets,
+                },
+                types,
+            },
+            data,
+        }))],
+    })
+}
+
+/// Writes a particle set as `.vtp` (PolyData) or `.vtu` (UnstructuredGrid), chosen by the
+/// extension (`.vtp` when it is neither), zlib level 1, atomically.
+pub fn write_particles_vtk(path: &Path, p: &Particles) -> Result<(), Error> {
+    let vtu = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("vtu"));
+    let model = if vtu {
+        particles_to_unstructured(p)
+    } else {
+        particles_to_poly_data(p)
+    };
+    write_xml(path, model, Compression::Zlib(1))
 }
 
 /// Writes a particle set as `.vtp` (zlib level 1), atomically.
@@ -134,6 +209,31 @@ mod tests {
                 triangles: vec![[0, 2, 1]],
             }],
         }
+    }
+
+    #[test]
+    fn vtu_variant_has_vertex_and_triangle_cells() {
+        let d = tempfile::tempdir().unwrap();
+        let path = d.path().join("p.vtu");
+        write_particles_vtk(&path, &tiny()).unwrap();
+        let back = Vtk::import(&path).unwrap();
+        let DataSet::UnstructuredGrid { pieces, .. } = back.data else {
+            panic!("not an unstructured grid")
+        };
+        let Piece::Inline(piece) = &pieces[0] else {
+            panic!("not inline")
+        };
+        assert_eq!(
+            piece.cells.types,
+            [
+                CellType::Vertex,
+                CellType::Vertex,
+                CellType::Vertex,
+                CellType::Vertex,
+                CellType::Triangle
+            ]
+        );
+        assert_eq!(piece.data.point.len(), 4);
     }
 
     #[test]

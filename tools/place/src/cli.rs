@@ -21,7 +21,12 @@ use place::{PlaceError, output};
 /// OUT.particles`. Configuration comes from TOML files (`--config`, repeatable, merged in
 /// order) and the options below, which override them. Units: mm, kg/m³ for the mix.
 #[derive(Debug, Parser)]
-#[command(name = "place", version, args_conflicts_with_subcommands = true)]
+#[command(
+    name = "place",
+    version,
+    args_conflicts_with_subcommands = true,
+    allow_negative_numbers = true
+)]
 pub struct Cli {
     #[command(subcommand)]
     cmd: Option<Cmd>,
@@ -32,7 +37,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 enum Cmd {
     /// Build a .particles file from another generator's particle list (CSV: x, y, z, d[, kind]).
-    Import(ImportArgs),
+    Import(Box<ImportArgs>),
     /// Print a summary of a .particles file.
     Info {
         /// The .particles file.
@@ -55,7 +60,7 @@ struct GenerateArgs {
     /// saturation [default: voxel].
     #[arg(long, value_enum)]
     sampler: Option<SamplerArg>,
-    /// Consecutive failed positions after which a particle jams [default: 100000].
+    /// Consecutive failed positions after which a particle jams [default: 1000000].
     #[arg(long, value_name = "N")]
     max_attempts: Option<u64>,
     /// Keep a jammed (partial) placement and exit 0 with a warning, instead of exit 1.
@@ -87,7 +92,8 @@ struct CommonArgs {
     /// Output .particles file (required unless --dry-run).
     #[arg(short, long, value_name = "FILE.particles")]
     output: Option<PathBuf>,
-    /// Also write the nodes as VTK PolyData (.vtp) for ParaView.
+    /// Also write the nodes (diameter, kind, intensity) and surface triangles as VTK: .vtp
+    /// PolyData for ParaView, or .vtu UnstructuredGrid (also readable by meshio).
     #[arg(long, value_name = "FILE.vtp")]
     vtk: Option<PathBuf>,
     /// Also write the report as JSON.
@@ -560,9 +566,27 @@ fn info(file: &Path, json: bool) -> Result<(), CliError> {
 
 /// Parses the command line and runs the tool.
 pub fn run() -> Result<(), CliError> {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                e.exit();
+            }
+            // one line: clap's first line without its "error: " prefix
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("bad arguments");
+            let first = first.strip_prefix("error: ").unwrap_or(first);
+            return Err(CliError::Input(format!("{first}; see place --help")));
+        }
+    };
     match cli.cmd {
-        Some(Cmd::Import(a)) => import(a),
+        Some(Cmd::Import(a)) => import(*a),
         Some(Cmd::Info { file, json }) => info(&file, json),
         None => generate(cli.generate),
     }

@@ -27,7 +27,7 @@
 //! gap_factor = 0.1      # δ_s: clear gap ≥ δ_s (r1 + r2)
 //! surface_spacing = 1.0 # surface node spacing, in units of d0
 //! surface_node_diameter = 1.1  # diameter a surface node counts with in the gap rule, units of d0
-//! max_attempts = 100000 # consecutive failed positions before a particle jams
+//! max_attempts = 1000000 # consecutive failed positions before a particle jams
 //! sampler = "voxel"     # IRPP sampler: voxel | uniform (same distribution)
 //! seed = 1
 //! ```
@@ -127,7 +127,7 @@ pub struct PlacementLayer {
     pub surface_spacing: Option<f64>,
     /// Surface node diameter in the gap rule / d0 (default 1.1).
     pub surface_node_diameter: Option<f64>,
-    /// Attempt budget per particle (default 100 000).
+    /// Attempt budget per particle (default 1 000 000).
     pub max_attempts: Option<u64>,
     /// IRPP sampler (default voxel).
     pub sampler: Option<Sampler>,
@@ -164,7 +164,7 @@ pub struct PlacementConfig {
     pub surface_spacing: f64,
     /// Diameter a surface node counts with in the gap rule, units of d0 (default 1.1).
     pub surface_node_diameter: f64,
-    /// Consecutive failed positions before a particle jams (default 100 000).
+    /// Consecutive failed positions before a particle jams (default 1 000 000).
     pub max_attempts: u64,
     /// IRPP sampler (default voxel).
     pub sampler: Sampler,
@@ -379,7 +379,7 @@ impl ConfigLayer {
             gap_factor: p.gap_factor.unwrap_or(0.1),
             surface_spacing: p.surface_spacing.unwrap_or(1.0),
             surface_node_diameter: p.surface_node_diameter.unwrap_or(1.1),
-            max_attempts: p.max_attempts.unwrap_or(100_000),
+            max_attempts: p.max_attempts.unwrap_or(1_000_000),
             sampler: p.sampler.unwrap_or_default(),
             seed: p.seed.unwrap_or(1),
         };
@@ -408,7 +408,7 @@ impl ConfigLayer {
         }
         if c.max_attempts == 0 {
             return Err(input(
-                "placement.max_attempts must be at least 1 (default 100000); fix it or --max-attempts",
+                "placement.max_attempts must be at least 1 (default 1000000); fix it or --max-attempts",
             ));
         }
         Ok(c)

@@ -21,9 +21,10 @@ pub fn write_particles(path: &Path, o: &Outcome) -> Result<u64, PlaceError> {
     ldpm_formats::save(path, &o.provenance, &o.particles).map_err(out_err)
 }
 
-/// Writes the `.vtp` point cloud.
+/// Writes the point cloud as `.vtp` (PolyData) or `.vtu` (UnstructuredGrid, for meshio), by
+/// the extension.
 pub fn write_vtp(path: &Path, o: &Outcome) -> Result<(), PlaceError> {
-    ldpm_formats::vtk::points::write_particles_vtp(path, &o.particles).map_err(out_err)
+    ldpm_formats::vtk::points::write_particles_vtk(path, &o.particles).map_err(out_err)
 }
 
 /// Writes the report as pretty JSON.

@@ -654,6 +654,9 @@ fn is_box(g: &dyn Geometry) -> bool {
 }
 
 #[cfg(test)]
+const GOLDEN_HEAD: [&str; 3] = ["15.176469353", "13.828290261", "13.828209294"];
+
+#[cfg(test)]
 mod tests {
     use super::*;
     use crate::geometry::{BoxSpecimen, CylinderSpecimen};
@@ -785,5 +788,133 @@ mod tests {
         let c = place_irpp(&g, &[], &ds, &rules(), None, 78, &mut |_| {});
         assert_eq!(a, b);
         assert_ne!(a.positions, c.positions);
+    }
+
+    fn seed_like(edge: f64, seed: u64) -> (BoxSpecimen, Vec<[f64; 3]>, Vec<f64>) {
+        let g = BoxSpecimen {
+            l: [edge; 3],
+            cube: true,
+        };
+        let surf = crate::surface::build_surface(&g, 3.0, seed).positions;
+        let fu = crate::grading::Fuller::new(0.5, 3.0, 8.0).unwrap();
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        let ds = crate::grading::sample_diameters(&fu, 0.28 * edge.powi(3), &mut rng);
+        (g, surf, ds)
+    }
+
+    fn seed_rules() -> Rules {
+        Rules {
+            surface_node_radius: 0.55 * 3.0,
+            max_attempts: 1_000_000,
+            ..rules()
+        }
+    }
+
+    #[test]
+    fn dead_voxel_map_changes_no_placement() {
+        let (g, surf, ds) = seed_like(40.0, 3);
+        let on = Rules {
+            sampler: Sampler::Uniform,
+            ..seed_rules()
+        };
+        let off = Rules {
+            dead_voxels: false,
+            ..on
+        };
+        let a = place_irpp(&g, &surf, &ds, &on, None, 9, &mut |_| {});
+        let b = place_irpp(&g, &surf, &ds, &off, None, 9, &mut |_| {});
+        assert!(a.jam.is_none());
+        assert!(a.stats.rejected_dead_voxel > 0);
+        assert_eq!(a.positions, b.positions);
+        let field = Field::from_fn([8, 8, 8], |i, j, k| ((i * 3 + j * 5 + k * 7) % 11) as f32);
+        let fm = FieldMap::new(&field, 40.0);
+        let a = place_pggf(&g, &surf, &ds, &seed_rules(), fm, 9, &mut |_| {});
+        let b = place_pggf(
+            &g,
+            &surf,
+            &ds,
+            &Rules {
+                dead_voxels: false,
+                ..seed_rules()
+            },
+            fm,
+            9,
+            &mut |_| {},
+        );
+        assert!(a.jam.is_none());
+        assert!(a.stats.rejected_dead_voxel > 0);
+        assert_eq!(a.positions, b.positions);
+        assert_eq!(a.intensity, b.intensity);
+        assert_eq!(a.stats.total, b.stats.total);
+    }
+
+    /// The voxel sampler and the uniform sampler place with the same distribution: the
+    /// nearest-neighbour gaps of the late (small) particles pass a two-sample KS test at 1 %.
+    #[test]
+    fn voxel_and_uniform_samplers_agree_in_distribution() {
+        let mut gaps = [Vec::new(), Vec::new()];
+        let mut live_draws = 0;
+        for seed in 0..12u64 {
+            let (g, surf, ds) = seed_like(36.0, 100 + seed);
+            for (k, sampler) in [Sampler::Voxel, Sampler::Uniform].into_iter().enumerate() {
+                let r = Rules {
+                    sampler,
+                    ..seed_rules()
+                };
+                let p = place_irpp(&g, &surf, &ds, &r, None, 1000 + seed, &mut |_| {});
+                assert!(p.jam.is_none());
+                if k == 0 {
+                    live_draws += p.stats.drawn_from_live_voxels;
+                }
+                let n = p.positions.len();
+                for i in (n * 7 / 10)..n {
+                    let mut best = f64::INFINITY;
+                    for j in 0..n {
+                        if j != i {
+                            let d = ((p.positions[i][0] - p.positions[j][0]).powi(2)
+                                + (p.positions[i][1] - p.positions[j][1]).powi(2)
+                                + (p.positions[i][2] - p.positions[j][2]).powi(2))
+                            .sqrt();
+                            best = best.min(d / (0.5 * (ds[i] + ds[j])) - 1.0);
+                        }
+                    }
+                    gaps[k].push(best);
+                }
+            }
+        }
+        assert!(
+            live_draws > 1000,
+            "the voxel sampler was hardly used: {live_draws}"
+        );
+        let (a, b) = (&mut gaps[0].clone(), &mut gaps[1].clone());
+        a.sort_by(f64::total_cmp);
+        b.sort_by(f64::total_cmp);
+        let (n, m) = (a.len() as f64, b.len() as f64);
+        let (mut i, mut j, mut d) = (0usize, 0usize, 0f64);
+        while i < a.len() && j < b.len() {
+            if a[i] <= b[j] {
+                i += 1;
+            } else {
+                j += 1;
+            }
+            d = d.max((i as f64 / n - j as f64 / m).abs());
+        }
+        let crit = 1.628 * ((n + m) / (n * m)).sqrt();
+        println!("two-sample KS D = {d:.4}, critical {crit:.4}, n = {n}, live draws {live_draws}");
+        assert!(d < crit, "two-sample KS D = {d}, critical {crit}");
+    }
+
+    #[test]
+    fn golden_values_guard_the_streams() {
+        use rand::RngExt;
+        assert_eq!(
+            Pcg64Mcg::seed_from_u64(12345).random::<u64>(),
+            0x653e_6e1a_470a_bf05
+        );
+        let fu = crate::grading::Fuller::new(0.5, 4.0, 18.0).unwrap();
+        let mut rng = Pcg64Mcg::seed_from_u64(ldpm_formats::seed::derive(1, 1));
+        let ds = crate::grading::sample_diameters(&fu, 2.0e4, &mut rng);
+        let head: Vec<String> = ds[..3].iter().map(|d| format!("{d:.9}")).collect();
+        assert_eq!(head, GOLDEN_HEAD, "size stream changed");
     }
 }
