@@ -1,1 +1,343 @@
-//! mcstats (work in progress).
+//! # mcstats — Monte Carlo statistics of LDPM campaigns (stage 6 of ldpmkit)
+//!
+//! Reads run directories written by `ldpm-run` (`summary.json` and `curve.csv`), groups them
+//! into configurations by the tags recorded in the summaries (`ldpm-run --tag KEY=VALUE`:
+//! geometry, scheme, exponent `a`, gradient `direction`, …) and writes a statistics folder:
+//!
+//! - `table.csv`, `table.md`: per group n, mean, standard deviation and COV of F@P and D@P,
+//!   and the same divided by those of the reference (IRPP) group of the same geometry — the
+//!   seed's Table 3 and the data of its Figure 6; `runs.csv`: one row per run;
+//! - charts (PNG and SVG, hermetic fonts; see [`charts`]): mean load–displacement curve with
+//!   the min–max envelope per group (Figure 5), mean and COV against `a` and against the
+//!   gradient direction with the IRPP level as a line (Figure 6), crack distance from
+//!   mid-span per realization and its mean against `a` for beams (Figure 9);
+//! - with subsampling ([`subsample`]): per subsample size k = 2 … n − 2, up to 700 distinct
+//!   subsets, the 5 % fractile of the subsample means, the mean and the extreme Student-t
+//!   95 % bounds of the mean and the χ² 95 % bounds of σ (§5.1, Figure 8);
+//! - `stats.json`: everything above as data, written last (its presence marks a complete
+//!   folder).
+//!
+//! ```no_run
+//! use mcstats::{Params, analyze, input, write_outputs};
+//! let dirs = input::discover(&["out/paper/runs".into()])?;
+//! let runs = dirs.iter().map(|d| input::read_run(d, true)).collect::<Result<Vec<_>, _>>()?;
+//! let analysis = analyze(runs, Params::default())?;
+//! let files = write_outputs(&analysis, std::path::Path::new("out/paper/stats"))?;
+//! println!("{} files", files.len());
+//! # Ok::<(), mcstats::McError>(())
+//! ```
+//!
+//! Library code never prints or exits; outputs are byte-identical for any thread count.
+
+#![warn(missing_docs)]
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use ldpm_formats::chart::Chart;
+use ldpm_formats::container::write_atomic;
+use rayon::prelude::*;
+use serde::Serialize;
+
+pub mod charts;
+pub mod curves;
+pub mod group;
+pub mod input;
+pub mod report;
+pub mod stats;
+pub mod subsample;
+pub mod sweep;
+
+use curves::Envelope;
+use group::{Group, GroupParams, GroupStats};
+use input::Run;
+use subsample::{Study, SubsampleParams};
+use sweep::Family;
+
+/// Errors of mcstats.
+#[derive(Debug, thiserror::Error)]
+pub enum McError {
+    /// Bad input (a missing or malformed run, a group of one run, a bad option): exit 2.
+    #[error("{0}")]
+    Input(String),
+    /// An output could not be written: exit 1.
+    #[error("{0}")]
+    Output(String),
+}
+
+/// Chart file formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// PNG (800 × 560 px).
+    Png,
+    /// SVG.
+    Svg,
+}
+
+impl Format {
+    fn ext(self) -> &'static str {
+        match self {
+            Format::Png => "png",
+            Format::Svg => "svg",
+        }
+    }
+}
+
+/// Everything that controls an analysis.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Params {
+    /// Grouping and normalization.
+    pub group: GroupParams,
+    /// Sweep keys for the Figure 6 and 9 charts (default `a`, `direction`).
+    pub sweeps: Vec<String>,
+    /// The subsampling analysis for every group with n ≥ 4 (`None`: off, the default).
+    pub subsample: Option<SubsampleParams>,
+    /// Read `curve.csv` and draw Figure 5 (default on).
+    pub curves: bool,
+    /// Grid points of the mean curves (default 300).
+    pub grid: usize,
+    /// Chart formats (default PNG and SVG).
+    pub formats: Vec<Format>,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            group: GroupParams::default(),
+            sweeps: vec!["a".into(), "direction".into()],
+            subsample: None,
+            curves: true,
+            grid: 300,
+            formats: vec![Format::Png, Format::Svg],
+        }
+    }
+}
+
+/// The result of an analysis (all of it; [`write_outputs`] turns it into files).
+#[derive(Debug, Clone)]
+pub struct Analysis {
+    /// The parameters.
+    pub params: Params,
+    /// The runs, in input order (sorted by path).
+    pub runs: Vec<Run>,
+    /// The grouping keys, in table order.
+    pub keys: Vec<String>,
+    /// The groups.
+    pub groups: Vec<Group>,
+    /// Statistics per group.
+    pub stats: Vec<GroupStats>,
+    /// Mean curve and envelope per group (`None`: no curves or no common range).
+    pub envelopes: Vec<Option<Envelope>>,
+    /// Subsampling studies per group (`[F@P, D@P]`; `None`: not requested or n < 4).
+    pub subsampling: Vec<Option<Vec<Study>>>,
+    /// Sweep families.
+    pub families: Vec<Family>,
+}
+
+impl Analysis {
+    /// The name of the reference configuration for headers (`IRPP` for `scheme=irpp`).
+    pub fn reference_name(&self) -> String {
+        self.params
+            .group
+            .reference
+            .as_ref()
+            .map_or_else(|| "reference".to_owned(), |(_, v)| v.to_uppercase())
+    }
+}
+
+/// Reads the run directories (in parallel; order kept).
+///
+/// # Errors
+/// The first unreadable or malformed run, in input order.
+pub fn read_runs(dirs: &[PathBuf], with_curves: bool) -> Result<Vec<Run>, McError> {
+    dirs.par_iter()
+        .map(|d| input::read_run(d, with_curves))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect()
+}
+
+/// Groups the runs and computes every statistic.
+///
+/// # Errors
+/// No runs, a group of one run, mixed test types in a group, an ambiguous reference, or bad
+/// parameters.
+pub fn analyze(runs: Vec<Run>, params: Params) -> Result<Analysis, McError> {
+    if runs.is_empty() {
+        return Err(McError::Input("no runs given".into()));
+    }
+    if let Some(s) = &params.subsample {
+        if s.max_subsets == 0 {
+            return Err(McError::Input("--subsets must be at least 1".into()));
+        }
+        if !(s.confidence > 0.0 && s.confidence < 1.0) {
+            return Err(McError::Input(format!(
+                "--confidence {}: give a level between 0 and 1, e.g. 0.95",
+                s.confidence
+            )));
+        }
+        if !(0.0..=1.0).contains(&s.fractile) {
+            return Err(McError::Input(format!(
+                "--fractile {}: give a probability between 0 and 1, e.g. 0.05",
+                s.fractile
+            )));
+        }
+    }
+    if params.grid < 2 {
+        return Err(McError::Input("--grid must be at least 2".into()));
+    }
+    let (keys, groups) = group::group_runs(&runs, &params.group)?;
+    let stats = group::group_stats(&runs, &groups);
+    let envelopes: Vec<Option<Envelope>> = groups
+        .par_iter()
+        .map(|g| {
+            let cs: Vec<&input::Curve> = g
+                .runs
+                .iter()
+                .filter_map(|&i| runs[i].curve.as_ref())
+                .collect();
+            if cs.len() == g.runs.len() {
+                curves::envelope(&cs, params.grid)
+            } else {
+                None
+            }
+        })
+        .collect();
+    let subsampling: Vec<Option<Vec<Study>>> = groups
+        .iter()
+        .map(|g| {
+            let p = params.subsample.as_ref()?;
+            if g.runs.len() < 4 {
+                return None;
+            }
+            let t = g.test;
+            let fp: Vec<f64> = g.runs.iter().map(|&i| runs[i].fp).collect();
+            let dp: Vec<f64> = g.runs.iter().map(|&i| runs[i].dp).collect();
+            Some(subsample::analyze(
+                &g.label,
+                &[("F@P", t.f_unit()), ("D@P", t.d_unit())],
+                &[fp, dp],
+                p,
+            ))
+        })
+        .collect();
+    let families = sweep::families(&keys, &groups, &params.sweeps);
+    Ok(Analysis {
+        params,
+        runs,
+        keys,
+        groups,
+        stats,
+        envelopes,
+        subsampling,
+        families,
+    })
+}
+
+/// Every chart of an analysis as `(file stem, chart)`, in a fixed order.
+pub fn all_charts(a: &Analysis) -> Vec<(String, Chart)> {
+    let mut out = Vec::new();
+    for (i, g) in a.groups.iter().enumerate() {
+        if let Some(c) = charts::fig5(a, i) {
+            out.push((format!("fig5_{}", g.slug), c));
+        }
+    }
+    for f in &a.families {
+        for (suffix, c) in charts::fig6(a, f) {
+            out.push((format!("fig6_{}_{suffix}", f.slug), c));
+        }
+    }
+    if let Some(p) = &a.params.subsample {
+        for (i, g) in a.groups.iter().enumerate() {
+            if let Some(st) = &a.subsampling[i] {
+                for (s, q) in st.iter().zip(["fp", "dp"]) {
+                    for (suffix, c) in charts::fig8(&g.label, s, q, p.fractile, p.confidence) {
+                        out.push((format!("fig8_{}_{suffix}", g.slug), c));
+                    }
+                }
+            }
+        }
+    }
+    for f in &a.families {
+        for (suffix, c) in charts::fig9(a, f) {
+            out.push((format!("fig9_{}_{suffix}", f.slug), c));
+        }
+    }
+    out
+}
+
+fn write_text(dir: &Path, name: &str, text: &str, files: &mut Vec<String>) -> Result<(), McError> {
+    let p = dir.join(name);
+    write_atomic(&p, |w| w.write_all(text.as_bytes()))
+        .map_err(|e| McError::Output(format!("{}: cannot write ({e})", p.display())))?;
+    files.push(name.to_owned());
+    Ok(())
+}
+
+/// Writes the statistics folder (created if needed): tables, CSVs, charts, and `stats.json`
+/// last. Returns the names of the files written (relative to `dir`).
+///
+/// # Errors
+/// A chart that cannot be drawn from the data (input error) or a file that cannot be
+/// written (output error).
+pub fn write_outputs(a: &Analysis, dir: &Path) -> Result<Vec<String>, McError> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        McError::Output(format!("{}: cannot create the folder ({e})", dir.display()))
+    })?;
+    let mut files = Vec::new();
+    write_text(dir, "table.csv", &report::table_csv(a), &mut files)?;
+    write_text(dir, "table.md", &report::table_md(a), &mut files)?;
+    write_text(dir, "runs.csv", &report::runs_csv(a), &mut files)?;
+    for (i, g) in a.groups.iter().enumerate() {
+        if let Some(e) = &a.envelopes[i] {
+            write_text(
+                dir,
+                &format!("curve_{}.csv", g.slug),
+                &report::envelope_csv(e, g.test),
+                &mut files,
+            )?;
+        }
+        if let Some(s) = &a.subsampling[i] {
+            write_text(
+                dir,
+                &format!("subsample_{}.csv", g.slug),
+                &report::subsample_csv(s),
+                &mut files,
+            )?;
+        }
+    }
+    let charts = all_charts(a);
+    let jobs: Vec<(String, &Chart, Format)> = charts
+        .iter()
+        .flat_map(|(stem, c)| {
+            a.params
+                .formats
+                .iter()
+                .map(move |&f| (format!("{stem}.{}", f.ext()), c, f))
+        })
+        .collect();
+    let results: Vec<Result<String, McError>> = jobs
+        .par_iter()
+        .map(|(name, c, _)| {
+            let p = dir.join(name);
+            c.save(&p).map_err(|e| match e {
+                ldpm_formats::chart::ChartError::Io(io) => {
+                    McError::Output(format!("{}: cannot write ({io})", p.display()))
+                }
+                other => McError::Input(format!("{}: {other}", p.display())),
+            })?;
+            Ok(name.clone())
+        })
+        .collect();
+    for r in results {
+        files.push(r?);
+    }
+    let mut doc_files = files.clone();
+    doc_files.push("stats.json".to_owned());
+    let doc = report::stats_json(a, &doc_files);
+    let text = serde_json::to_string_pretty(&doc)
+        .map_err(|e| McError::Output(format!("stats.json: {e}")))?;
+    write_text(dir, "stats.json", &format!("{text}\n"), &mut files)?;
+    Ok(files)
+}

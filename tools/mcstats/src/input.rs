@@ -1,0 +1,688 @@
+//! Reading run directories written by `ldpm-run`: `summary.json` (required fields checked one
+//! by one, so a bad file gives a one-line error naming the file and the field) and
+//! `curve.csv` (columns found by name in the header).
+//!
+//! F@P and D@P follow the seed: for compression (cube, cylinder, a prism under compression)
+//! F@P is the nominal stress at peak in MPa and D@P the nominal strain at peak; for bending
+//! (the beam) F@P is the peak force in kN and D@P the load-point displacement at peak in mm.
+//! The test type comes from the tag `test=compression|bending` when present, else a prism is
+//! a beam when it is tagged `geometry=beam` or has lx = 4·ly (the seed's 400 × 100 × 100 mm
+//! beam), and everything else is compression.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use serde_json::Value;
+
+use crate::McError;
+
+/// The loading of a specimen, which decides what F@P and D@P mean.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Test {
+    /// Uniaxial compression between platens: F@P = stress [MPa], D@P = strain [-].
+    Compression,
+    /// Three-point bending: F@P = force [kN], D@P = load-point displacement [mm].
+    Bending,
+}
+
+impl Test {
+    /// Unit of F@P.
+    pub fn f_unit(self) -> &'static str {
+        match self {
+            Test::Compression => "MPa",
+            Test::Bending => "kN",
+        }
+    }
+
+    /// Unit of D@P.
+    pub fn d_unit(self) -> &'static str {
+        match self {
+            Test::Compression => "-",
+            Test::Bending => "mm",
+        }
+    }
+
+    /// Axis label of F (load–displacement charts).
+    pub fn f_label(self) -> &'static str {
+        match self {
+            Test::Compression => "nominal stress [MPa]",
+            Test::Bending => "force [kN]",
+        }
+    }
+
+    /// Axis label of D.
+    pub fn d_label(self) -> &'static str {
+        match self {
+            Test::Compression => "nominal strain [-]",
+            Test::Bending => "load-point displacement [mm]",
+        }
+    }
+
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Test::Compression => "compression",
+            Test::Bending => "bending",
+        }
+    }
+}
+
+/// The peak of a run as `ldpm-run` reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Peak {
+    /// Reaction at peak, N.
+    pub force_n: f64,
+    /// Loading displacement at peak, mm.
+    pub displacement_mm: f64,
+    /// Nominal stress at peak, MPa.
+    pub stress_mpa: f64,
+    /// Nominal strain at peak.
+    pub strain: f64,
+    /// Time of the peak, s.
+    pub time_s: f64,
+    /// Step of the peak.
+    pub step: u64,
+}
+
+/// The beam crack analysis of `ldpm-run` (`analysis.beam_crack`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Crack {
+    /// Whether a crack was found at the bottom face.
+    pub found: bool,
+    /// Its position along the beam, mm (when found).
+    pub x_mm: Option<f64>,
+    /// Its distance from mid-span, mm (when found).
+    pub distance_mm: Option<f64>,
+    /// Largest crack opening at the bottom, mm (when found).
+    pub max_opening_mm: Option<f64>,
+}
+
+/// A load–displacement curve in the units of F and D (stress–strain for compression,
+/// kN–mm for bending).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Curve {
+    /// D values (strain or mm), in the order of the file.
+    pub d: Vec<f64>,
+    /// F values (MPa or kN).
+    pub f: Vec<f64>,
+}
+
+/// One run directory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// The run directory.
+    pub dir: PathBuf,
+    /// Tags from `summary.json`, plus `geometry` derived from the specimen when absent.
+    pub tags: BTreeMap<String, String>,
+    /// Test type.
+    pub test: Test,
+    /// The specimen as `summary.json` gives it (e.g. `{"Cube":{"edge":150.0}}`).
+    pub specimen: Value,
+    /// Peak values.
+    pub peak: Peak,
+    /// F@P in MPa (compression) or kN (bending).
+    pub fp: f64,
+    /// D@P (strain, or mm for bending).
+    pub dp: f64,
+    /// Why the run stopped (`post_peak`, `t_end`, …).
+    pub stop_reason: String,
+    /// Steps run.
+    pub steps: u64,
+    /// Nodes, facets, tets of the model.
+    pub model: [u64; 3],
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Wall time per step, s.
+    pub per_step_s: f64,
+    /// ns per facet and step.
+    pub ns_per_facet_step: f64,
+    /// Final external work, N·mm (`energy_Nmm.external`, NaN when absent).
+    pub external_work_nmm: f64,
+    /// Whether the kinetic-energy monitor warned before the peak.
+    pub kinetic_warning: bool,
+    /// Largest kinetic energy / external work before the peak (NaN when absent).
+    pub kinetic_ratio: f64,
+    /// The beam crack analysis, when the summary has one.
+    pub crack: Option<Crack>,
+    /// The load–displacement curve (when read).
+    pub curve: Option<Curve>,
+}
+
+/// Columns `mcstats` needs from `curve.csv`.
+pub const CURVE_COLUMNS: [&str; 4] = ["displacement_mm", "reaction_N", "stress_MPa", "strain"];
+
+fn field<'a>(v: &'a Value, path: &str, file: &Path) -> Result<&'a Value, McError> {
+    let mut cur = v;
+    for part in path.split('.') {
+        cur = cur.get(part).ok_or_else(|| {
+            McError::Input(format!(
+                "{}: missing field '{path}'; the run directory must be a finished ldpm-run run (rerun it, or leave it out of the inputs)",
+                file.display()
+            ))
+        })?;
+    }
+    Ok(cur)
+}
+
+fn number(v: &Value, path: &str, file: &Path) -> Result<f64, McError> {
+    let x = field(v, path, file)?;
+    x.as_f64().ok_or_else(|| {
+        McError::Input(format!(
+            "{}: field '{path}' must be a number, found {x}",
+            file.display()
+        ))
+    })
+}
+
+fn finite(v: &Value, path: &str, file: &Path) -> Result<f64, McError> {
+    let x = number(v, path, file)?;
+    if !x.is_finite() {
+        return Err(McError::Input(format!(
+            "{}: field '{path}' is not finite ({x})",
+            file.display()
+        )));
+    }
+    Ok(x)
+}
+
+fn integer(v: &Value, path: &str, file: &Path) -> Result<u64, McError> {
+    let x = field(v, path, file)?;
+    x.as_u64().ok_or_else(|| {
+        McError::Input(format!(
+            "{}: field '{path}' must be a non-negative integer, found {x}",
+            file.display()
+        ))
+    })
+}
+
+fn object<'a>(
+    v: &'a Value,
+    path: &str,
+    file: &Path,
+) -> Result<&'a serde_json::Map<String, Value>, McError> {
+    let x = field(v, path, file)?;
+    x.as_object().ok_or_else(|| {
+        McError::Input(format!(
+            "{}: field '{path}' must be an object, found {x}",
+            file.display()
+        ))
+    })
+}
+
+/// Parses the text of a `summary.json` (`file` names it in errors).
+pub fn parse_summary(text: &str, dir: &Path, file: &Path) -> Result<Run, McError> {
+    let v: Value = serde_json::from_str(text).map_err(|e| {
+        McError::Input(format!(
+            "{}: not valid JSON ({e}); the run may have been interrupted: rerun it",
+            file.display()
+        ))
+    })?;
+    if !v.is_object() {
+        return Err(McError::Input(format!(
+            "{}: expected a JSON object (an ldpm-run summary)",
+            file.display()
+        )));
+    }
+    let mut tags = BTreeMap::new();
+    for (k, t) in object(&v, "tags", file)? {
+        let s = t.as_str().ok_or_else(|| {
+            McError::Input(format!(
+                "{}: tag '{k}' must be a string, found {t}; tags come from ldpm-run --tag KEY=VALUE",
+                file.display()
+            ))
+        })?;
+        tags.insert(k.clone(), s.to_owned());
+    }
+    let specimen = field(&v, "specimen", file)?.clone();
+    let (kind, dims) = specimen
+        .as_object()
+        .and_then(|o| o.iter().next())
+        .map(|(k, d)| (k.clone(), d.clone()))
+        .ok_or_else(|| {
+            McError::Input(format!(
+                "{}: field 'specimen' must be an object such as {{\"Cube\":{{\"edge\":150.0}}}}, found {specimen}",
+                file.display()
+            ))
+        })?;
+    let peak = Peak {
+        force_n: finite(&v, "peak.force_N", file)?,
+        displacement_mm: finite(&v, "peak.displacement_mm", file)?,
+        stress_mpa: finite(&v, "peak.stress_MPa", file)?,
+        strain: finite(&v, "peak.strain", file)?,
+        time_s: finite(&v, "peak.time_s", file)?,
+        step: integer(&v, "peak.step", file)?,
+    };
+    let test = match tags.get("test").map(String::as_str) {
+        Some("compression") => Test::Compression,
+        Some("bending") => Test::Bending,
+        Some(other) => {
+            return Err(McError::Input(format!(
+                "{}: tag test={other}: use test=compression or test=bending",
+                file.display()
+            )));
+        }
+        None => {
+            let is_prism = kind.eq_ignore_ascii_case("prism");
+            let tagged_beam = tags.get("geometry").is_some_and(|g| g == "beam");
+            let slender = match (
+                dims.get("lx").and_then(Value::as_f64),
+                dims.get("ly").and_then(Value::as_f64),
+            ) {
+                (Some(lx), Some(ly)) => (lx - 4.0 * ly).abs() <= 1e-6 * lx.abs(),
+                _ => false,
+            };
+            if is_prism && (tagged_beam || slender) {
+                Test::Bending
+            } else {
+                Test::Compression
+            }
+        }
+    };
+    if !tags.contains_key("geometry") {
+        let g = match (kind.to_ascii_lowercase().as_str(), test) {
+            ("prism", Test::Bending) => "beam".to_owned(),
+            (k, _) => k.to_owned(),
+        };
+        tags.insert("geometry".to_owned(), g);
+    }
+    let (fp, dp) = match test {
+        Test::Compression => (peak.stress_mpa, peak.strain),
+        Test::Bending => (peak.force_n / 1000.0, peak.displacement_mm),
+    };
+    let stop_reason = field(&v, "stop_reason", file)?
+        .as_str()
+        .ok_or_else(|| {
+            McError::Input(format!(
+                "{}: field 'stop_reason' must be a string",
+                file.display()
+            ))
+        })?
+        .to_owned();
+    let steps = integer(&v, "steps", file)?;
+    let model = [
+        integer(&v, "model.nodes", file)?,
+        integer(&v, "model.facets", file)?,
+        integer(&v, "model.tets", file)?,
+    ];
+    let wall_s = finite(&v, "timings.wall_s", file)?;
+    let per_step_s = finite(&v, "timings.per_step_s", file)?;
+    let ns_per_facet_step = finite(&v, "timings.ns_per_facet_step", file)?;
+    let energy = object(&v, "energy_Nmm", file)?;
+    let external_work_nmm = energy
+        .get("external")
+        .and_then(Value::as_f64)
+        .unwrap_or(f64::NAN);
+    let kin = object(&v, "kinetic_energy_check", file)?;
+    let kinetic_warning = kin.get("warning").and_then(Value::as_bool).unwrap_or(false);
+    let kinetic_ratio = kin
+        .get("max_ratio_to_external_work_before_peak")
+        .and_then(Value::as_f64)
+        .unwrap_or(f64::NAN);
+    let crack = match v.get("analysis").and_then(|a| a.get("beam_crack")) {
+        None | Some(Value::Null) => None,
+        Some(c) => {
+            let found = c.get("found").and_then(Value::as_bool).ok_or_else(|| {
+                McError::Input(format!(
+                    "{}: field 'analysis.beam_crack.found' must be true or false",
+                    file.display()
+                ))
+            })?;
+            if found {
+                Some(Crack {
+                    found,
+                    x_mm: Some(finite(&v, "analysis.beam_crack.x_mm", file)?),
+                    distance_mm: Some(finite(
+                        &v,
+                        "analysis.beam_crack.distance_from_midspan_mm",
+                        file,
+                    )?),
+                    max_opening_mm: Some(finite(
+                        &v,
+                        "analysis.beam_crack.max_bottom_opening_mm",
+                        file,
+                    )?),
+                })
+            } else {
+                Some(Crack {
+                    found,
+                    x_mm: None,
+                    distance_mm: None,
+                    max_opening_mm: None,
+                })
+            }
+        }
+    };
+    Ok(Run {
+        dir: dir.to_path_buf(),
+        tags,
+        test,
+        specimen,
+        peak,
+        fp,
+        dp,
+        stop_reason,
+        steps,
+        model,
+        wall_s,
+        per_step_s,
+        ns_per_facet_step,
+        external_work_nmm,
+        kinetic_warning,
+        kinetic_ratio,
+        crack,
+        curve: None,
+    })
+}
+
+/// Parses the text of a `curve.csv` into a curve in the units of `test`.
+pub fn parse_curve(text: &str, test: Test, file: &Path) -> Result<Curve, McError> {
+    let mut lines = text.lines().enumerate();
+    let header = loop {
+        match lines.next() {
+            Some((_, l)) if l.trim().is_empty() => continue,
+            Some((_, l)) => break l,
+            None => {
+                return Err(McError::Input(format!(
+                    "{}: empty file; rerun the run",
+                    file.display()
+                )));
+            }
+        }
+    };
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let mut idx = [0usize; 4];
+    for (j, name) in CURVE_COLUMNS.iter().enumerate() {
+        idx[j] = cols.iter().position(|c| c == name).ok_or_else(|| {
+            McError::Input(format!(
+                "{}: missing column '{name}' in the header (found: {header}); it must be an ldpm-run curve.csv",
+                file.display()
+            ))
+        })?;
+    }
+    let mut c = Curve::default();
+    for (i, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(',').collect();
+        let mut val = [0.0f64; 4];
+        for (j, &k) in idx.iter().enumerate() {
+            let cell = cells.get(k).map(|s| s.trim()).ok_or_else(|| {
+                McError::Input(format!(
+                    "{}: line {}: {} cells, column '{}' is missing",
+                    file.display(),
+                    i + 1,
+                    cells.len(),
+                    CURVE_COLUMNS[j]
+                ))
+            })?;
+            val[j] = cell
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    McError::Input(format!(
+                        "{}: line {}: '{cell}' in column '{}' is not a finite number",
+                        file.display(),
+                        i + 1,
+                        CURVE_COLUMNS[j]
+                    ))
+                })?;
+        }
+        let [disp, reaction, stress, strain] = val;
+        match test {
+            Test::Compression => {
+                c.d.push(strain);
+                c.f.push(stress);
+            }
+            Test::Bending => {
+                c.d.push(disp);
+                c.f.push(reaction / 1000.0);
+            }
+        }
+    }
+    if c.d.is_empty() {
+        return Err(McError::Input(format!(
+            "{}: no data rows; rerun the run",
+            file.display()
+        )));
+    }
+    Ok(c)
+}
+
+/// Reads one run directory: `summary.json`, and `curve.csv` when `with_curve`.
+pub fn read_run(dir: &Path, with_curve: bool) -> Result<Run, McError> {
+    let file = dir.join("summary.json");
+    let text = std::fs::read_to_string(&file).map_err(|e| {
+        McError::Input(format!(
+            "{}: cannot read ({e}); give finished ldpm-run run directories",
+            file.display()
+        ))
+    })?;
+    let mut run = parse_summary(&text, dir, &file)?;
+    if with_curve {
+        let cf = dir.join("curve.csv");
+        let text = std::fs::read_to_string(&cf).map_err(|e| {
+            McError::Input(format!(
+                "{}: cannot read ({e}); rerun the run, or pass --no-curves",
+                cf.display()
+            ))
+        })?;
+        run.curve = Some(parse_curve(&text, run.test, &cf)?);
+    }
+    Ok(run)
+}
+
+/// Expands the inputs into run directories: a directory holding `summary.json` is a run;
+/// any other directory is searched recursively (in sorted order) for runs. Returns the runs
+/// sorted by path, without duplicates.
+///
+/// # Errors
+/// An input that does not exist, is not a directory, or holds no run at all.
+pub fn discover(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, McError> {
+    let mut out = Vec::new();
+    for p in inputs {
+        if !p.is_dir() {
+            return Err(McError::Input(format!(
+                "{}: not a directory; give run directories (with summary.json) or folders holding them",
+                p.display()
+            )));
+        }
+        let before = out.len();
+        walk(p, &mut out, 0)?;
+        if out.len() == before {
+            return Err(McError::Input(format!(
+                "{}: no summary.json in it or below it; is the campaign finished? (ldpm-run writes summary.json when a run ends)",
+                p.display()
+            )));
+        }
+    }
+    out.sort();
+    out.dedup();
+    Ok(out)
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>, depth: usize) -> Result<(), McError> {
+    if dir.join("summary.json").is_file() {
+        out.push(dir.to_path_buf());
+        return Ok(());
+    }
+    if depth > 16 {
+        return Ok(());
+    }
+    let rd = std::fs::read_dir(dir)
+        .map_err(|e| McError::Input(format!("{}: cannot list ({e})", dir.display())))?;
+    let mut subs: Vec<PathBuf> = rd
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.is_dir())
+        .collect();
+    subs.sort();
+    for s in subs {
+        walk(&s, out, depth + 1)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn summary(tags: &str, specimen: &str, force: f64) -> String {
+        format!(
+            r#"{{"tags": {tags}, "specimen": {specimen},
+              "peak": {{"force_N": {force}, "displacement_mm": 0.5, "stress_MPa": 30.0,
+                        "strain": 0.002, "time_s": 0.01, "step": 100}},
+              "stop_reason": "post_peak", "steps": 200,
+              "model": {{"nodes": 10, "facets": 120, "tets": 10}},
+              "timings": {{"wall_s": 1.0, "per_step_s": 0.005, "ns_per_facet_step": 40.0}},
+              "energy_Nmm": {{"external": 5.0}},
+              "kinetic_energy_check": {{"warning": false, "max_ratio_to_external_work_before_peak": 0.01}},
+              "analysis": {{"beam_crack": {{"found": true, "x_mm": 210.0, "distance_from_midspan_mm": 10.0, "max_bottom_opening_mm": 0.1}}}}
+            }}"#
+        )
+    }
+
+    #[test]
+    fn compression_and_bending_quantities() {
+        let p = Path::new("r/summary.json");
+        let r = parse_summary(
+            &summary(
+                r#"{"geometry":"cube"}"#,
+                r#"{"Cube":{"edge":150.0}}"#,
+                1000.0,
+            ),
+            Path::new("r"),
+            p,
+        )
+        .unwrap();
+        assert_eq!(r.test, Test::Compression);
+        assert_eq!((r.fp, r.dp), (30.0, 0.002));
+        // a 400 × 100 × 100 prism is a beam, even untagged; geometry is derived
+        let r = parse_summary(
+            &summary(
+                "{}",
+                r#"{"Prism":{"lx":400.0,"ly":100.0,"lz":100.0}}"#,
+                12345.0,
+            ),
+            Path::new("r"),
+            p,
+        )
+        .unwrap();
+        assert_eq!(r.test, Test::Bending);
+        assert_eq!(r.tags["geometry"], "beam");
+        assert!((r.fp - 12.345).abs() < 1e-12);
+        assert_eq!(r.dp, 0.5);
+        assert_eq!(r.crack.unwrap().distance_mm, Some(10.0));
+        // a tag overrides the shape rule
+        let r = parse_summary(
+            &summary(
+                r#"{"test":"compression"}"#,
+                r#"{"Prism":{"lx":400.0,"ly":100.0,"lz":100.0}}"#,
+                1.0,
+            ),
+            Path::new("r"),
+            p,
+        )
+        .unwrap();
+        assert_eq!(r.test, Test::Compression);
+        assert_eq!(r.tags["geometry"], "prism");
+        let r = parse_summary(
+            &summary(
+                r#"{"geometry":"beam"}"#,
+                r#"{"Prism":{"lx":300.0,"ly":100.0,"lz":100.0}}"#,
+                1.0,
+            ),
+            Path::new("r"),
+            p,
+        )
+        .unwrap();
+        assert_eq!(r.test, Test::Bending);
+        let r = parse_summary(
+            &summary(
+                "{}",
+                r#"{"Cylinder":{"diameter":150.0,"height":300.0}}"#,
+                1.0,
+            ),
+            Path::new("r"),
+            p,
+        )
+        .unwrap();
+        assert_eq!(
+            (r.test, r.tags["geometry"].as_str()),
+            (Test::Compression, "cylinder")
+        );
+    }
+
+    #[test]
+    fn missing_fields_name_the_file_and_the_field() {
+        let p = Path::new("runs/x/summary.json");
+        let full = summary("{}", r#"{"Cube":{"edge":150.0}}"#, 1.0);
+        for (cut, name) in [
+            ("\"force_N\": 1,", "peak.force_N"),
+            ("\"steps\": 200,", "steps"),
+            ("\"stop_reason\": \"post_peak\",", "stop_reason"),
+            (", \"ns_per_facet_step\": 40.0", "timings.ns_per_facet_step"),
+        ] {
+            let text = full.replace(cut, "");
+            assert_ne!(text, full, "{cut}");
+            let e = parse_summary(&text, Path::new("runs/x"), p)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("runs/x/summary.json") && e.contains(&format!("'{name}'")),
+                "{e}"
+            );
+            assert!(!e.contains('\n'));
+        }
+        let e = parse_summary(&full.replace("\"tags\": {},", ""), Path::new("x"), p).unwrap_err();
+        assert!(e.to_string().contains("'tags'"));
+        let e = parse_summary(
+            &full.replace("\"force_N\": 1", "\"force_N\": \"big\""),
+            Path::new("x"),
+            p,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("must be a number"), "{e}");
+        let e = parse_summary("{\"tags\": ", Path::new("x"), p).unwrap_err();
+        assert!(e.to_string().contains("not valid JSON"));
+        let e = parse_summary(
+            &full.replace("\"tags\": {}", "\"tags\": {\"a\": 3}"),
+            Path::new("x"),
+            p,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("tag 'a' must be a string"), "{e}");
+    }
+
+    #[test]
+    fn curves_by_column_name_and_units() {
+        let text = "step,time_s,displacement_mm,reaction_N,stress_MPa,strain,kinetic_Nmm\n0,0,0,0,0,0,0\n10,1e-3,0.1,2000,2.5,1e-3,0\n";
+        let f = Path::new("c.csv");
+        let c = parse_curve(text, Test::Bending, f).unwrap();
+        assert_eq!(c.d, vec![0.0, 0.1]);
+        assert_eq!(c.f, vec![0.0, 2.0]);
+        let c = parse_curve(text, Test::Compression, f).unwrap();
+        assert_eq!(c.d, vec![0.0, 1e-3]);
+        assert_eq!(c.f, vec![0.0, 2.5]);
+        let e = parse_curve("step,strain\n1,2\n", Test::Compression, f).unwrap_err();
+        assert!(
+            e.to_string().contains("missing column 'displacement_mm'"),
+            "{e}"
+        );
+        let e = parse_curve(&text.replace("2000", "x"), Test::Compression, f).unwrap_err();
+        assert!(
+            e.to_string().contains("line 3") && e.to_string().contains("reaction_N"),
+            "{e}"
+        );
+        let e = parse_curve(
+            "displacement_mm,reaction_N,stress_MPa,strain\n",
+            Test::Compression,
+            f,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("no data rows"));
+    }
+}
