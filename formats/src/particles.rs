@@ -1,9 +1,40 @@
 //! `*.particles`: the meso-structure written by `place` and read by `tessellate`.
 //!
-//! Node order: surface nodes first (vertices, then edges, then faces), then the interior
-//! particles from the largest to the smallest (placement order). Surface nodes have
-//! diameter 0 here; the tessellation gives them the fictitious diameter of the reference
-//! (1.1·d_0, `ldpm-reference.md` §5.1).
+//! # Semantics (what a reader may rely on)
+//!
+//! * **Frame and units.** Positions in mm in the specimen frame: the bounding box starts at
+//!   the origin (a cylinder of diameter D is centred at `(D/2, D/2)`, axis z).
+//! * **Node order.** Surface nodes first (vertices, then edges, then faces), then the
+//!   interior particles from the largest to the smallest (placement order).
+//!   [`Particles::surface_count`] gives the split.
+//! * **Diameters.** Surface nodes have diameter 0 here; the tessellation gives them the
+//!   fictitious diameter of the reference (1.1·d_0, `ldpm-reference.md` §5.1, with d_0 =
+//!   [`Grading::d0`]). Particles have their aggregate diameter, in `[d_0, d_a]` for a
+//!   generated set.
+//! * **Kinds.** `Vertex`: a specimen corner (on 3 faces); `Edge`: on a box edge or a
+//!   cylinder rim (on 2 faces); `Face`: inside one face; `Interior`: a particle.
+//! * **Faces.** One [`SurfaceFace`] per label (`x-` … `z+` for boxes; `z-`, `z+`, `side`
+//!   for cylinders). Its `nodes` are all surface nodes on that face, its boundary included,
+//!   so edge and vertex nodes appear in two or three faces. Its `triangles` are a Delaunay
+//!   triangulation of those nodes in the face's 2D coordinates (the cylinder mantle
+//!   unrolled), **counter-clockwise seen from outside** (the right-hand normal points out of
+//!   the specimen). The triangles of all faces close the surface: every triangle edge is
+//!   shared by exactly two triangles with opposite orientation.
+//! * **Cylinders.** Rim and mantle nodes lie exactly on the circle (to rounding), so the
+//!   closed triangulated hull is a polygonal approximation of the cylinder, slightly inside
+//!   it (the caps' triangles cover 0.99953 and the mantle's 0.99983 of the true areas for
+//!   a spacing of 4 mm on a 150 mm diameter).
+//! * **Gaps.** `place` keeps a clear gap of at least `gap_factor·(r_1 + r_2)` between any
+//!   two particles, the same gap to every surface node counted with a radius of 0.55·d_0 by
+//!   default (half the fictitious diameter, so no particle reaches into a surface node's
+//!   tessellation sphere), and a clear gap of at least `gap_factor·r` to the surface.
+//!   `place import` reports, but does not enforce, these rules.
+//! * **Intensity.** The value of the field given to `place` (`--field`) at each node
+//!   (surface nodes included), whether it governed the placement (`scheme = "pggf"`) or was
+//!   only recorded; 0 everywhere when no field was given.
+//! * **Volumes.** `target_volume` is the simulated aggregate volume V·v_a·(1 − (d_0/d_a)^n);
+//!   `placed_volume` the sum of the particle volumes (at most one particle of d_a below the
+//!   target for a complete generated placement).
 
 use serde::{Deserialize, Serialize};
 
@@ -174,5 +205,69 @@ impl Artifact for Particles {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Provenance, load, save};
+
+    fn sample() -> Particles {
+        Particles {
+            specimen: Specimen::Cylinder {
+                diameter: 20.0,
+                height: 30.0,
+            },
+            grading: Grading {
+                fuller_n: 0.5,
+                d0: 2.0,
+                da: 6.0,
+            },
+            aggregate_fraction: 0.69,
+            target_volume: 1000.0,
+            placed_volume: 990.0,
+            scheme: "irpp".into(),
+            gap_factor: 0.1,
+            positions: vec![
+                [20.0, 10.0, 0.0],
+                [10.0, 20.0, 0.0],
+                [0.0, 10.0, 0.0],
+                [10.0, 10.0, 15.0],
+            ],
+            diameters: vec![0.0, 0.0, 0.0, 5.0],
+            kinds: vec![
+                NodeKind::Edge,
+                NodeKind::Edge,
+                NodeKind::Edge,
+                NodeKind::Interior,
+            ],
+            intensity: vec![0.0, 0.1, 0.2, 0.3],
+            faces: vec![SurfaceFace {
+                label: "z-".into(),
+                nodes: vec![0, 1, 2],
+                triangles: vec![[0, 2, 1]],
+            }],
+        }
+    }
+
+    #[test]
+    fn round_trip_and_validation() {
+        let d = tempfile::tempdir().unwrap();
+        let path = d.path().join("p.particles");
+        let p = sample();
+        save(&path, &Provenance::new("t", "0", "{}", Some(3)), &p).unwrap();
+        let back = load::<Particles>(&path).unwrap();
+        assert_eq!(back.value, p);
+        assert_eq!(back.value.surface_count(), 3);
+        let mut bad = sample();
+        bad.kinds.swap(0, 3);
+        assert!(bad.validate().unwrap_err().contains("before"));
+        let mut bad = sample();
+        bad.faces[0].triangles[0][1] = 9;
+        assert!(bad.validate().unwrap_err().contains("does not exist"));
+        let mut bad = sample();
+        bad.intensity.pop();
+        assert!(bad.validate().is_err());
     }
 }

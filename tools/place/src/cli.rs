@@ -112,8 +112,7 @@ struct CommonArgs {
     /// No progress bar and no log lines on stderr.
     #[arg(short, long)]
     quiet: bool,
-    /// Worker threads for the parallel parts (0 = all cores) [default: 0]; outputs do not
-    /// depend on it.
+    /// Worker threads for the parallel parts (0 = all cores); outputs do not depend on it.
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
     /// Run seed [default: 1, or placement.seed].
@@ -536,9 +535,13 @@ fn info(file: &Path, json: bool) -> Result<(), CliError> {
             serde_json::to_string_pretty(&i).map_err(|e| CliError::Run(e.to_string()))?
         );
     } else {
+        let spec = place::geometry::from_specimen(&i.specimen)
+            .map(|g| g.describe())
+            .unwrap_or_else(|_| format!("{:?}", i.specimen));
+        let seed = i.seed.map_or("none".to_string(), |s| s.to_string());
         println!(
-            "{}: {:?}, scheme {}, by {} {} (seed {:?})",
-            i.file, i.specimen, i.scheme, i.producer, i.producer_version, i.seed
+            "{}: {spec}, scheme {}, by {} {} (seed {seed})",
+            i.file, i.scheme, i.producer, i.producer_version
         );
         println!(
             "  nodes: {} vertex, {} edge, {} face, {} particles (d {} … {} mm)",

@@ -448,14 +448,6 @@ struct Key {
     seq: u64,
 }
 
-impl Key {
-    fn cmp_candidate(&self, c: &Candidate) -> Ordering {
-        self.intensity
-            .total_cmp(&c.intensity)
-            .then_with(|| c.seq.cmp(&self.seq))
-    }
-}
-
 impl PartialEq for Key {
     fn eq(&self, o: &Self) -> bool {
         self.cmp(o) == Ordering::Equal
@@ -574,6 +566,7 @@ pub fn place_pggf(
         push(c, &mut live, &mut dead);
     }
     placer.stats.candidates_generated = n0 as u64;
+    let mut pending: Option<(Candidate, bool)> = None;
     let mut positions = Vec::with_capacity(n0);
     let mut intensity = Vec::with_capacity(n0);
     let mut jam = None;
@@ -585,24 +578,47 @@ pub fn place_pggf(
                 break None;
             }
             tries += 1;
-            let from_dead = match (live.peek(), dead.peek()) {
-                (Some(l), Some(k)) => k.cmp_candidate(l) == Ordering::Greater,
-                (None, Some(_)) => true,
-                (Some(_), None) => false,
-                (None, None) => unreachable!("one candidate per unplaced particle"),
+            // the head of the pool: the pending fresh candidate, or the top of a queue
+            let key_of = |c: &Candidate| Key {
+                intensity: c.intensity,
+                seq: c.seq,
             };
-            if from_dead {
-                dead.pop();
-                placer.stats.total += 1;
-                placer.stats.rejected_dead_voxel += 1;
-            } else {
-                let c = live.pop().expect("peeked");
-                if placer.test(c.x, r, false) {
-                    break Some(c);
+            let top_live = live.peek().map(key_of);
+            let top_dead = dead.peek().copied();
+            let best = [pending.map(|(c, _)| key_of(&c)), top_live, top_dead]
+                .into_iter()
+                .enumerate()
+                .filter_map(|(k, v)| v.map(|v| (k, v)))
+                .max_by(|a, b| a.1.cmp(&b.1))
+                .map(|(k, _)| k)
+                .expect("one candidate per unplaced particle");
+            let head: Option<Candidate> = match best {
+                0 => {
+                    let (c, is_dead) = pending.take().expect("chosen");
+                    (!is_dead).then_some(c)
+                }
+                1 => Some(live.pop().expect("peeked")),
+                _ => {
+                    dead.pop();
+                    None
+                }
+            };
+            match head {
+                Some(c) => {
+                    if placer.test(c.x, r, false) {
+                        break Some(c);
+                    }
+                }
+                None => {
+                    placer.stats.total += 1;
+                    placer.stats.rejected_dead_voxel += 1;
                 }
             }
-            let c = source.next(&mut rng, placer.dead.as_ref());
-            push(c, &mut live, &mut dead);
+            // discarded: a fresh candidate joins the pool (held aside until it is not the head)
+            if let Some(p) = pending.take() {
+                push(p, &mut live, &mut dead);
+            }
+            pending = Some(source.next(&mut rng, placer.dead.as_ref()));
             placer.stats.candidates_generated += 1;
         };
         placer.stats.max_for_one_particle = placer.stats.max_for_one_particle.max(tries);

@@ -97,7 +97,7 @@ pub fn check_gaps(
     diameters: &[f64],
     gap_factor: f64,
 ) -> GapReport {
-    let search = (2.0 * gap_factor).max(0.5);
+    let search = (2.5 * gap_factor).max(0.25);
     let f = 1.0 + search;
     let d_min = diameters.iter().copied().fold(f64::INFINITY, f64::min);
     let d_max = diameters.iter().copied().fold(0.0, f64::max).max(2.0 * r_s);

@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# place benchmark: the seed cube (150 mm, seed mix, d0 = 8, 4, 2 mm, da = 18 mm) with IRPP
+# (voxel and uniform samplers) and PGGF on an rfgen random field (64³, a = 3); median of 3 runs
+# of the stage timings the tool reports (--json), peak RSS of one run; then the seed cylinder and
+# beam at d0 = 4. Prints a Markdown section on stdout.
+#
+#   bash bench/place.sh            full run (the d0 = 2 rows take tens of seconds)
+#   QUICK=1 bash bench/place.sh    d0 = 8 only, 1 run (a smoke test of the script)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BIN=${BIN:-target/release}
+[ -x "$BIN/place" ] || cargo build --release -q -p place
+[ -x "$BIN/rfgen" ] || cargo build --release -q -p rfgen
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+MIX=pipelines/configs/mix/seed.toml
+CUBE=pipelines/configs/specimens/cube150.toml
+if [ "${QUICK:-0}" = 1 ]; then D0S="8"; REPS=1; else D0S="8 4 2"; REPS=3; fi
+"$BIN/rfgen" random --n 64 --a 3 --seed 1 -q -o "$tmp/r.field" >/dev/null
+
+# one row: label d0 specimen-config extra-args...
+row() {
+  local label=$1 d0=$2 spec=$3; shift 3
+  local files=()
+  for r in $(seq "$REPS"); do
+    "$BIN/place" -q --json --config "$MIX" --config "$spec" --d0 "$d0" --seed 1 "$@" \
+      -o "$tmp/p.particles" > "$tmp/r$r.json"
+    files+=("$tmp/r$r.json")
+  done
+  local rss
+  rss=$( { /usr/bin/time -f '%M' "$BIN/place" -q --config "$MIX" --config "$spec" --d0 "$d0" --seed 1 "$@" \
+      -o "$tmp/p.particles" >/dev/null; } 2>&1 | tail -1)
+  python3 - "$label" "$d0" "$rss" "${files[@]}" <<'PYEOF'
+import json, statistics, sys
+label, d0, rss, files = sys.argv[1], sys.argv[2], float(sys.argv[3]) / 1024, sys.argv[4:]
+rs = [json.load(open(f)) for f in files]
+med = lambda key: statistics.median(r["timings"][key] for r in rs)
+r = rs[0]
+n = r["counts"]["interior"]
+place, total = med("placement"), med("total")
+print(f"| {label} | {d0} | {n} | {r['counts']['surface']} | {r['attempts']['total']} | "
+      f"{med('surface'):.3f} | {place:.3f} | {med('verify'):.3f} | {total:.3f} | {1e6 * total / n:.1f} | {rss:.0f} |")
+PYEOF
+}
+
+echo "### place (seed mix, da = 18 mm, δ_s = 0.1; median of $REPS runs)"
+echo
+echo "| specimen / scheme | d0 (mm) | particles | surface nodes | attempts | surface (s) | placement (s) | verify (s) | total (s) | µs per particle | peak RSS (MiB) |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|"
+for d0 in $D0S; do
+  row "cube 150, IRPP (voxel)" "$d0" "$CUBE" --scheme irpp --sampler voxel
+  row "cube 150, IRPP (uniform)" "$d0" "$CUBE" --scheme irpp --sampler uniform
+  row "cube 150, PGGF-R (rfgen a = 3)" "$d0" "$CUBE" --scheme pggf --field "$tmp/r.field"
+done
+if [ "${QUICK:-0}" != 1 ]; then
+  row "cylinder 150 × 300, IRPP" 4 pipelines/configs/specimens/cylinder150x300.toml
+  row "beam 100 × 100 × 400, IRPP" 4 pipelines/configs/specimens/beam100x100x400.toml
+fi
+echo
+echo "Times are the tool's own stage timings (\`--json\`, file writing excluded); total includes size"
+echo "sampling, surface nodes, placement and the gap verification. Targets (issue 4): seed cube d0 = 4"
+echo "under 0.5 s, d0 = 2 under 5 s, PGGF at most 2× IRPP, cost about linear in N. PGGF draws fresh"
+echo "candidates uniformly in the specimen as the seed prescribes, so it cannot use the IRPP voxel sampler;"
+echo "compare it with the uniform-sampler IRPP row for the cost of the priority queue and the field."
