@@ -163,7 +163,7 @@ pub fn run() -> Result<(), CliError> {
             .validate()
             .map_err(|e| input(format!("--t-end: {e}")))?;
     }
-    let (tess, checksum) = run::load_tessellation(&tess_path).map_err(map_err)?;
+    let (mut tess, checksum) = run::load_tessellation(&tess_path).map_err(map_err)?;
     let mut tags = serde_json::Map::new();
     for t in &cli.tag {
         let (k, v) = t
@@ -193,43 +193,71 @@ pub fn run() -> Result<(), CliError> {
     match config.material.law {
         LawKind::Elastic => {
             let law = Elastic::new(config.material.e0, config.material.alpha);
+            let (setup, law) = build(&ctx, tess, config, |_| law)?;
             let none = |_: &State<()>| Vec::new();
             let null = |_: &State<()>| serde_json::Value::Null;
-            drive(&ctx, &tess, config, &law, &none, &null, Vec::new())
+            drive(&ctx, &setup, &law, &none, &null)
         }
         LawKind::Cusatis => {
             let params = config
                 .material
                 .cusatis()
                 .map_err(|e| input(format!("{cfg_name}: {e}")))?;
-            // The multipliers are in the model's internal facet order: build the model once
-            // here to map them (cheap next to a run).
-            let model = ldpm_run::model::Model::new(&tess, None);
-            let (law, unused) = Cusatis::with_fields(params, &tess, &model);
             let beam = config.analysis.beam_crack;
             let bbox = tess.specimen.bbox();
             let d0 = tess.d0;
-            let arrays = |s: &State<CusatisHistory>| {
-                // The closure runs on the solver's model, whose facet order equals `model`'s.
-                ldpm_run::analysis::cusatis_arrays(&model, &law, s)
-            };
+            let mut unused = Vec::new();
+            let materials = std::mem::take(&mut tess.materials);
+            let (setup, law) = build(&ctx, tess, config, |model| {
+                let (law, u) = Cusatis::with_fields(params, &materials, model);
+                unused = u;
+                law
+            })?;
+            let model = &setup.model;
+            let arrays =
+                |s: &State<CusatisHistory>| ldpm_run::analysis::cusatis_arrays(model, &law, s);
             let post = |s: &State<CusatisHistory>| {
-                let w = ldpm_run::analysis::crack_openings(&model, &law, s);
+                let w = ldpm_run::analysis::crack_openings(model, &law, s);
                 let wmax = w.iter().copied().fold(0.0, f64::max);
                 let mut v = serde_json::json!({
-                    "dissipated_energy_Nmm": ldpm_run::analysis::dissipated_energy(&model, &law, s),
+                    "dissipated_energy_Nmm": ldpm_run::analysis::dissipated_energy(model, &law, s),
                     "max_crack_opening_mm": wmax,
                     "unused_material_fields": unused,
                 });
                 if beam {
                     v["beam_crack"] =
-                        ldpm_run::analysis::beam_crack(&model, &w, bbox[2], bbox[0], d0.max(1.0));
+                        ldpm_run::analysis::beam_crack(model, &w, bbox[2], bbox[0], d0.max(1.0));
                 }
                 v
             };
-            drive(&ctx, &tess, config, &law, &arrays, &post, Vec::new())
+            drive(&ctx, &setup, &law, &arrays, &post)
         }
     }
+}
+
+/// Builds the setup (model, constraints, time step) and the law, then drops the
+/// tessellation: a run keeps only the model.
+fn build<L: FacetLaw>(
+    ctx: &Ctx<'_>,
+    tess: ldpm_formats::tessellation::Tessellation,
+    config: RunConfig,
+    make_law: impl FnOnce(&ldpm_run::model::Model) -> L,
+) -> Result<(Setup, L), CliError> {
+    let vertices = (!config.output.no_vtk).then(|| ldpm_run::model::facet_vertices(&tess));
+    let r = Setup::with_law(
+        &tess,
+        vertices.as_deref(),
+        config,
+        make_law,
+        ctx.options.force_dt,
+    )
+    .map_err(|e| match e {
+        RunError::Input(m) => input(format!("{}: {m}", ctx.cfg_name)),
+        other => map_err(other),
+    });
+    drop(vertices);
+    drop(tess);
+    r
 }
 
 struct Ctx<'a> {
@@ -249,12 +277,10 @@ type Post<'a, H> = &'a (dyn Fn(&State<H>) -> serde_json::Value + Sync);
 
 fn drive<L: FacetLaw>(
     ctx: &Ctx<'_>,
-    tess: &ldpm_formats::tessellation::Tessellation,
-    config: RunConfig,
+    setup: &Setup,
     law: &L,
     arrays: Arrays<'_, L::History>,
     post: Post<'_, L::History>,
-    _notes: Vec<String>,
 ) -> Result<(), CliError> {
     let resume = if ctx.restart {
         let ck = run::load_checkpoint::<L::History>(ctx.dir).map_err(map_err)?;
@@ -269,14 +295,6 @@ fn drive<L: FacetLaw>(
     } else {
         None
     };
-    let vertices = (!config.output.no_vtk).then(|| ldpm_run::model::facet_vertices(tess));
-    let setup =
-        Setup::new(tess, vertices.as_deref(), config, law, ctx.options.force_dt).map_err(|e| {
-            match e {
-                RunError::Input(m) => input(format!("{}: {m}", ctx.cfg_name)),
-                other => map_err(other),
-            }
-        })?;
     let dir = ctx.dir;
     std::fs::create_dir_all(dir).map_err(|e| CliError::Run(format!("{}: {e}", dir.display())))?;
     if !ctx.restart {
@@ -293,7 +311,7 @@ fn drive<L: FacetLaw>(
     }
     let tess_str = ctx.tess_path.to_string_lossy().into_owned();
     let inputs = RunInputs {
-        setup: &setup,
+        setup,
         law,
         dir,
         tess: (&tess_str, ctx.checksum),

@@ -114,7 +114,38 @@ impl Setup {
         law: &L,
         force_dt: bool,
     ) -> Result<Self, RunError> {
-        let mut model = Model::new(tess, facet_vertices);
+        Self::from_model(
+            Model::new(tess, facet_vertices),
+            &tess.specimen,
+            config,
+            law,
+            force_dt,
+        )
+    }
+
+    /// As [`new`](Self::new), with a law made from the model (for laws whose per-facet data
+    /// follow the model's internal facet order, e.g. material multipliers).
+    pub fn with_law<L: FacetLaw>(
+        tess: &Tessellation,
+        facet_vertices: Option<&[[[f64; 3]; 3]]>,
+        config: RunConfig,
+        make_law: impl FnOnce(&Model) -> L,
+        force_dt: bool,
+    ) -> Result<(Self, L), RunError> {
+        let model = Model::new(tess, facet_vertices);
+        let law = make_law(&model);
+        let setup = Self::from_model(model, &tess.specimen, config, &law, force_dt)?;
+        Ok((setup, law))
+    }
+
+    /// Resolves boundary conditions on a built model and chooses the time step.
+    pub fn from_model<L: FacetLaw>(
+        mut model: Model,
+        specimen: &Specimen,
+        config: RunConfig,
+        law: &L,
+        force_dt: bool,
+    ) -> Result<Self, RunError> {
         if let Some(i) = model.mass.iter().position(|m| !(m[0] > 0.0)) {
             return Err(RunError::Input(format!(
                 "node {} has no mass (cell volume 0); re-run tessellate",
@@ -164,7 +195,7 @@ impl Setup {
         };
         let loading = config.loading_plate();
         let axis = loading.map_or(2, |k| constraints.plates[k].axis);
-        let (area, height) = nominal_section(&tess.specimen, axis);
+        let (area, height) = nominal_section(specimen, axis);
         Ok(Self {
             model,
             constraints,
@@ -174,7 +205,7 @@ impl Setup {
             loading,
             area,
             height,
-            specimen: tess.specimen.clone(),
+            specimen: specimen.clone(),
             added_mass,
         })
     }
@@ -255,10 +286,12 @@ pub struct Checkpoint<H> {
 }
 
 /// Run monitors carried across checkpoints.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Monitor {
-    /// Largest E_kin/W_ext before the peak (once W_ext is significant).
+    /// Largest E_kin/W_ext on the rising branch from half the peak load to the peak.
     pub kinetic_ratio_prepeak: f64,
+    /// (load, E_kin/W_ext) on the rising branch, one entry per 1 % rise of the load.
+    pub rising: Vec<(f64, f64)>,
     /// The peak has risen since the last peak snapshot.
     pub peak_dirty: bool,
     /// Step of the snapshot taken just past the peak.
@@ -392,10 +425,14 @@ pub fn run<L: FacetLaw>(
                 step: row.step,
             };
             mon.peak_dirty = true;
-            if s.energy.external > 1e-6 {
-                mon.kinetic_ratio_prepeak = mon
-                    .kinetic_ratio_prepeak
-                    .max(s.energy.kinetic / s.energy.external);
+            if s.energy.external > 0.0
+                && mon
+                    .rising
+                    .last()
+                    .is_none_or(|&(r, _)| row.reaction > 1.01 * r)
+            {
+                mon.rising
+                    .push((row.reaction, s.energy.kinetic / s.energy.external));
             }
         } else if mon.peak_dirty && row.reaction < (1.0 - 1e-3) * peak.reaction {
             // Just past the peak (0.1 % below it): the peak snapshot.
@@ -448,7 +485,7 @@ pub fn run<L: FacetLaw>(
                 peak,
                 max_balance_error: max_err,
                 wall_s: wall0 + t_start.elapsed().as_secs_f64(),
-                monitor: mon,
+                monitor: mon.clone(),
             };
             save(
                 dir.join(CHECKPOINT),
@@ -476,6 +513,14 @@ pub fn run<L: FacetLaw>(
     curve.finish().map_err(io_fail(dir))?;
     let _ = std::fs::remove_file(dir.join(CHECKPOINT));
     let wall = wall0 + t_start.elapsed().as_secs_f64();
+    // Kinetic energy check: from half the peak load up to the peak (the start-up transient,
+    // when almost no work has been done, would dominate otherwise).
+    mon.kinetic_ratio_prepeak = mon
+        .rising
+        .iter()
+        .filter(|e| e.0 >= 0.5 * peak.reaction)
+        .map(|e| e.1)
+        .fold(0.0, f64::max);
     let report = RunReport {
         steps: s.step,
         t: s.t,

@@ -196,3 +196,40 @@ fn uniform_and_selective_mass_scaling_raise_the_stable_step() {
     // Selective scaling adds far less mass than the uniform factor giving the same step (9).
     assert!(sel.added_mass < 8.0, "added {}", sel.added_mass);
 }
+
+#[test]
+#[ignore = "throughput probe of the full law"]
+fn throughput_probe_cusatis() {
+    use ldpm_run::law::cusatis::{Cusatis, CusatisHistory};
+    let tess = common::box_tess([100.0, 100.0, 100.0], 4.0, 1);
+    let text = ldpm_run::config::merge_material_preset(
+        &(common::ELASTIC_CONFIG.to_string() + "\n[[plate]]\nname = \"b\"\nset = \"z-\"\naxis = \"z\"\nmode = \"contact\"\n[[plate]]\nname = \"t\"\nset = \"z+\"\naxis = \"z\"\nmode = \"contact\"\nvelocity = -500.0\n"),
+        include_str!("../../../pipelines/configs/materials/seed.toml"),
+    )
+    .unwrap();
+    let cfg = RunConfig::from_toml(&text).unwrap();
+    let law = Cusatis::new(cfg.material.cusatis().unwrap());
+    let su = Setup::new(&tess, None, cfg, &law, false).unwrap();
+    let mut solver = Solver::new(&su.model, &su.constraints, su.dt, 0.0);
+    let mut s: State<CusatisHistory> = State::for_constraints(&su.model, &su.constraints);
+    solver.start(&mut s, &su.model);
+    for _ in 0..200 {
+        solver
+            .step(&su.model, &law, &su.constraints, &mut s)
+            .unwrap();
+    }
+    let t = std::time::Instant::now();
+    let steps = 300;
+    for _ in 0..steps {
+        solver
+            .step(&su.model, &law, &su.constraints, &mut s)
+            .unwrap();
+    }
+    let per = t.elapsed().as_secs_f64() / steps as f64;
+    eprintln!(
+        "cusatis: facets {}: {:.3} ms/step, {:.1} ns/facet/step",
+        su.model.facet_count(),
+        per * 1e3,
+        per * 1e9 / su.model.facet_count() as f64
+    );
+}

@@ -17,7 +17,7 @@ fn run_case(tess: &Tessellation, config: &str) -> (RunReport, serde_json::Value,
     let text = ldpm_run::config::merge_material_preset(config, SEED_MATERIAL).unwrap();
     let cfg = RunConfig::from_toml(&text).unwrap();
     let model = Model::new(tess, None);
-    let (law, _) = Cusatis::with_fields(cfg.material.cusatis().unwrap(), tess, &model);
+    let (law, _) = Cusatis::with_fields(cfg.material.cusatis().unwrap(), &tess.materials, &model);
     let beam = cfg.analysis.beam_crack;
     let bbox = tess.specimen.bbox();
     let su = Setup::new(tess, None, cfg, &law, false).unwrap();

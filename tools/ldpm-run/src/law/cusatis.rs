@@ -274,14 +274,24 @@ impl FacetLaw for Cusatis {
             let fr = self.rate_factor(input);
             let eff = (e[0] * e[0] + a * et_now * et_now).sqrt();
             let eff_old = (eo[0] * eo[0] + a * (eo[1] * eo[1] + eo[2] * eo[2])).sqrt();
-            let omega = e[0].atan2(a.sqrt() * et_now);
             let (st, ht) = self.tensile_regularisation(l.e0, l.sigma_t, input.length);
-            let s0 = self.sigma0(st, l.sigma_s, omega);
-            let hs = p.rs * l.e0;
-            let h0 = hs / a + (ht - hs / a) * (2.0 * omega / std::f64::consts::PI).powf(p.nt);
+            // sin ω = ε_N/ε, cos ω = √α ε_T/ε (tan ω = ε_N/(√α ε_T)): no trigonometry.
+            let (sw, cw) = (e[0] / eff, a.sqrt() * et_now / eff);
+            let r = l.sigma_s / st;
+            let s0 = 2.0 * st / (sw + (sw * sw + 4.0 * a * cw * cw / (r * r)).sqrt());
             let eps0 = s0 / l.e0;
             let eps_max = (h.eps_n_max * h.eps_n_max + a * h.eps_t_max * h.eps_t_max).sqrt();
-            let mut sbt = fr * s0 * (-h0 * (eps_max - fr * eps0).max(0.0) / s0).exp();
+            let excess = eps_max - fr * eps0;
+            let mut sbt = if excess > 0.0 {
+                let omega = e[0].atan2(a.sqrt() * et_now);
+                let hs = p.rs * l.e0;
+                let x = 2.0 * omega / std::f64::consts::PI;
+                let xn = if p.nt == 1.0 { x } else { x.powf(p.nt) };
+                let h0 = hs / a + (ht - hs / a) * xn;
+                fr * s0 * (-h0 * excess / s0).exp()
+            } else {
+                fr * s0
+            };
             if p.kt > 0.0 && eff <= p.kt * (eps_max - sbt / l.e0) {
                 sbt = 0.0;
             }
@@ -289,40 +299,51 @@ impl FacetLaw for Cusatis {
             let sn_old = so[0].max(0.0);
             let s_eff_old = (sn_old * sn_old + (so[1] * so[1] + so[2] * so[2]) / a).sqrt();
             let s_eff = (s_eff_old + l.e0 * (eff - eff_old)).max(0.0).min(sbt);
-            if eff > 0.0 {
-                let k = s_eff / eff;
-                [k * e[0], a * k * e[1], a * k * e[2]]
-            } else {
-                [0.0; 3]
-            }
+            let k = s_eff / eff;
+            [k * e[0], a * k * e[1], a * k * e[2]]
         } else {
-            // Pore collapse, hardening, densification (§8.4).
-            let sbc = self.boundary_c(&l, e[0], input.eps_v);
+            // Pore collapse, hardening, densification (§8.4). The boundary σ_bc is never
+            // below σ_c0 (H_c ≥ 0), so it is only evaluated when the trial stress passes −σ_c0.
             let enc = if -so[0] <= l.sigma_c0 {
                 l.e0
             } else {
                 p.ed * l.e0
             };
-            let sn = (so[0] + enc * (e[0] - eo[0])).min(0.0).max(-sbc);
-            // Cohesion + friction (§8.5), with the new σ_N.
+            let trial = (so[0] + enc * (e[0] - eo[0])).min(0.0);
+            let sn = if trial < -l.sigma_c0 {
+                trial.max(-self.boundary_c(&l, e[0], input.eps_v))
+            } else {
+                trial
+            };
+            // Cohesion + friction (§8.5), with the new σ_N. σ_bs(σ_N) ≥ σ_s' for σ_N ≤ 0,
+            // so the boundary is only evaluated when the trial shear exceeds the cohesion.
             let fr = self.rate_factor(input);
-            let eps_max = (h.eps_n_max * h.eps_n_max + a * h.eps_t_max * h.eps_t_max).sqrt();
             let ss0 = fr * l.sigma_s;
-            let x = eps_max / a.sqrt() - ss0 / l.et;
-            let ss = if p.rs > 0.0 && x > 0.0 {
-                ss0 * (-(p.rs * l.e0) * x / ss0).exp()
+            let ss = if p.rs > 0.0 {
+                let eps_max = (h.eps_n_max * h.eps_n_max + a * h.eps_t_max * h.eps_t_max).sqrt();
+                let x = eps_max / a.sqrt() - ss0 / l.et;
+                if x > 0.0 {
+                    ss0 * (-(p.rs * l.e0) * x / ss0).exp()
+                } else {
+                    ss0
+                }
             } else {
                 ss0
             };
-            let sbs = self.shear_boundary(ss, sn).max(0.0);
             let tm = so[1] + l.et * (e[1] - eo[1]);
             let tl = so[2] + l.et * (e[2] - eo[2]);
-            let tn = (tm * tm + tl * tl).sqrt();
-            if tn > sbs && tn > 0.0 {
-                let k = sbs / tn;
-                [sn, k * tm, k * tl]
-            } else {
+            let tn2 = tm * tm + tl * tl;
+            if tn2 <= ss * ss {
                 [sn, tm, tl]
+            } else {
+                let sbs = self.shear_boundary(ss, sn).max(0.0);
+                let tn = tn2.sqrt();
+                if tn > sbs {
+                    let k = sbs / tn;
+                    [sn, k * tm, k * tl]
+                } else {
+                    [sn, tm, tl]
+                }
             }
         };
         h.work += 0.5
@@ -346,12 +367,12 @@ impl Cusatis {
     /// model's internal facet order). Returns the names of fields the law does not use.
     pub fn with_fields(
         p: CusatisParams,
-        tess: &ldpm_formats::tessellation::Tessellation,
+        materials: &[ldpm_formats::tessellation::MaterialField],
         model: &crate::model::Model,
     ) -> (Self, Vec<String>) {
         let mut mult = Multipliers::default();
         let mut unused = Vec::new();
-        for m in &tess.materials {
+        for m in materials {
             let v: Vec<f64> = model
                 .file_facet
                 .iter()
