@@ -5,12 +5,22 @@ BIN ?= ../target/release
 OUT ?= out/demo
 RFGEN := $(BIN)/rfgen
 MMED  := $(BIN)/mmed
+PLACE := $(BIN)/place
+TESS  := $(BIN)/tessellate
+RUN   := $(BIN)/ldpm-run
+SPEC  := pipelines/configs/specimens/demo_cube50.toml
+MAT   := pipelines/configs/materials/seed.toml
+RUNCFG := pipelines/configs/runs/demo_cube_compression.toml
 
 FIELD_N ?= 64
 
-.PHONY: all fields correlation
-all: fields correlation
+.PHONY: all fields correlation placement tessellation runs
+all: fields correlation placement tessellation runs
 	@echo "demo: results in $(OUT)/"
+
+placement: $(OUT)/cube_irpp.particles $(OUT)/cube_pggf.particles
+tessellation: $(OUT)/cube_irpp.tess $(OUT)/cube_pggf.tess $(OUT)/cube_irpp_ft.tess
+runs: $(OUT)/run_cube_irpp/summary.json
 
 fields: $(OUT)/random_a3.field $(OUT)/gradient_z.field
 correlation: $(OUT)/mmed.json $(OUT)/mmed_sweep.csv
@@ -35,3 +45,24 @@ $(OUT)/mmed.json: $(OUT)/random2d_power_a3.field
 $(OUT)/mmed_sweep.csv:
 	@mkdir -p $(OUT)
 	$(MMED) sweep --n 256 -R 4 --convention power --chart $(OUT)/mmed_sweep.png --chart $(OUT)/mmed_sweep.svg --csv $@ -q
+
+# Meso-structures of the 50 mm demo cube: independent random placement and placement governed
+# by the a = 3 random field (PGGF-R), with the sieve curve of the IRPP set.
+$(OUT)/cube_irpp.particles: $(SPEC)
+	@mkdir -p $(OUT)
+	$(PLACE) -c $(SPEC) --scheme irpp --seed 1 -q -o $@ --vtk $(OUT)/cube_irpp.vtp --report $(OUT)/cube_irpp_place.json --sieve-plot $(OUT)/cube_irpp_sieve.png
+
+$(OUT)/cube_pggf.particles: $(SPEC) $(OUT)/random_a3.field
+	$(PLACE) -c $(SPEC) --scheme pggf --field $(OUT)/random_a3.field --seed 1 -q -o $@ --vtk $(OUT)/cube_pggf.vtp --report $(OUT)/cube_pggf_place.json
+
+# LDPM tessellations (and one with a tensile-strength field on the facets).
+$(OUT)/%.tess: $(OUT)/%.particles
+	$(TESS) $< -o $@ --vtk $(OUT)/$*.vtu --report $(OUT)/$*_tess.json -q > /dev/null
+
+$(OUT)/cube_irpp_ft.tess: $(OUT)/cube_irpp.particles $(OUT)/random_a3.field
+	$(TESS) $< -o $@ --material-field $(OUT)/random_a3.field --property tensile_strength --mean 2.54 --cov 0.2 --transform lognormal -q > /dev/null
+
+# Compression of the IRPP cube between frictional platens to past the peak (quick-look loading
+# rate, docs/ldpm-run.md): curve.csv, summary.json, snapshots at the start, the peak and the end.
+$(OUT)/run_cube_irpp/summary.json: $(OUT)/cube_irpp.tess $(MAT) $(RUNCFG)
+	$(RUN) $< --material $(MAT) --config $(RUNCFG) -o $(OUT)/run_cube_irpp -q --tag geometry=cube --tag scheme=irpp --tag realization=0
