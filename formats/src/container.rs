@@ -328,8 +328,14 @@ pub fn save<T: Artifact>(
     let mut sum = 0;
     write_atomic(path, |w| {
         w.write_all(&[0u8; HEADER_LEN])?;
-        let mut hw = HashingWriter { inner: &mut *w, hasher: Xxh3::new(), len: 0 };
-        if let Err(e) = bincode::serde::encode_into_std_write((provenance, value), &mut hw, bincode_config()) {
+        let mut hw = HashingWriter {
+            inner: &mut *w,
+            hasher: Xxh3::new(),
+            len: 0,
+        };
+        if let Err(e) =
+            bincode::serde::encode_into_std_write((provenance, value), &mut hw, bincode_config())
+        {
             let msg = e.to_string();
             encode_error = Some(msg.clone());
             return Err(io::Error::other(msg));
