@@ -54,6 +54,10 @@ done
 if [ "${QUICK:-0}" != 1 ]; then
   row "cylinder 150 × 300, IRPP" 4 pipelines/configs/specimens/cylinder150x300.toml
   row "beam 100 × 100 × 400, IRPP" 4 pipelines/configs/specimens/beam100x100x400.toml
+  # scaling in N at a fixed packing density: the same mix and d0, larger cubes (1×, 2.8×, 8× the volume)
+  for e in 212 300; do
+    row "cube $e, IRPP (voxel)" 4 "$CUBE" --edge "$e"
+  done
 fi
 echo
 echo "Times are the tool's own stage timings (\`--json\`, file writing excluded); total includes size"
@@ -61,3 +65,5 @@ echo "sampling, surface nodes, placement and the gap verification. Targets (issu
 echo "under 0.5 s, d0 = 2 under 5 s, PGGF at most 2× IRPP, cost about linear in N. PGGF draws fresh"
 echo "candidates uniformly in the specimen as the seed prescribes, so it cannot use the IRPP voxel sampler;"
 echo "compare it with the uniform-sampler IRPP row for the cost of the priority queue and the field."
+echo "Across d0 the simulated fraction grows (0.23, 0.37, 0.46 of the volume for d0 = 8, 4, 2), so the"
+echo "placement gets closer to saturation; the cube 212 and 300 rows keep the density and scale N alone."
