@@ -1,0 +1,172 @@
+//! The whole chain on a tiny seeded case: rfgen → place (PGGF-R) → tessellate → ldpm-run,
+//! byte-identical for 1 and 2 threads, with every artifact's provenance pointing at its input.
+
+use std::path::Path;
+use std::process::Command;
+
+use pipeline_tests::tool;
+
+fn run(name: &str, args: &[&str]) {
+    let o = Command::new(tool(name)).args(args).output().unwrap();
+    assert!(
+        o.status.success(),
+        "{name} {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+const RUN: &str = r#"
+[time]
+t_end = 4e-5
+
+[output]
+curve_every = 20
+no_vtk = true
+
+[[plate]]
+name = "bottom"
+set = "z-"
+axis = "z"
+mode = "contact"
+mu_s = 0.13
+mu_d = 0.015
+s0 = 1.3
+
+[[plate]]
+name = "top"
+set = "z+"
+axis = "z"
+mode = "contact"
+velocity = -100.0
+ramp = 1e-5
+mu_s = 0.13
+mu_d = 0.015
+s0 = 1.3
+"#;
+
+fn chain(dir: &Path, threads: &str) {
+    let p = |n: &str| dir.join(n).to_string_lossy().into_owned();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mat = root.join("pipelines/configs/materials/seed.toml");
+    std::fs::write(dir.join("run.toml"), RUN).unwrap();
+    run(
+        "rfgen",
+        &[
+            "random",
+            "--n",
+            "32",
+            "--a",
+            "3",
+            "--convention",
+            "power",
+            "--seed",
+            "4",
+            "-q",
+            "--threads",
+            threads,
+            "-o",
+            &p("f.field"),
+        ],
+    );
+    run(
+        "place",
+        &[
+            "--shape",
+            "cube",
+            "--edge",
+            "32",
+            "--d0",
+            "4",
+            "--da",
+            "8",
+            "--aggregate-fraction",
+            "0.5",
+            "--scheme",
+            "pggf",
+            "--field",
+            &p("f.field"),
+            "--seed",
+            "4",
+            "-q",
+            "--threads",
+            threads,
+            "-o",
+            &p("c.particles"),
+        ],
+    );
+    run(
+        "tessellate",
+        &[
+            &p("c.particles"),
+            "-o",
+            &p("c.tess"),
+            "-q",
+            "--threads",
+            threads,
+        ],
+    );
+    run(
+        "ldpm-run",
+        &[
+            &p("c.tess"),
+            "--material",
+            &mat.to_string_lossy(),
+            "--config",
+            &p("run.toml"),
+            "-o",
+            &p("run"),
+            "-q",
+            "--threads",
+            threads,
+        ],
+    );
+}
+
+#[test]
+fn chain_is_byte_identical_for_any_thread_count() {
+    // Same folder for both runs: provenance records input paths.
+    let a = tempfile::tempdir().unwrap();
+    let files = ["f.field", "c.particles", "c.tess", "run/curve.csv"];
+    chain(a.path(), "1");
+    let first: Vec<Vec<u8>> = files
+        .iter()
+        .map(|f| std::fs::read(a.path().join(f)).unwrap())
+        .collect();
+    chain(a.path(), "2");
+    for (f, bytes) in files.iter().zip(&first) {
+        let again = std::fs::read(a.path().join(f)).unwrap();
+        assert!(again == *bytes, "{f} differs between 1 and 2 threads");
+    }
+    // Provenance links every stage to its input.
+    let info = Command::new(tool("rfgen"))
+        .args(["info", "--json", &a.path().join("c.tess").to_string_lossy()])
+        .output()
+        .unwrap();
+    let doc: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(doc["kind"], "tessellation");
+    assert_eq!(doc["inputs"][0]["kind"], "particles");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.path().join("run/summary.json")).unwrap())
+            .unwrap();
+    assert!(s["peak"]["force_N"].as_f64().unwrap() > 0.0);
+    assert_eq!(s["law"], "cusatis");
+}
+
+#[test]
+fn a_stage_given_the_wrong_artifact_fails_cleanly() {
+    let d = tempfile::tempdir().unwrap();
+    let f = d.path().join("f.field").to_string_lossy().into_owned();
+    run("rfgen", &["random", "--n", "16", "-q", "-o", &f]);
+    let out = d.path().join("x.tess");
+    let o = Command::new(tool("tessellate"))
+        .args([&f, "-o", &out.to_string_lossy()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("expected a 'particles' file, found a 'field' file"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
