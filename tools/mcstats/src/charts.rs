@@ -32,10 +32,18 @@ pub fn sig(x: f64) -> String {
     crate::report::sig(x, 4)
 }
 
+/// Grid points of the grey envelope band: about one per pixel of the plot area, so that the
+/// vertical bars that draw it fill it.
+const BAND_POINTS: usize = 720;
+
 fn hline(name: &str, (x0, x1): (f64, f64), y: f64, color: [u8; 3]) -> Series {
     Series::line(name, vec![x0, x1], vec![y, y])
         .with_color(color)
-        .with_line_width(1)
+        .with_line_width(2)
+}
+
+fn title(a: &Analysis, tags: &std::collections::BTreeMap<String, String>) -> String {
+    crate::group::title_of(&a.keys, tags)
 }
 
 /// Figure 5 of one group, or `None` without an envelope.
@@ -45,41 +53,51 @@ pub fn fig5(a: &Analysis, g: usize) -> Option<Chart> {
     let t = grp.test;
     let fp: Vec<f64> = grp.runs.iter().map(|&i| a.runs[i].fp).collect();
     let dp: Vec<f64> = grp.runs.iter().map(|&i| a.runs[i].dp).collect();
+    let cs: Vec<&crate::input::Curve> = grp
+        .runs
+        .iter()
+        .filter_map(|&i| a.runs[i].curve.as_ref())
+        .collect();
+    let band = crate::curves::envelope(&cs, BAND_POINTS).unwrap_or_else(|| e.clone());
     Some(
-        Chart::new(&format!("{} (n = {})", grp.label, grp.runs.len()))
-            .x_label(t.d_label())
-            .y_label(t.f_label())
-            .legend(LegendPosition::LowerRight)
-            .series(
-                Series::line("min–max envelope", e.d.clone(), e.mean.clone())
-                    .with_y_bounds(e.min.clone(), e.max.clone())
-                    .with_color(GREY_BAND)
-                    .with_line_width(1),
+        Chart::new(&format!(
+            "{}: load–displacement (n = {})",
+            title(a, &grp.tags),
+            grp.runs.len()
+        ))
+        .x_label(t.d_label())
+        .y_label(t.f_label())
+        .legend(LegendPosition::LowerRight)
+        .series(
+            Series::line("min–max envelope", band.d.clone(), band.mean.clone())
+                .with_y_bounds(band.min.clone(), band.max.clone())
+                .with_color(GREY_BAND)
+                .with_line_width(1),
+        )
+        .series(
+            Series::line("", e.d.clone(), e.min.clone())
+                .with_color(GREY_EDGE)
+                .with_line_width(1),
+        )
+        .series(
+            Series::line("", e.d.clone(), e.max.clone())
+                .with_color(GREY_EDGE)
+                .with_line_width(1),
+        )
+        .series(
+            Series::line(
+                &format!("mean of {}", e.members),
+                e.d.clone(),
+                e.mean.clone(),
             )
-            .series(
-                Series::line("", e.d.clone(), e.min.clone())
-                    .with_color(GREY_EDGE)
-                    .with_line_width(1),
-            )
-            .series(
-                Series::line("", e.d.clone(), e.max.clone())
-                    .with_color(GREY_EDGE)
-                    .with_line_width(1),
-            )
-            .series(
-                Series::line(
-                    &format!("mean of {}", e.members),
-                    e.d.clone(),
-                    e.mean.clone(),
-                )
-                .with_color(BLACK)
-                .with_line_width(2),
-            )
-            .series(
-                Series::markers("peaks (D@P, F@P)", dp, fp)
-                    .with_color(RED)
-                    .with_marker_size(3),
-            ),
+            .with_color(BLACK)
+            .with_line_width(2),
+        )
+        .series(
+            Series::markers("peaks (D@P, F@P)", dp, fp)
+                .with_color(RED)
+                .with_marker_size(3),
+        ),
     )
 }
 
@@ -116,7 +134,7 @@ pub fn fig6(a: &Analysis, f: &Family) -> Vec<(String, Chart)> {
             .iter()
             .map(|&(_, g)| 100.0 * pick(&a.stats[g]).cov)
             .collect();
-        let mut mean_chart = Chart::new(&format!("{}: mean {name}", f.label))
+        let mut mean_chart = Chart::new(&format!("{}: mean {name}", title(a, &f.tags)))
             .x_label(&f.x_label())
             .y_label(&format!("mean {name} [{unit}]"))
             .series(
@@ -124,7 +142,7 @@ pub fn fig6(a: &Analysis, f: &Family) -> Vec<(String, Chart)> {
                     .with_y_err(sds)
                     .with_color(BLACK),
             );
-        let mut cov_chart = Chart::new(&format!("{}: COV of {name}", f.label))
+        let mut cov_chart = Chart::new(&format!("{}: COV of {name}", title(a, &f.tags)))
             .x_label(&f.x_label())
             .y_label(&format!("COV of {name} [%]"))
             .series(family_series(f, &format!("COV {name}"), covs).with_color(RED));
@@ -167,7 +185,7 @@ pub fn fig6(a: &Analysis, f: &Family) -> Vec<(String, Chart)> {
             .iter()
             .all(|(_, v, _)| v.iter().all(|x| x.is_finite()))
         {
-            let mut c = Chart::new(&format!("{}: normalized by {ref_name}", f.label))
+            let mut c = Chart::new(&format!("{}: normalized by {ref_name}", title(a, &f.tags)))
                 .x_label(&f.x_label())
                 .y_label(&format!("value / {ref_name} value [-]"))
                 .legend(LegendPosition::UpperRight)
@@ -192,10 +210,13 @@ pub fn fig9(a: &Analysis, f: &Family) -> Vec<(String, Chart)> {
     if !f.members.iter().all(|&(_, g)| with_cracks(g)) {
         return Vec::new();
     }
-    let mut per = Chart::new(&format!("{}: crack distance from mid-span", f.label))
-        .x_label("realization [-]")
-        .y_label("distance from mid-span [mm]")
-        .legend(LegendPosition::UpperRight);
+    let mut per = Chart::new(&format!(
+        "{}: crack distance from mid-span",
+        title(a, &f.tags)
+    ))
+    .x_label("realization [-]")
+    .y_label("distance from mid-span [mm]")
+    .legend(LegendPosition::UpperRight);
     let mut list: Vec<(String, usize)> = f
         .members
         .iter()
@@ -213,9 +234,9 @@ pub fn fig9(a: &Analysis, f: &Family) -> Vec<(String, Chart)> {
             .filter_map(|(j, d)| d.map(|d| ((j + 1) as f64, d)))
             .unzip();
         per = per.series(
-            Series::line_markers(name, x, y)
+            Series::markers(name, x, y)
                 .with_color(PALETTE[i % PALETTE.len()])
-                .with_line_width(1),
+                .with_marker_size(5),
         );
     }
     let means: Vec<f64> = f
@@ -240,7 +261,7 @@ pub fn fig9(a: &Analysis, f: &Family) -> Vec<(String, Chart)> {
                 .map_or(0.0, |s| if s.sd.is_finite() { s.sd } else { 0.0 })
         })
         .collect();
-    let mut mean = Chart::new(&format!("{}: mean crack distance from mid-span", f.label))
+    let mut mean = Chart::new(&format!("{}: mean crack distance", title(a, &f.tags)))
         .x_label(&f.x_label())
         .y_label("mean distance from mid-span [mm]")
         .series(
@@ -289,107 +310,101 @@ pub fn fig8(
     } else {
         format!(" [{}]", s.unit)
     };
-    let mean = Chart::new(&format!(
-        "{label}: mean {} against subsample size (n = {})",
-        s.quantity, s.n
-    ))
-    .x_label("subsample size k [-]")
-    .y_label(&format!("{}{unit}", s.quantity))
-    .legend(LegendPosition::UpperRight)
-    .series(hline(
-        &format!("mean of all {} = {}", s.n, sig(s.full_mean)),
-        span,
-        s.full_mean,
-        BLACK,
-    ))
-    .series(
-        Series::markers(
-            &format!("{pct} % fractile of subsample means"),
-            k.clone(),
-            col(|r| r.mean_fractile),
+    let mean = Chart::new(&format!("{label}: mean {} by subsample size", s.quantity))
+        .x_label("subsample size k [-]")
+        .y_label(&format!("{}{unit}", s.quantity))
+        .legend(LegendPosition::UpperRight)
+        .series(hline(
+            &format!("mean of all {} = {}", s.n, sig(s.full_mean)),
+            span,
+            s.full_mean,
+            BLACK,
+        ))
+        .series(
+            Series::markers(
+                &format!("{pct} % fractile of subsample means"),
+                k.clone(),
+                col(|r| r.mean_fractile),
+            )
+            .with_color(GREEN),
         )
-        .with_color(GREEN),
-    )
-    .series(
-        Series::line_markers(
-            &format!("mean {conf} % t bounds"),
-            k.clone(),
-            col(|r| r.t_upper_mean),
-        )
-        .with_color(BLUE)
-        .with_line_width(1),
-    )
-    .series(
-        Series::line_markers("", k.clone(), col(|r| r.t_lower_mean))
+        .series(
+            Series::line_markers(
+                &format!("mean {conf} % t bounds"),
+                k.clone(),
+                col(|r| r.t_upper_mean),
+            )
             .with_color(BLUE)
             .with_line_width(1),
-    )
-    .series(
-        Series::line_markers(
-            &format!("extreme {conf} % t bounds"),
-            k.clone(),
-            col(|r| r.t_upper_max),
         )
-        .with_color(RED)
-        .with_line_width(1),
-    )
-    .series(
-        Series::line_markers("", k.clone(), col(|r| r.t_lower_min))
+        .series(
+            Series::line_markers("", k.clone(), col(|r| r.t_lower_mean))
+                .with_color(BLUE)
+                .with_line_width(1),
+        )
+        .series(
+            Series::line_markers(
+                &format!("extreme {conf} % t bounds"),
+                k.clone(),
+                col(|r| r.t_upper_max),
+            )
             .with_color(RED)
             .with_line_width(1),
-    );
-    let sd = Chart::new(&format!(
-        "{label}: standard deviation of {} against subsample size (n = {})",
-        s.quantity, s.n
-    ))
-    .x_label("subsample size k [-]")
-    .y_label(&format!("standard deviation of {}{unit}", s.quantity))
-    .legend(LegendPosition::UpperRight)
-    .series(hline(
-        &format!("sd of all {} = {}", s.n, sig(s.full_sd)),
-        span,
-        s.full_sd,
-        BLACK,
-    ))
-    .series(
-        Series::markers(
-            &format!("{pct} % fractile of subsample sds"),
-            k.clone(),
-            col(|r| r.sd_fractile),
         )
-        .with_color(GREEN),
-    )
-    .series(
-        Series::markers("mean of subsample sds", k.clone(), col(|r| r.mean_of_sds))
-            .with_color(PURPLE),
-    )
-    .series(
-        Series::line_markers(
-            &format!("mean {conf} % χ² bounds"),
-            k.clone(),
-            col(|r| r.chi2_upper_mean),
+        .series(
+            Series::line_markers("", k.clone(), col(|r| r.t_lower_min))
+                .with_color(RED)
+                .with_line_width(1),
+        );
+    let sd = Chart::new(&format!("{label}: sd of {} by subsample size", s.quantity))
+        .x_label("subsample size k [-]")
+        .y_label(&format!("standard deviation of {}{unit}", s.quantity))
+        .legend(LegendPosition::UpperRight)
+        .series(hline(
+            &format!("sd of all {} = {}", s.n, sig(s.full_sd)),
+            span,
+            s.full_sd,
+            BLACK,
+        ))
+        .series(
+            Series::markers(
+                &format!("{pct} % fractile of subsample sds"),
+                k.clone(),
+                col(|r| r.sd_fractile),
+            )
+            .with_color(GREEN),
         )
-        .with_color(BLUE)
-        .with_line_width(1),
-    )
-    .series(
-        Series::line_markers("", k.clone(), col(|r| r.chi2_lower_mean))
+        .series(
+            Series::markers("mean of subsample sds", k.clone(), col(|r| r.mean_of_sds))
+                .with_color(PURPLE),
+        )
+        .series(
+            Series::line_markers(
+                &format!("mean {conf} % χ² bounds"),
+                k.clone(),
+                col(|r| r.chi2_upper_mean),
+            )
             .with_color(BLUE)
             .with_line_width(1),
-    )
-    .series(
-        Series::line_markers(
-            &format!("extreme {conf} % χ² bounds"),
-            k.clone(),
-            col(|r| r.chi2_upper_max),
         )
-        .with_color(RED)
-        .with_line_width(1),
-    )
-    .series(
-        Series::line_markers("", k, col(|r| r.chi2_lower_min))
+        .series(
+            Series::line_markers("", k.clone(), col(|r| r.chi2_lower_mean))
+                .with_color(BLUE)
+                .with_line_width(1),
+        )
+        .series(
+            Series::line_markers(
+                &format!("extreme {conf} % χ² bounds"),
+                k.clone(),
+                col(|r| r.chi2_upper_max),
+            )
             .with_color(RED)
             .with_line_width(1),
-    );
+        )
+        .series(
+            Series::line_markers("", k, col(|r| r.chi2_lower_min))
+                .with_color(RED)
+                .with_line_width(1),
+        );
     vec![(format!("{q}_mean"), mean), (format!("{q}_sd"), sd)]
 }

@@ -65,7 +65,8 @@ pub fn envelope(curves: &[&Curve], points: usize) -> Option<Envelope> {
         members: curves.len(),
     };
     for i in 0..points {
-        let x = end * i as f64 / (points - 1) as f64;
+        // clamped: end·i/(points − 1) can round above end at the last point
+        let x = (end * i as f64 / (points - 1) as f64).min(end);
         let vals: Vec<f64> = curves.iter().filter_map(|c| sample(c, x)).collect();
         if vals.len() != curves.len() {
             return None;
@@ -121,5 +122,12 @@ mod tests {
         };
         assert!(envelope(&[&a, &flat], 4).is_none());
         assert!(envelope(&[], 4).is_none());
+        // the last grid point is the common end exactly, whatever the rounding
+        let c = Curve {
+            d: vec![0.0, 0.003590562962],
+            f: vec![0.0, 1.0],
+        };
+        let e = envelope(&[&c, &a], 300).unwrap();
+        assert_eq!(*e.d.last().unwrap(), 0.003590562962);
     }
 }

@@ -70,6 +70,28 @@ pub struct Group {
     pub is_reference: bool,
 }
 
+/// A short title from tag values: text values as they are, numbers as `key = value`, joined
+/// by `, ` in the given key order (e.g. `cube, pggf-r, a = 3.0`).
+pub fn title_of(keys: &[String], tags: &BTreeMap<String, String>) -> String {
+    let parts: Vec<String> = keys
+        .iter()
+        .filter_map(|k| {
+            tags.get(k).map(|v| {
+                if v.parse::<f64>().is_ok() {
+                    format!("{k} = {v}")
+                } else {
+                    v.clone()
+                }
+            })
+        })
+        .collect();
+    if parts.is_empty() {
+        "all runs".to_owned()
+    } else {
+        parts.join(", ")
+    }
+}
+
 /// Compares strings as numbers when both parse, else lexicographically.
 pub fn cmp_values(a: &str, b: &str) -> Ordering {
     match (a.parse::<f64>(), b.parse::<f64>()) {

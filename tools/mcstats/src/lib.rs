@@ -243,7 +243,9 @@ pub fn all_charts(a: &Analysis) -> Vec<(String, Chart)> {
             out.push((format!("fig5_{}", g.slug), c));
         }
     }
-    for f in &a.families {
+    // a family of one group has no trend to show
+    let trends: Vec<&Family> = a.families.iter().filter(|f| f.members.len() >= 2).collect();
+    for f in &trends {
         for (suffix, c) in charts::fig6(a, f) {
             out.push((format!("fig6_{}_{suffix}", f.slug), c));
         }
@@ -252,14 +254,15 @@ pub fn all_charts(a: &Analysis) -> Vec<(String, Chart)> {
         for (i, g) in a.groups.iter().enumerate() {
             if let Some(st) = &a.subsampling[i] {
                 for (s, q) in st.iter().zip(["fp", "dp"]) {
-                    for (suffix, c) in charts::fig8(&g.label, s, q, p.fractile, p.confidence) {
+                    let t = group::title_of(&a.keys, &g.tags);
+                    for (suffix, c) in charts::fig8(&t, s, q, p.fractile, p.confidence) {
                         out.push((format!("fig8_{}_{suffix}", g.slug), c));
                     }
                 }
             }
         }
     }
-    for f in &a.families {
+    for f in &trends {
         for (suffix, c) in charts::fig9(a, f) {
             out.push((format!("fig9_{}_{suffix}", f.slug), c));
         }

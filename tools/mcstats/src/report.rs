@@ -27,6 +27,30 @@ pub fn sig(x: f64, s: usize) -> String {
     }
 }
 
+/// `mean ± sd` with the mean to 4 significant digits and the sd to at least 2, both with the
+/// same decimals (at most 9; scientific notation when |mean| is outside 1e-3 … 1e6).
+pub fn pm(mean: f64, sd: f64) -> String {
+    let fixed =
+        |x: f64| x == 0.0 || !x.is_finite() || (-3..6).contains(&(x.abs().log10().floor() as i32));
+    if !fixed(mean) || mean == 0.0 {
+        return format!("{} ± {}", sig(mean, 4), sig(sd, 2));
+    }
+    let dec = |x: f64, s: i32| {
+        if x == 0.0 || !x.is_finite() {
+            0
+        } else {
+            (s - 1 - x.abs().log10().floor() as i32).max(0)
+        }
+    };
+    let d = dec(mean, 4).max(dec(sd, 2)).min(9) as usize;
+    let sd_text = if sd.is_finite() {
+        format!("{sd:.d$}")
+    } else {
+        "–".to_owned()
+    };
+    format!("{mean:.d$} ± {sd_text}")
+}
+
 /// A CSV cell: quoted when it holds a comma, quote or newline.
 fn cell(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
@@ -159,15 +183,13 @@ pub fn table_md(a: &Analysis) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} ± {}{} | {} | {} ± {}{} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {}{} | {} | {}{} | {} | {} | {} | {} | {} |",
             g.label,
             g.runs.len(),
-            sig(st.fp.mean, 4),
-            sig(st.fp.sd, 3),
+            pm(st.fp.mean, st.fp.sd),
             unit(t.f_unit()),
             sig(100.0 * st.fp.cov, 3),
-            sig(st.dp.mean, 4),
-            sig(st.dp.sd, 3),
+            pm(st.dp.mean, st.dp.sd),
             unit(t.d_unit()),
             sig(100.0 * st.dp.cov, 3),
             rel(st.fp_rel, true),
@@ -184,12 +206,11 @@ pub fn table_md(a: &Analysis) -> String {
             let c = st.crack.as_ref()?;
             let d = c.distance?;
             Some(format!(
-                "| {} | {} of {} | {} ± {} |",
+                "| {} | {} of {} | {} |",
                 g.label,
                 c.found,
                 c.analysed,
-                sig(d.mean, 4),
-                sig(d.sd, 3)
+                pm(d.mean, d.sd)
             ))
         })
         .collect();
@@ -420,6 +441,16 @@ mod tests {
         assert_eq!(sig(-2.5, 2), "-2.5");
         assert_eq!(sig(f64::NAN, 3), "–");
         assert_eq!(sig(0.0, 3), "0");
+    }
+
+    #[test]
+    fn mean_plus_minus_sd() {
+        assert_eq!(pm(0.01654, 4.14e-4), "0.01654 ± 0.00041");
+        assert_eq!(pm(21.62, 2.82), "21.62 ± 2.82");
+        assert_eq!(pm(0.001697, 1.49e-4), "0.001697 ± 0.000149");
+        assert_eq!(pm(28.87, 0.0123), "28.870 ± 0.012");
+        assert_eq!(pm(1.5e-5, 1e-6), "1.500e-5 ± 1.0e-6");
+        assert_eq!(pm(3.0, f64::NAN), "3.000 ± –");
     }
 
     #[test]
