@@ -246,6 +246,11 @@ pub struct TimeConfig {
     /// Uniform mass scaling factor (≥ 1; the stable step grows like its square root).
     #[serde(default = "one")]
     pub mass_scaling: f64,
+    /// Which stable-step estimate `dt = "auto"` uses: `gershgorin` (default; a rigorous bound)
+    /// or `power` (the power-iteration estimate of the true critical step of the elastic
+    /// system: larger steps, no guarantee — the run still stops itself if it goes unstable).
+    #[serde(default)]
+    pub estimate: Estimate,
     /// Selective mass scaling: raise the masses of the DOFs that would need a step below
     /// this one (s; 0 = off). With `dt = "auto"` the run then uses `safety × target_dt`.
     #[serde(default)]
@@ -254,6 +259,17 @@ pub struct TimeConfig {
 
 fn one() -> f64 {
     1.0
+}
+
+/// The stable-step estimate used by `dt = "auto"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Estimate {
+    /// Gershgorin bound on λ_max(M⁻¹K): rigorous.
+    #[default]
+    Gershgorin,
+    /// Power iteration on the assembled elastic system: tighter, estimated.
+    Power,
 }
 
 fn default_dt() -> Dt {
@@ -274,6 +290,7 @@ impl Default for TimeConfig {
             t_end: default_t_end(),
             max_steps: 0,
             mass_scaling: 1.0,
+            estimate: Estimate::Gershgorin,
             target_dt: 0.0,
         }
     }

@@ -180,11 +180,15 @@ impl Setup {
             config.time.target_dt,
         );
         let stable = stable_step(&model, law);
-        let dt_safe = config.time.safety * stable.gershgorin;
+        let estimate = match config.time.estimate {
+            crate::config::Estimate::Gershgorin => stable.gershgorin,
+            crate::config::Estimate::Power => stable.power_iteration.min(stable.gershgorin * 10.0),
+        };
+        let dt_safe = config.time.safety * estimate;
         let dt = match config.time.dt {
             Dt::Auto(_) => dt_safe,
             Dt::Fixed(dt) => {
-                if dt > stable.gershgorin && !force_dt {
+                if dt > stable.gershgorin.max(estimate) && !force_dt {
                     return Err(RunError::Input(format!(
                         "time.dt = {dt:.4e} s is above the stable estimate {:.4e} s; use dt = \"auto\", a smaller dt, or --force-dt to run it anyway",
                         stable.gershgorin
@@ -563,6 +567,7 @@ fn write_summary<L: FacetLaw>(
         "nominal": { "area_mm2": setup.area, "length_mm": setup.height },
         "knobs": {
             "safety": setup.config.time.safety,
+            "estimate": setup.config.time.estimate,
             "mass_scaling": setup.config.time.mass_scaling,
             "target_dt_s": setup.config.time.target_dt,
             "added_mass_fraction": setup.added_mass,

@@ -233,3 +233,31 @@ fn throughput_probe_cusatis() {
         per * 1e9 / su.model.facet_count() as f64
     );
 }
+
+#[test]
+fn power_iteration_estimate_runs_stably_at_its_safety_factor() {
+    // `estimate = "power"` uses the power-iteration estimate of the true critical step
+    // (tighter than Gershgorin, not a bound); at the default safety 0.9 a free vibration
+    // must stay stable and conserve energy.
+    let (su, law) = setup("estimate = \"power\"\n", None);
+    assert!(
+        su.dt > 0.9 * su.stable.gershgorin * 1.2,
+        "dt {} vs Gershgorin {}",
+        su.dt,
+        su.stable.gershgorin
+    );
+    let mut solver = Solver::new(&su.model, &su.constraints, su.dt, 0.0);
+    solver.dt_stable = su.stable.gershgorin;
+    let mut s: State<()> = State::new(&su.model, 0);
+    kick(&mut s);
+    solver.start(&mut s, &su.model);
+    let mut first = None;
+    for _ in 0..10_000 {
+        solver
+            .step(&su.model, &law, &su.constraints, &mut s)
+            .unwrap();
+        let e = s.energy.kinetic + s.energy.internal;
+        let e0 = *first.get_or_insert(e);
+        assert!((e / e0 - 1.0).abs() < 1e-3, "energy drift {}", e / e0 - 1.0);
+    }
+}
