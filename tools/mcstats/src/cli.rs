@@ -205,7 +205,7 @@ impl Cli {
                 match_keys: keys(&self.match_keys, "--match")?,
             },
             sweeps: keys(&self.sweep, "--sweep")?,
-            subsample: self.subsample.then(|| SubsampleParams {
+            subsample: self.subsample.then_some(SubsampleParams {
                 max_subsets: self.subsets,
                 confidence: self.confidence,
                 fractile: self.fractile,

@@ -296,10 +296,10 @@ pub fn group_runs(runs: &[Run], p: &GroupParams) -> Result<(Vec<String>, Vec<Gro
                 groups[cands[1]].label
             )));
         }
-        if let Some(&j) = cands.first() {
-            if groups[i].test == groups[j].test {
-                groups[i].reference = Some(j);
-            }
+        if let Some(&j) = cands.first()
+            && groups[i].test == groups[j].test
+        {
+            groups[i].reference = Some(j);
         }
     }
     Ok((keys, groups))

@@ -72,7 +72,8 @@ fn opt(x: Option<f64>) -> String {
     x.map_or_else(String::new, num)
 }
 
-/// `table.csv`: one row per group.
+/// `table.csv`: one row per group. Timings are left out (they are in `runs.csv` and
+/// `stats.json`), so that a rerun of a seeded campaign reproduces the table byte for byte.
 pub fn table_csv(a: &Analysis) -> String {
     let mut s = String::new();
     let mut head: Vec<String> = vec!["group".into()];
@@ -103,7 +104,6 @@ pub fn table_csv(a: &Analysis) -> String {
             "crack_sd_mm",
             "kinetic_warnings",
             "post_peak_runs",
-            "wall_s_mean",
         ]
         .map(String::from),
     );
@@ -153,7 +153,6 @@ pub fn table_csv(a: &Analysis) -> String {
                 .unwrap_or(0)
                 .to_string(),
         );
-        row.push(num(st.wall_s_mean));
         s.push_str(&row.join(","));
         s.push('\n');
     }

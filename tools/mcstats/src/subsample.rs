@@ -446,7 +446,7 @@ mod tests {
         let st = analyze(
             "g",
             &[("x", "-")],
-            &[v.clone()],
+            std::slice::from_ref(&v),
             &SubsampleParams::default(),
         );
         let counts: Vec<usize> = st[0].rows.iter().map(|r| r.subsets).collect();
