@@ -9,23 +9,40 @@ use std::collections::BTreeMap;
 use ldpm_formats::particles::NodeKind;
 use ldpm_formats::tessellation::{FACETS_PER_TET, Tessellation};
 
-/// Facet geometry used by the hot loop (read-only, one cache-friendly record per facet).
+/// Facet geometry used by the hot loop (read-only, one 88-byte record per facet; the hot
+/// loop is bound by memory traffic, so l and the second lever arm are recomputed).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FacetGeom {
     /// Unit normal n (edge direction I → J).
     pub n: [f64; 3],
     /// First tangent m.
     pub m: [f64; 3],
-    /// Second tangent l = n × m.
-    pub l: [f64; 3],
     /// Lever arm x_C − x_I.
     pub ci: [f64; 3],
-    /// Lever arm x_C − x_J.
-    pub cj: [f64; 3],
     /// Projected area A, mm².
     pub area: f64,
     /// Edge length ℓ, mm.
     pub length: f64,
+}
+
+impl FacetGeom {
+    /// Second tangent l = n × m.
+    #[inline]
+    pub fn l(&self) -> [f64; 3] {
+        let (n, m) = (self.n, self.m);
+        [
+            n[1] * m[2] - n[2] * m[1],
+            n[2] * m[0] - n[0] * m[2],
+            n[0] * m[1] - n[1] * m[0],
+        ]
+    }
+
+    /// Lever arm x_C − x_J = (x_C − x_I) − ℓn.
+    #[inline]
+    pub fn cj(&self) -> [f64; 3] {
+        let (c, n, l) = (self.ci, self.n, self.length);
+        [c[0] - l * n[0], c[1] - l * n[1], c[2] - l * n[2]]
+    }
 }
 
 /// One entry of a node's facet list: the facet and whether the node is its I (true) or J.
@@ -170,14 +187,12 @@ impl Model {
             for k in 0..FACETS_PER_TET {
                 let ff = t as usize * FACETS_PER_TET + k;
                 let [i, j] = f.nodes[ff];
-                let (xi, xj, xc) = (pos[i as usize], pos[j as usize], f.centroid[ff]);
+                let (xi, xc) = (pos[i as usize], f.centroid[ff]);
                 facet_nodes.push([internal_node[i as usize], internal_node[j as usize]]);
                 facet_geom.push(FacetGeom {
                     n: f.normal[ff],
                     m: f.tangent_m[ff],
-                    l: f.tangent_l[ff],
                     ci: [xc[0] - xi[0], xc[1] - xi[1], xc[2] - xi[2]],
-                    cj: [xc[0] - xj[0], xc[1] - xj[1], xc[2] - xj[2]],
                     area: f.area[ff],
                     length: f.length[ff],
                 });

@@ -194,7 +194,7 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 #[inline]
 pub fn facet_strain(g: &crate::model::FacetGeom, qi: &[f64; 6], qj: &[f64; 6]) -> [f64; 3] {
     let ti = cross([qi[3], qi[4], qi[5]], g.ci);
-    let tj = cross([qj[3], qj[4], qj[5]], g.cj);
+    let tj = cross([qj[3], qj[4], qj[5]], g.cj());
     let jump = [
         qj[0] + tj[0] - qi[0] - ti[0],
         qj[1] + tj[1] - qi[1] - ti[1],
@@ -204,7 +204,7 @@ pub fn facet_strain(g: &crate::model::FacetGeom, qi: &[f64; 6], qj: &[f64; 6]) -
     [
         dot(g.n, jump) * inv,
         dot(g.m, jump) * inv,
-        dot(g.l, jump) * inv,
+        dot(g.l(), jump) * inv,
     ]
 }
 
@@ -295,13 +295,14 @@ impl Solver {
                     eps[k] = e;
                     sig[k] = sn;
                     // F = A(σ_N n + σ_M m + σ_L l): force on I; −F on J.
+                    let gl = g.l();
                     let fv = [
-                        g.area * (sn[0] * g.n[0] + sn[1] * g.m[0] + sn[2] * g.l[0]),
-                        g.area * (sn[0] * g.n[1] + sn[1] * g.m[1] + sn[2] * g.l[1]),
-                        g.area * (sn[0] * g.n[2] + sn[1] * g.m[2] + sn[2] * g.l[2]),
+                        g.area * (sn[0] * g.n[0] + sn[1] * g.m[0] + sn[2] * gl[0]),
+                        g.area * (sn[0] * g.n[1] + sn[1] * g.m[1] + sn[2] * gl[1]),
+                        g.area * (sn[0] * g.n[2] + sn[1] * g.m[2] + sn[2] * gl[2]),
                     ];
                     let mi = cross(g.ci, fv);
-                    let mj = cross(g.cj, fv);
+                    let mj = cross(g.cj(), fv);
                     force[k] = [
                         fv[0], fv[1], fv[2], mi[0], mi[1], mi[2], -mj[0], -mj[1], -mj[2],
                     ];
@@ -575,9 +576,9 @@ pub fn gershgorin_rows<L: FacetLaw>(model: &Model, law: &L) -> Vec<[f64; 6]> {
             let g = &model.facet_geom[f];
             let (en, et) = law.max_stiffness(f);
             let mut b = [[0.0; 12]; 3];
-            for (k, e) in [g.n, g.m, g.l].into_iter().enumerate() {
+            for (k, e) in [g.n, g.m, g.l()].into_iter().enumerate() {
                 let ri = cross(g.ci, e);
-                let rj = cross(g.cj, e);
+                let rj = cross(g.cj(), e);
                 for a in 0..3 {
                     b[k][a] = -e[a];
                     b[k][3 + a] = -ri[a];

@@ -86,7 +86,7 @@ fn affine_fields_give_exact_facet_strains() {
             let [i, j] = m.facet_nodes[f];
             let got = facet_strain(g, &q[i as usize], &q[j as usize]);
             let sn = matvec(s, g.n);
-            let want = [dot(g.n, sn), dot(g.m, sn), dot(g.l, sn)];
+            let want = [dot(g.n, sn), dot(g.m, sn), dot(g.l(), sn)];
             for k in 0..3 {
                 worst = worst.max((got[k] - want[k]).abs());
             }
