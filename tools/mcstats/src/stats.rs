@@ -168,6 +168,23 @@ mod tests {
     }
 
     #[test]
+    fn quantiles_match_scipy_to_1e9() {
+        // scipy 1.17.1 stats.t.ppf / stats.chi2.ppf
+        let cases = [
+            (t_quantile(0.975, 19.0), 2.0930240544083087),
+            (t_quantile(0.975, 1.0), 12.706204736174694),
+            (t_quantile(0.975, 39.0), 2.022690920036761),
+            (chi2_quantile(0.025, 9.0), 2.7003894999803584),
+            (chi2_quantile(0.975, 9.0), 19.02276779864163),
+            (chi2_quantile(0.025, 1.0), 0.0009820691171752555),
+            (chi2_quantile(0.975, 39.0), 58.12005973468633),
+        ];
+        for (got, want) in cases {
+            assert!(((got - want) / want).abs() < 1e-9, "{got} vs {want}");
+        }
+    }
+
+    #[test]
     fn summary_of_a_hand_computed_sample() {
         // 2, 4, 4, 4, 5, 5, 7, 9: mean 5, squared deviations 32, sd √(32/7).
         let s = summarize(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]);
