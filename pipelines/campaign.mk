@@ -166,10 +166,13 @@ endef
 export RUN_AWK SPECIMEN_AWK
 
 .DELETE_ON_ERROR:
-.PHONY: campaign runs fields particles tessellations prepare stats study-stats \
-  list-runs list-missing count campaign-help FORCE
+# Every target of this file starts with `campaign` (or is a file under $(OUT)), so that it can
+# be included next to other rules (pipelines/demo.mk); paper.mk adds short aliases.
+.PHONY: campaign campaign-runs campaign-fields campaign-particles campaign-tessellations \
+  campaign-prepare campaign-stats campaign-study-stats campaign-list-runs campaign-list-missing \
+  campaign-count campaign-help FORCE
 
-campaign: stats study-stats
+campaign: campaign-stats campaign-study-stats
 
 # ---- knobs stamp: rewritten only when a knob changed (then everything depends on a newer
 # file and is redone); when the knobs are unchanged it has no prerequisite, so `make -q` and
@@ -262,8 +265,8 @@ ALL_RUNS := $(MAIN_RUNS) $(STUDY_RUNS)
 CONFIG_FILES := $(foreach g,$(CAMPAIGN_GEOMETRIES),$(OUT)/configs/$(g).specimen.toml $(OUT)/configs/$(g).run.toml)
 
 # ---- statistics: the campaign (Table 3, Figures 5, 6, 9) and the sample-size study (Figure 8)
-stats: $(if $(MAIN_RUNS),$(OUT)/stats/stats.json)
-study-stats: $(if $(STUDY_RUNS),$(OUT)/stats/sample-size/stats.json)
+campaign-stats: $(if $(MAIN_RUNS),$(OUT)/stats/stats.json)
+campaign-study-stats: $(if $(STUDY_RUNS),$(OUT)/stats/sample-size/stats.json)
 
 $(OUT)/stats/stats.json: $(MAIN_RUNS) $(STAMP)
 	$(MCSTATS) $(patsubst %/summary.json,%,$(MAIN_RUNS)) -o $(@D) -q --threads $(THREADS) $(MCSTATS_ARGS)
@@ -272,26 +275,26 @@ $(OUT)/stats/sample-size/stats.json: $(STUDY_RUNS) $(STAMP)
 	$(MCSTATS) $(patsubst %/summary.json,%,$(STUDY_RUNS)) -o $(@D) --subsample -q --threads $(THREADS) $(MCSTATS_ARGS)
 
 # ---- stages and listings
-runs: $(ALL_RUNS)
-fields: $(RANDOM_FIELDS) $(GRADIENT_FIELDS)
-particles: $(patsubst $(OUT)/runs/%/summary.json,$(OUT)/particles/%.particles,$(ALL_RUNS))
-tessellations: $(patsubst $(OUT)/runs/%/summary.json,$(OUT)/tess/%.tess,$(ALL_RUNS))
+campaign-runs: $(ALL_RUNS)
+campaign-fields: $(RANDOM_FIELDS) $(GRADIENT_FIELDS)
+campaign-particles: $(patsubst $(OUT)/runs/%/summary.json,$(OUT)/particles/%.particles,$(ALL_RUNS))
+campaign-tessellations: $(patsubst $(OUT)/runs/%/summary.json,$(OUT)/tess/%.tess,$(ALL_RUNS))
 # What a cluster job array needs built once before its tasks start (shared by many tasks).
-prepare: $(STAMP) $(CONFIG_FILES) $(GRADIENT_FIELDS)
+campaign-prepare: $(STAMP) $(CONFIG_FILES) $(GRADIENT_FIELDS)
 
-# `make -f pipelines/paper.mk print-OUT` prints a variable (the Slurm scripts use it).
-print-%:
+# `make -f pipelines/paper.mk campaign-print-OUT` prints a variable (the Slurm scripts use it).
+campaign-print-%:
 	@echo '$(subst ','"'"',$($*))'
 
-list-runs:
+campaign-list-runs:
 	@$(foreach t,$(ALL_RUNS),echo '$(t)';)
-list-missing:
+campaign-list-missing:
 	@$(foreach t,$(ALL_RUNS),test -f '$(t)' || echo '$(t)';)
-count:
+campaign-count:
 	@echo "runs: $(words $(ALL_RUNS)) ($(words $(MAIN_RUNS)) campaign + $(words $(STUDY_RUNS)) sample-size study); random fields: $(words $(RANDOM_FIELDS)); gradient fields: $(words $(GRADIENT_FIELDS)); done: $(words $(wildcard $(ALL_RUNS)))"
 
 campaign-help:
-	@echo "targets: campaign (default: runs + stats) runs fields particles tessellations prepare stats study-stats list-runs list-missing count"
+	@echo "targets: campaign (runs + statistics), campaign-{runs,fields,particles,tessellations,prepare,stats,study-stats,list-runs,list-missing,count,print-VAR}"
 	@echo "selection: REPS=$(REPS) GEOMETRIES='$(GEOMETRIES)' SCHEMES='$(SCHEMES)' A_VALUES='$(A_VALUES)'"
 	@echo "           DIRECTIONS_COMPRESSION='$(DIRECTIONS_COMPRESSION)' DIRECTIONS_BEAM='$(DIRECTIONS_BEAM)' SS_REPS=$(SS_REPS) SS_GEOMETRY=$(SS_GEOMETRY) SS_DIRECTION=$(SS_DIRECTION)"
 	@echo "physics:   SCALE=$(SCALE) SPEED=$(SPEED) D0=$(D0) DA=$(DA) FIELD_N=$(FIELD_N) CONVENTION=$(CONVENTION) SEED=$(SEED) VTK=$(VTK) CURVE_EVERY=$(CURVE_EVERY)"

@@ -21,5 +21,17 @@ OUT ?= out/paper
 .DEFAULT_GOAL := campaign
 include $(dir $(lastword $(MAKEFILE_LIST)))campaign.mk
 
-.PHONY: help
+# Short names for the campaign's targets.
+.PHONY: help runs fields particles tessellations prepare stats study-stats list-runs list-missing count
 help: campaign-help
+	@echo "paper.mk aliases: runs fields particles tessellations prepare stats study-stats list-runs list-missing count"
+runs: campaign-runs
+fields: campaign-fields
+particles: campaign-particles
+tessellations: campaign-tessellations
+prepare: campaign-prepare
+stats: campaign-stats
+study-stats: campaign-study-stats
+list-runs: campaign-list-runs
+list-missing: campaign-list-missing
+count: campaign-count

@@ -78,8 +78,8 @@ if [ "$dry" = 0 ]; then
 fi
 
 mk() { make --no-print-directory -s -f "$makefile" "${knobs[@]}" "$@"; }
-out=$(mk print-OUT)
-bin=$(mk print-BIN)
+out=$(mk campaign-print-OUT)
+bin=$(mk campaign-print-BIN)
 for t in rfgen place tessellate ldpm-run mcstats; do
   [ -x "$bin/$t" ] || { echo "submit.sh: $bin/$t missing: build first (cargo build --release --workspace --bins) or set BIN=" >&2; exit 2; }
 done
@@ -87,16 +87,16 @@ done
 # Shared inputs (knob stamp, scaled configs, gradient fields) are built here, once, so that
 # no two tasks build the same file.
 if [ "$dry" = 1 ]; then
-  echo "make -f $makefile ${knobs[*]} prepare" >&2
+  echo "make -f $makefile ${knobs[*]} campaign-prepare" >&2
 else
-  mk prepare >&2
+  mk campaign-prepare >&2
 fi
 slurm_dir="$out/slurm"
 mkdir -p "$slurm_dir/logs"
 tasks="$slurm_dir/tasks.$(date +%Y%m%d-%H%M%S).$$.txt"
-mk list-missing > "$tasks"
+mk campaign-list-missing > "$tasks"
 n=$(wc -l < "$tasks")
-echo "submit.sh: $n realizations to run ($(mk count))" >&2
+echo "submit.sh: $n realizations to run ($(mk campaign-count))" >&2
 
 common=(--parsable --chdir="$PWD")
 [ -n "$partition" ] && common+=(--partition="$partition")
