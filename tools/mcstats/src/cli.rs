@@ -238,7 +238,11 @@ pub fn run() -> Result<(), CliError> {
         analysis.groups.len(),
         analysis.families.len()
     ));
-    let files = mcstats::write_outputs(&analysis, &cli.output).map_err(lib_err)?;
+    let written = mcstats::write_outputs(&analysis, &cli.output).map_err(lib_err)?;
+    for (f, why) in &written.skipped {
+        log(&format!("warning: chart {f} skipped: {why}"));
+    }
+    let files = written.files;
     let charts = files
         .iter()
         .filter(|f| f.ends_with(".png") || f.ends_with(".svg"))

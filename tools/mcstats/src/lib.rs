@@ -22,8 +22,8 @@
 //! let dirs = input::discover(&["out/paper/runs".into()])?;
 //! let runs = dirs.iter().map(|d| input::read_run(d, true)).collect::<Result<Vec<_>, _>>()?;
 //! let analysis = analyze(runs, Params::default())?;
-//! let files = write_outputs(&analysis, std::path::Path::new("out/paper/stats"))?;
-//! println!("{} files", files.len());
+//! let written = write_outputs(&analysis, std::path::Path::new("out/paper/stats"))?;
+//! println!("{} files", written.files.len());
 //! # Ok::<(), mcstats::McError>(())
 //! ```
 //!
@@ -279,12 +279,11 @@ fn write_text(dir: &Path, name: &str, text: &str, files: &mut Vec<String>) -> Re
 }
 
 /// Writes the statistics folder (created if needed): tables, CSVs, charts, and `stats.json`
-/// last. Returns the names of the files written (relative to `dir`).
+/// last. Returns the names of the files written (relative to `dir`) and the charts skipped.
 ///
 /// # Errors
-/// A chart that cannot be drawn from the data (input error) or a file that cannot be
-/// written (output error).
-pub fn write_outputs(a: &Analysis, dir: &Path) -> Result<Vec<String>, McError> {
+/// A file that cannot be written (output error).
+pub fn write_outputs(a: &Analysis, dir: &Path) -> Result<Written, McError> {
     std::fs::create_dir_all(dir).map_err(|e| {
         McError::Output(format!("{}: cannot create the folder ({e})", dir.display()))
     })?;
@@ -320,27 +319,56 @@ pub fn write_outputs(a: &Analysis, dir: &Path) -> Result<Vec<String>, McError> {
                 .map(move |&f| (format!("{stem}.{}", f.ext()), c, f))
         })
         .collect();
-    let results: Vec<Result<String, McError>> = jobs
+    use ldpm_formats::chart::ChartError;
+    // Ok(Err((file, reason))): a chart the data cannot draw (e.g. a COV of a zero mean)
+    type Saved = Result<Result<String, (String, String)>, McError>;
+    let results: Vec<Saved> = jobs
         .par_iter()
         .map(|(name, c, _)| {
             let p = dir.join(name);
-            c.save(&p).map_err(|e| match e {
-                ldpm_formats::chart::ChartError::Io(io) => {
-                    McError::Output(format!("{}: cannot write ({io})", p.display()))
-                }
-                other => McError::Input(format!("{}: {other}", p.display())),
-            })?;
-            Ok(name.clone())
+            match c.save(&p) {
+                Ok(()) => Ok(Ok(name.clone())),
+                Err(ChartError::Io(io)) => Err(McError::Output(format!(
+                    "{}: cannot write ({io})",
+                    p.display()
+                ))),
+                Err(
+                    e @ (ChartError::NonFinite { .. }
+                    | ChartError::Empty
+                    | ChartError::NonPositiveOnLogAxis { .. }),
+                ) => Ok(Err((name.clone(), e.to_string()))),
+                Err(e) => Err(McError::Output(format!("{}: {e}", p.display()))),
+            }
         })
         .collect();
+    let mut skipped = Vec::new();
     for r in results {
-        files.push(r?);
+        match r? {
+            Ok(f) => files.push(f),
+            Err(s) => skipped.push(s),
+        }
     }
     let mut doc_files = files.clone();
     doc_files.push("stats.json".to_owned());
-    let doc = report::stats_json(a, &doc_files);
+    let mut doc = report::stats_json(a, &doc_files);
+    doc["skipped_charts"] = serde_json::json!(
+        skipped
+            .iter()
+            .map(|(f, why)| serde_json::json!({"file": f, "reason": why}))
+            .collect::<Vec<_>>()
+    );
     let text = serde_json::to_string_pretty(&doc)
         .map_err(|e| McError::Output(format!("stats.json: {e}")))?;
     write_text(dir, "stats.json", &format!("{text}\n"), &mut files)?;
-    Ok(files)
+    Ok(Written { files, skipped })
+}
+
+/// What [`write_outputs`] wrote.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Written {
+    /// Files written, relative to the folder, `stats.json` last.
+    pub files: Vec<String>,
+    /// Charts left out because their data cannot be drawn (a NaN, e.g. the COV of a zero
+    /// mean), with the reason; also listed in `stats.json` under `skipped_charts`.
+    pub skipped: Vec<(String, String)>,
 }

@@ -618,3 +618,65 @@ fn json_on_stdout_and_explicit_grouping() {
     assert!(out.join("fig5_cube_pggf-r.svg").is_file());
     assert!(!out.join("fig5_cube_pggf-r.png").exists());
 }
+
+#[test]
+fn charts_of_undefined_values_are_skipped_not_fatal() {
+    // a configuration whose runs never carried load: F@P = 0, so its COV is 0/0
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = tmp.path().join("runs");
+    for (name, scheme, a, stress) in [
+        ("irpp", "irpp", None, 30.0),
+        ("a1", "pggf-r", Some("1.0"), 0.0),
+        ("a2", "pggf-r", Some("2.0"), 31.0),
+    ] {
+        for r in 1..=2 {
+            let rs = r.to_string();
+            let mut tags = vec![
+                ("geometry", "cube"),
+                ("scheme", scheme),
+                ("realization", rs.as_str()),
+            ];
+            if let Some(a) = a {
+                tags.push(("a", a));
+            }
+            write_run(
+                &runs.join(name).join(&rs),
+                &RunSpec {
+                    tags: &tags,
+                    specimen: cube(),
+                    force_n: 1.0,
+                    disp_mm: 0.1,
+                    stress,
+                    strain: 0.002 * r as f64,
+                    crack_mm: None,
+                },
+            );
+        }
+    }
+    let out = tmp.path().join("s");
+    let o = run(&[&runs, &"-o", &out]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: chart fig6_cube_pggf-r_a_fp_cov.png skipped"),
+        "{}",
+        stderr(&o)
+    );
+    let s = read_json(&out.join("stats.json"));
+    let skipped: Vec<&str> = s["skipped_charts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["file"].as_str().unwrap())
+        .collect();
+    assert!(
+        skipped.contains(&"fig6_cube_pggf-r_a_fp_cov.png"),
+        "{skipped:?}"
+    );
+    assert!(!out.join("fig6_cube_pggf-r_a_fp_cov.png").exists());
+    assert!(out.join("fig6_cube_pggf-r_a_fp_mean.png").is_file());
+    let md = fs::read_to_string(out.join("table.md")).unwrap();
+    assert!(
+        md.contains("| geometry=cube,scheme=pggf-r,a=1.0 | 2 | 0 ± 0 MPa | – |"),
+        "{md}"
+    );
+}
