@@ -20,7 +20,7 @@ def synth(n, a, rng):
     amp = k2 ** (-a / 2.0)
     amp[0, 0, 0] = 0.0
     spec *= amp
-    f = np.fft.irfftn(spec, s=(n, n, n))
+    f = np.fft.irfftn(spec, s=(n, n, n), axes=(0, 1, 2))
     return (f - f.mean()) / f.std()
 
 

@@ -15,7 +15,7 @@ tmp=$(mktemp); trap 'rm -f "$tmp"' EXIT
   echo "- toolchain: $(rustc --version)"
   echo "- commit: $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
   echo
-  for b in bench/rfgen.sh bench/mmed.sh bench/place.sh bench/tessellate.sh bench/ldpm-run.sh; do
+  for b in bench/rfgen.sh bench/mmed.sh bench/place.sh bench/tessellate.sh bench/ldpm-run.sh bench/mcstats.sh; do
     if [ -x "$b" ] || [ -f "$b" ]; then
       echo "running $b" >&2
       bash "$b"
