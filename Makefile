@@ -29,7 +29,7 @@ fmt:
 	$(CARGO) fmt --all
 
 demo: build
-	$(MAKE) --no-print-directory -f pipelines/demo.mk BIN=$(BIN) OUT=$(OUT)
+	$(MAKE) --no-print-directory -j 2 -f pipelines/demo.mk BIN=$(BIN) OUT=$(OUT)
 
 bench: build
 	bash bench/run.sh

@@ -15,8 +15,8 @@ RUNCFG := pipelines/configs/runs/demo_cube_compression.toml
 FIELD_N ?= 64
 
 .PHONY: all fields correlation placement tessellation runs
-all: fields correlation placement tessellation runs
-	@echo "demo: results in $(OUT)/"
+all: fields correlation placement tessellation runs campaign
+	@echo "demo: results in $(OUT)/ (statistics and charts of the reduced campaign in $(OUT)/stats/)"
 
 placement: $(OUT)/cube_irpp.particles $(OUT)/cube_pggf.particles
 tessellation: $(OUT)/cube_irpp.tess $(OUT)/cube_pggf.tess $(OUT)/cube_irpp_ft.tess
@@ -66,3 +66,21 @@ $(OUT)/cube_irpp_ft.tess: $(OUT)/cube_irpp.particles $(OUT)/random_a3.field
 # rate, docs/ldpm-run.md): curve.csv, summary.json, snapshots at the start, the peak and the end.
 $(OUT)/run_cube_irpp/summary.json: $(OUT)/cube_irpp.tess $(MAT) $(RUNCFG)
 	$(RUN) $< --material $(MAT) --config $(RUNCFG) -o $(OUT)/run_cube_irpp -q --tag geometry=cube --tag scheme=irpp --tag realization=0
+
+# A reduced Monte Carlo campaign (pipelines/campaign.mk): beams and cubes at a quarter of the
+# seed's size, IRPP, PGGF-R with a = 1 and 3, PGGF-G in the seed's directions, 3 realizations
+# each, and an 8-run sample-size study on the cube; statistics, tables and charts in
+# $(OUT)/stats/. SPEED = 10 runs the loading 10× faster than the seed (a quick look: the
+# values exercise the machinery, they are not the seed's results).
+REPS ?= 3
+GEOMETRIES ?= beam cube
+A_VALUES ?= 1.0 3.0
+SS_REPS ?= 8
+SS_GEOMETRY ?= cube
+SCALE ?= 0.25
+D0 ?= 5
+DA ?= 8
+SPEED ?= 10
+VTK ?= no
+CURVE_EVERY ?= 50
+include $(dir $(lastword $(MAKEFILE_LIST)))campaign.mk
