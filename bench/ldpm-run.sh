@@ -43,7 +43,9 @@ if ! command -v yade >/dev/null 2>&1; then
   (apt-get install -y -q yade >/dev/null 2>&1 || (apt-get update -q >/dev/null 2>&1 && apt-get install -y -q yade >/dev/null 2>&1)) || true
 fi
 if command -v yade >/dev/null 2>&1; then
-  read -r _ bodies inter per ns < <(yade -n -x -j1 bench/yade_cpm.py 200 2>/dev/null | grep '^YADE')
+  line=$(yade -n -x -j1 bench/yade_cpm.py 200 2>/dev/null | grep '^YADE' || true)
+  if [ -z "$line" ]; then echo "Yade ran but printed no timing; no peer figure."; exit 0; fi
+  read -r _ bodies inter per ns <<<"$line"
   ours=$(python3 - "$tmp/r_elastic_1.json" "$tmp/r_cusatis_1.json" <<'PY'
 import json, sys
 print(" ".join(f"{json.load(open(p))['timings']['ns_per_facet_step']:.1f}" for p in sys.argv[1:]))

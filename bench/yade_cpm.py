@@ -11,13 +11,17 @@ O.materials.append(CpmMat(young=30e9, poisson=0.2, frictionAngle=0.5, epsCrackOn
 sp = pack.randomDensePack(pack.inAlignedBox((0, 0, 0), (0.1, 0.1, 0.1)), radius=0.004,
                           rRelFuzz=0.3, spheresInCell=2000, returnSpherePack=True, seed=1)
 sp.toSimulation()
+zs = [b.state.pos[2] for b in O.bodies]
+zmin, zmax = min(zs), max(zs)
+pos_ids = [b.id for b in O.bodies if b.state.pos[2] > zmax - 0.006]
+neg_ids = [b.id for b in O.bodies if b.state.pos[2] < zmin + 0.006]
 O.engines = [
     ForceResetter(),
     InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=1.5)]),
     InteractionLoop([Ig2_Sphere_Sphere_ScGeom(interactionDetectionFactor=1.5)],
                     [Ip2_CpmMat_CpmMat_CpmPhys()], [Law2_ScGeom_CpmPhys_Cpm()]),
     NewtonIntegrator(damping=0.2),
-    UniaxialStrainer(strainRate=-0.5, axis=2, asymmetry=0, posIds=[], negIds=[],
+    UniaxialStrainer(strainRate=-0.5, axis=2, asymmetry=0, posIds=pos_ids, negIds=neg_ids,
                      crossSectionArea=0.01, blockDisplacements=False, blockRotations=False,
                      setSpeeds=True),
 ]
