@@ -52,7 +52,7 @@ print(" ".join(f"{json.load(open(p))['timings']['ns_per_facet_step']:.1f}" for p
 PY
 )
   read -r el cu <<<"$ours"
-  echo "Yade $(yade --version 2>/dev/null | head -1 | awk '{print $2}') CPM, uniaxial compression, 1 thread: $bodies spheres, $inter interactions, $(python3 -c "print(f'{$per*1e3:.2f}')") ms/step, **$ns ns per interaction per step**. ldpm-run on 1 thread: elastic $el ns, full law $cu ns per facet per step: Yade / ldpm-run = $(python3 -c "print(f'{$ns/$el:.1f}')")× (elastic), $(python3 -c "print(f'{$ns/$cu:.1f}')")× (full law)."
+  echo "Yade $(dpkg-query -W -f="\${Version}" yade 2>/dev/null) CPM, uniaxial compression, 1 thread: $bodies spheres, $inter interactions, $(python3 -c "print(f'{$per*1e3:.2f}')") ms/step, **$ns ns per interaction per step**. ldpm-run on 1 thread: elastic $el ns, full law $cu ns per facet per step: Yade / ldpm-run = $(python3 -c "print(f'{$ns/$el:.1f}')")× (elastic), $(python3 -c "print(f'{$ns/$cu:.1f}')")× (full law)."
 else
   echo "Yade could not be installed here; no peer figure."
 fi
