@@ -217,7 +217,9 @@ impl Field {
                 continue;
             }
             let x = (p[a] / h - 0.5).clamp(0.0, (n - 1) as f64);
-            let f = (x.floor() as usize).min(n - 2);
+            // x ≥ 0, so truncation equals floor (and avoids an out-of-line call: PGGF
+            // samples a field tens of millions of times).
+            let f = (x as usize).min(n - 2);
             i0[a] = f;
             t[a] = x - f as f64;
         }

@@ -165,9 +165,8 @@ pub struct Placed {
 /// A field that governs (PGGF) or is only recorded at the nodes (IRPP): the field and the
 /// length `d` its unit box maps onto.
 ///
-/// [`FieldMap::at`] returns exactly (bit for bit) what [`Field::sample_physical`] returns
-/// (a test checks it); it repeats its arithmetic with the lattice constants hoisted and
-/// without the out-of-line `floor` calls, because PGGF evaluates the field once per
+/// [`FieldMap::at`] is [`Field::sample_physical`] (a test checks the bits), whose inner
+/// loop avoids out-of-line `floor` calls because PGGF evaluates the field once per
 /// candidate, tens of millions of times for a fine mesh.
 #[derive(Debug, Clone, Copy)]
 pub struct FieldMap<'a> {
@@ -175,53 +174,19 @@ pub struct FieldMap<'a> {
     pub field: &'a Field,
     /// Physical edge of the field's box, mm (the specimen's largest dimension).
     pub d: f64,
-    h: f64,
 }
 
 impl<'a> FieldMap<'a> {
     /// The field `field` mapped onto `[0, d]^3`.
     pub fn new(field: &'a Field, d: f64) -> Self {
-        Self {
-            field,
-            d,
-            h: field.spacing(),
-        }
+        Self { field, d }
     }
 
-    /// Intensity at `x` (mm): trilinear interpolation, clamped outside the sample centres.
+    /// Intensity at `x` (mm): trilinear interpolation, clamped outside the sample centres
+    /// (`Field::sample_physical`).
     #[inline]
     pub fn at(&self, x: [f64; 3]) -> f64 {
-        let f = self.field;
-        let p = [x[0] / self.d, x[1] / self.d, x[2] / self.d];
-        let mut i0 = [0usize; 3];
-        let mut t = [0f64; 3];
-        for a in 0..3 {
-            let n = f.shape[a];
-            if n == 1 {
-                continue;
-            }
-            let v = (p[a] / self.h - 0.5).clamp(0.0, (n - 1) as f64);
-            // v ≥ 0, so truncation equals floor
-            let fl = (v as usize).min(n - 2);
-            i0[a] = fl;
-            t[a] = v - fl as f64;
-        }
-        let step = |a: usize| usize::from(f.shape[a] > 1);
-        let mut acc = 0.0;
-        for c in 0..8usize {
-            let (dx, dy, dz) = (c & 1, (c >> 1) & 1, (c >> 2) & 1);
-            if (dx > step(0)) || (dy > step(1)) || (dz > step(2)) {
-                continue;
-            }
-            let w = (if dx == 1 { t[0] } else { 1.0 - t[0] })
-                * (if dy == 1 { t[1] } else { 1.0 - t[1] })
-                * (if dz == 1 { t[2] } else { 1.0 - t[2] });
-            if w != 0.0 {
-                let idx = (i0[0] + dx) + f.shape[0] * ((i0[1] + dy) + f.shape[1] * (i0[2] + dz));
-                acc += w * f.values[idx] as f64;
-            }
-        }
-        acc
+        self.field.sample_physical(x, self.d)
     }
 }
 
