@@ -334,10 +334,20 @@ fn drive<L: FacetLaw>(
         run::run(&inputs, resume, &mut ())
     }
     .map_err(map_err)?;
-    if report.monitor.kinetic_ratio_prepeak > setup.config.end.kinetic_warning && !ctx.cli.quiet {
+    let ke = report.monitor.kinetic_ratio_prepeak;
+    let ke_error = setup.config.end.kinetic_error;
+    if ke_error > 0.0 && ke > ke_error {
+        return Err(CliError::Run(format!(
+            "{}: kinetic energy reached {:.1} % of the external work before the peak (end.kinetic_error = {:.1} %): the response is dynamic, not quasi-static; lower the loading rate (outputs kept)",
+            dir.display(),
+            100.0 * ke,
+            100.0 * ke_error
+        )));
+    }
+    if ke > setup.config.end.kinetic_warning && !ctx.cli.quiet {
         eprintln!(
             "ldpm-run: warning: kinetic energy reached {:.1} % of the external work before the peak (limit {:.1} %); lower the loading rate or check the result",
-            100.0 * report.monitor.kinetic_ratio_prepeak,
+            100.0 * ke,
             100.0 * setup.config.end.kinetic_warning
         );
     }

@@ -349,6 +349,15 @@ pub struct EndConfig {
     /// warning in the summary (default 0.05).
     #[serde(default = "default_ke_ratio")]
     pub kinetic_warning: f64,
+    /// Kinetic energy above this fraction of the external work before the peak fails the run
+    /// (exit status 1, outputs kept): the response is dynamic, not quasi-static (default 0.25;
+    /// 0 = never).
+    #[serde(default = "default_ke_error")]
+    pub kinetic_error: f64,
+}
+
+fn default_ke_error() -> f64 {
+    0.25
 }
 
 fn default_ke_ratio() -> f64 {
@@ -361,6 +370,7 @@ impl Default for EndConfig {
             max_displacement: 0.0,
             post_peak_fraction: 0.0,
             kinetic_warning: default_ke_ratio(),
+            kinetic_error: default_ke_error(),
         }
     }
 }
@@ -591,6 +601,7 @@ impl RunConfig {
             ));
         }
         nonneg("end.kinetic_warning", self.end.kinetic_warning)?;
+        nonneg("end.kinetic_error", self.end.kinetic_error)?;
         if self.output.curve_every == 0 {
             return Err("output.curve_every = 0: must be at least 1".into());
         }

@@ -248,3 +248,59 @@ fn bad_inputs_exit_2_naming_the_problem() {
         assert!(!out.join("summary.json").exists());
     }
 }
+
+#[test]
+fn a_loading_rate_whose_kinetic_energy_swamps_the_response_fails_the_run() {
+    let d = tempfile::tempdir().unwrap();
+    let (tess, _) = fixture(d.path());
+    let mat =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pipelines/configs/materials/seed.toml");
+    let fast = r#"
+[time]
+t_end = 1e-4
+
+[output]
+no_vtk = true
+
+[[plate]]
+name = "bottom"
+set = "z-"
+axis = "z"
+mode = "contact"
+mu_s = 0.13
+mu_d = 0.015
+s0 = 1.3
+
+[[plate]]
+name = "top"
+set = "z+"
+axis = "z"
+mode = "contact"
+velocity = -4000.0
+ramp = 1e-6
+mu_s = 0.13
+mu_d = 0.015
+s0 = 1.3
+"#;
+    let cfg = d.path().join("fast.toml");
+    std::fs::write(&cfg, fast).unwrap();
+    let out = d.path().join("fast");
+    let o = ldpm_run(&[
+        &tess,
+        "--material",
+        &mat.to_string_lossy(),
+        "--config",
+        &cfg.to_string_lossy(),
+        "-o",
+        &out.to_string_lossy(),
+        "-q",
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("not quasi-static"), "{err}");
+    // The outputs are complete and flag it.
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["kinetic_energy_check"]["warning"], true);
+    assert!(out.join("curve.csv").exists());
+}
