@@ -16,7 +16,7 @@ use crate::config::{Dt, RunConfig};
 use crate::law::FacetLaw;
 use crate::model::Model;
 use crate::output::{CurveRow, CurveWriter, ExtraFacetArrays, Snapshots};
-use crate::solver::{Solver, StableStep, State, StepError, stable_step};
+use crate::solver::{Solver, StableStep, State, StepError};
 
 /// Errors of a run: bad input (exit 2) or a run that could not complete (exit 1).
 #[derive(Debug, thiserror::Error)]
@@ -173,13 +173,15 @@ impl Setup {
                 .iter_mut()
                 .for_each(|p| scale(&mut p.motion));
         }
+        let rows = crate::solver::gershgorin_rows(&model, law);
         let added_mass = crate::solver::scale_masses(
             &mut model,
-            law,
+            &rows,
             config.time.mass_scaling,
             config.time.target_dt,
         );
-        let stable = stable_step(&model, law);
+        let stable = crate::solver::stable_step_with_rows(&model, law, &rows);
+        drop(rows);
         let estimate = match config.time.estimate {
             crate::config::Estimate::Gershgorin => stable.gershgorin,
             crate::config::Estimate::Power => stable.power_iteration.min(stable.gershgorin * 10.0),

@@ -49,9 +49,9 @@ impl Energies {
 
     /// |W_ext − (E_kin + W_int + W_damp + D_fric)| / max(scale, 1e-30).
     pub fn balance_error(&self) -> f64 {
-        let stored = self.kinetic + self.internal + self.damping + self.friction;
+        let stored = self.external - self.discrepancy();
         let scale = self.external.abs().max(stored.abs()).max(1e-30);
-        (self.external - stored).abs() / scale
+        self.discrepancy().abs() / scale
     }
 }
 
@@ -546,7 +546,12 @@ impl Solver {
 /// of |K_f| are accumulated per DOF; λ_max(M⁻¹K) ≤ max_i Σ_j |K_ij| / M_ii. Power iteration
 /// runs 60 matrix-free products with the elastic force routine.
 pub fn stable_step<L: FacetLaw>(model: &Model, law: &L) -> StableStep {
-    let sum = gershgorin_rows(model, law);
+    stable_step_with_rows(model, law, &gershgorin_rows(model, law))
+}
+
+/// [`stable_step`] with the Gershgorin row sums already computed (they do not depend on the
+/// masses, so mass scaling and the step estimate share one pass over the facets).
+pub fn stable_step_with_rows<L: FacetLaw>(model: &Model, law: &L, sum: &[[f64; 6]]) -> StableStep {
     let mut lam_g = 0.0f64;
     for (s, m) in sum.iter().zip(&model.mass) {
         for d in 0..6 {
@@ -614,8 +619,8 @@ pub fn gershgorin_rows<L: FacetLaw>(model: &Model, law: &L) -> Vec<[f64; 6]> {
 /// Mass scaling (`ldpm-reference.md` §12.3): multiplies every mass by `uniform` (≥ 1), then,
 /// when `target_dt` > 0, raises the mass of every DOF whose Gershgorin bound would need a step
 /// below `target_dt` to just what that step needs (selective scaling). Returns the added mass
-/// as a fraction of the translational mass.
-pub fn scale_masses<L: FacetLaw>(model: &mut Model, law: &L, uniform: f64, target_dt: f64) -> f64 {
+/// as a fraction of the translational mass. `rows` are the [`gershgorin_rows`] of the model.
+pub fn scale_masses(model: &mut Model, rows: &[[f64; 6]], uniform: f64, target_dt: f64) -> f64 {
     let m0: f64 = model.mass.iter().map(|m| m[0]).sum();
     for m in model.mass.iter_mut() {
         for v in m.iter_mut() {
@@ -623,9 +628,8 @@ pub fn scale_masses<L: FacetLaw>(model: &mut Model, law: &L, uniform: f64, targe
         }
     }
     if target_dt > 0.0 {
-        let rows = gershgorin_rows(model, law);
         let lam = (2.0 / target_dt).powi(2);
-        for (m, r) in model.mass.iter_mut().zip(&rows) {
+        for (m, r) in model.mass.iter_mut().zip(rows) {
             for d in 0..6 {
                 if r[d] / m[d] > lam {
                     m[d] = r[d] / lam;

@@ -255,33 +255,8 @@ fn a_loading_rate_whose_kinetic_energy_swamps_the_response_fails_the_run() {
     let (tess, _) = fixture(d.path());
     let mat =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pipelines/configs/materials/seed.toml");
-    let fast = r#"
-[time]
-t_end = 1e-4
-
-[output]
-no_vtk = true
-
-[[plate]]
-name = "bottom"
-set = "z-"
-axis = "z"
-mode = "contact"
-mu_s = 0.13
-mu_d = 0.015
-s0 = 1.3
-
-[[plate]]
-name = "top"
-set = "z+"
-axis = "z"
-mode = "contact"
-velocity = -4000.0
-ramp = 1e-6
-mu_s = 0.13
-mu_d = 0.015
-s0 = 1.3
-"#;
+    let fast = "[time]\nt_end = 1e-4\n\n[output]\nno_vtk = true\n\n".to_string()
+        + &common::steel_platens(4000.0, 1e-6);
     let cfg = d.path().join("fast.toml");
     std::fs::write(&cfg, fast).unwrap();
     let out = d.path().join("fast");

@@ -56,42 +56,16 @@ fn run_case(tess: &Tessellation, config: &str) -> (RunReport, serde_json::Value,
     (r, summary, rows)
 }
 
-const CUBE: &str = r#"
-[time]
-t_end = 0.01
-
-[output]
-curve_every = 20
-no_vtk = true
-
-[end]
-post_peak_fraction = 0.7
-
-[[plate]]
-name = "bottom"
-set = "z-"
-axis = "z"
-mode = "contact"
-mu_s = 0.13
-mu_d = 0.015
-s0 = 1.3
-
-[[plate]]
-name = "top"
-set = "z+"
-axis = "z"
-mode = "contact"
-velocity = -40.0
-ramp = 2e-4
-mu_s = 0.13
-mu_d = 0.015
-s0 = 1.3
-"#;
+fn cube() -> String {
+    "[time]\nt_end = 0.01\n\n[output]\ncurve_every = 20\nno_vtk = true\n\n[end]\npost_peak_fraction = 0.7\n\n"
+        .to_string()
+        + &common::steel_platens(40.0, 2e-4)
+}
 
 #[test]
 fn compression_peaks_softens_and_balances_energy() {
     let tess = common::box_tess([40.0, 40.0, 40.0], 5.0, 7);
-    let (r, summary, rows) = run_case(&tess, CUBE);
+    let (r, summary, rows) = run_case(&tess, &cube());
     eprintln!(
         "cube: {} steps, stop {}, peak {:.3} MPa at strain {:.3e}",
         r.steps, r.stop_reason, r.peak.stress, r.peak.strain
@@ -125,8 +99,8 @@ fn compression_peaks_softens_and_balances_energy() {
 #[test]
 fn friction_raises_the_compressive_peak() {
     let tess = common::box_tess([40.0, 40.0, 40.0], 5.0, 7);
-    let (with, _, _) = run_case(&tess, CUBE);
-    let smooth = CUBE
+    let (with, _, _) = run_case(&tess, &cube());
+    let smooth = cube()
         .replace("mu_s = 0.13", "mu_s = 0.0")
         .replace("mu_d = 0.015", "mu_d = 0.0");
     let (without, _, _) = run_case(&tess, &smooth);

@@ -34,3 +34,20 @@ t_end = 1e-4
 curve_every = 50
 no_vtk = true
 "#;
+
+/// The seed cube's rigid steel platens (unilateral contact, μ_s = 0.13, μ_d = 0.015,
+/// s_0 = 1.3 mm) as `[[plate]]` tables: the bottom one fixed, the top one moving down at
+/// `velocity` mm/s after a ramp of `ramp` s.
+pub fn steel_platens(velocity: f64, ramp: f64) -> String {
+    let plate = |name: &str, set: &str, motion: &str| {
+        format!(
+            "[[plate]]\nname = \"{name}\"\nset = \"{set}\"\naxis = \"z\"\nmode = \"contact\"\n{motion}mu_s = 0.13\nmu_d = 0.015\ns0 = 1.3\n\n"
+        )
+    };
+    plate("bottom", "z-", "")
+        + &plate(
+            "top",
+            "z+",
+            &format!("velocity = {:?}\nramp = {ramp:e}\n", -velocity.abs()),
+        )
+}
