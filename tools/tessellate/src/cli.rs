@@ -68,6 +68,10 @@ struct Cli {
     /// Verify the Delaunay property exactly on every interior face (adds ~30 % time).
     #[arg(long)]
     check: bool,
+    /// Keep the tets whose four nodes lie on one face (on a cylinder: thin lenses between the
+    /// mantle's triangulation and the convex hull, up to the height long). Removed by default.
+    #[arg(long)]
+    keep_face_tets: bool,
     /// Worker threads (0 = all cores). Outputs do not depend on it.
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -156,9 +160,12 @@ fn path_str(p: &Path) -> String {
 fn summary_text(r: &Report, out: &Path) -> String {
     format!(
         "{}: {} nodes ({} surface), {} tets, {} facets, {} edges\n\
-         volume: cells {:.6e} mm³, specimen {:.6e} (rel {:+.2e}), hull {:.6e} (rel {:+.2e})\n\
+         volume: cells {:.6e} mm³, specimen {:.6e} (rel {:+.2e}), kept tets {:.6e} (rel {:+.2e}); \
+         {} tets on one face removed ({:.3e} mm³, longest edge {:.1} mm)\n\
          mass {:.6e} t; facets per node {}..{} (mean {:.1}); shortest edge {:.4} mm; \
-         smallest facet {:.3e} mm²; inverted facets {}; slivers {} (min quality {:.3})\n\
+         smallest facet {:.3e} mm²\n\
+         quality: inverted facets {}, negative sub-volumes {}; construction points pulled inside \
+         {} tet, {} face; slivers {} ({} between surface nodes only, min quality {:.3})\n\
          time: delaunay {:.3} s, facets {:.3} s, total {:.3} s",
         out.display(),
         r.nodes,
@@ -169,8 +176,11 @@ fn summary_text(r: &Report, out: &Path) -> String {
         r.cell_volume,
         r.specimen_volume,
         r.cell_vs_specimen,
-        r.hull_volume,
-        r.cell_vs_hull,
+        r.mesh_volume,
+        r.cell_vs_mesh,
+        r.face_tets.removed,
+        r.face_tets.volume,
+        r.face_tets.longest_edge,
         r.total_mass,
         r.facets_per_node.min,
         r.facets_per_node.max,
@@ -178,7 +188,11 @@ fn summary_text(r: &Report, out: &Path) -> String {
         r.facet_quality.min_length,
         r.facet_quality.min_area,
         r.facet_quality.inverted,
+        r.facet_quality.negative_sub_volumes,
+        r.facet_quality.repaired_tet_points,
+        r.facet_quality.repaired_face_points,
         r.slivers,
+        r.surface_slivers,
         r.min_tet_quality,
         r.timings.delaunay,
         r.timings.facets,
@@ -197,6 +211,7 @@ pub fn run() -> Result<(), CliError> {
         d0: cli.d0,
         surface_factor: cli.surface_factor,
         check: cli.check,
+        keep_face_tets: cli.keep_face_tets,
     };
 
     let particles = load::<Particles>(&cli.input)?;

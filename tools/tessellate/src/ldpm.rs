@@ -66,6 +66,41 @@ pub struct TetPoints {
     pub f: [[f64; 3]; 4],
     /// Tet point.
     pub t: [f64; 3],
+    /// Which points were pulled inside their face or tet ([`REPAIR_MARGIN`]): bit `k` for
+    /// the face point `f[k]`, bit 4 for the tet point; 0 for a regular tet.
+    pub repaired: u8,
+}
+
+/// Smallest barycentric coordinate a face point may have in its face, and the tet point in
+/// its tet. Points of the reference construction (§5.2) that fall closer to the boundary
+/// of their face or tet, or outside it, are moved toward the centroid until every
+/// coordinate reaches this margin. This happens only on thin tets (four surface nodes on a
+/// curved face, whose thickness is about h²/8R): there the construction puts `Q_v` past
+/// `F_v` because `|x_v − F_v| < r_v`, and the tet point leaves the tet, which would give
+/// facets whose normal opposes the edge and negative sub-volumes. With both points inside,
+/// all 24 sub-tets `(x_v, E, F, T)` have positive volume (each is a triangle of a face
+/// with apex `T`), so no facet can be inverted. Regular tets are left bit-identical.
+pub const REPAIR_MARGIN: f64 = 0.01;
+
+/// Moves `p` (barycentric coordinates `lam` in a simplex with centroid `c`, coordinates
+/// summing to one) along the line to `c` until every coordinate is at least
+/// [`REPAIR_MARGIN`]; returns `None` when no move is needed.
+#[inline]
+fn pull_inside<const N: usize>(p: &[f64; 3], lam: &[f64; N], c: &[f64; 3]) -> Option<[f64; 3]> {
+    let centre = 1.0 / N as f64;
+    let mut s: f64 = 0.0;
+    for &l in lam {
+        if !(l >= REPAIR_MARGIN) {
+            // l(s) = l + s (1/N − l) reaches the margin at s
+            let si = if l.is_finite() {
+                (REPAIR_MARGIN - l) / (centre - l)
+            } else {
+                1.0
+            };
+            s = s.max(si.min(1.0));
+        }
+    }
+    (s > 0.0).then(|| add(p, &scale(&sub(c, p), s)))
 }
 
 #[inline]
@@ -126,6 +161,7 @@ pub fn tet_points(v: [u32; 4], x: [[f64; 3]; 4], r: [f64; 4]) -> TetPoints {
     /// Index into EDGES of the edge between local vertices a and b.
     const EDGE_INDEX: [[usize; 4]; 4] = [[9, 0, 1, 2], [0, 9, 3, 4], [1, 3, 9, 5], [2, 4, 5, 9]];
     let mut f = [[0.0; 3]; 4];
+    let mut repaired = 0u8;
     for (k, fk) in f.iter_mut().enumerate() {
         // the face's vertices in increasing global index
         let mut face = [(k + 1) % 4, (k + 2) % 4, (k + 3) % 4];
@@ -149,16 +185,39 @@ pub fn tet_points(v: [u32; 4], x: [[f64; 3]; 4], r: [f64; 4]) -> TetPoints {
             acc = add(&acc, &p);
         }
         *fk = scale(&acc, 1.0 / 3.0);
+        let (a, b, c) = (&x[face[0]], &x[face[1]], &x[face[2]]);
+        let nn = cross(&sub(b, a), &sub(c, a));
+        let n2 = dot(&nn, &nn);
+        let lam = [
+            dot(&cross(&sub(c, b), &sub(fk, b)), &nn) / n2,
+            dot(&cross(&sub(a, c), &sub(fk, c)), &nn) / n2,
+            dot(&cross(&sub(b, a), &sub(fk, a)), &nn) / n2,
+        ];
+        let centroid = scale(&add(&add(a, b), c), 1.0 / 3.0);
+        if let Some(p) = pull_inside(fk, &lam, &centroid) {
+            *fk = p;
+            repaired |= 1 << k;
+        }
     }
     let mut acc = [0.0; 3];
     for q in 0..4 {
         acc = add(&acc, &halfway_to_surface(&f[q], &x[q], r[q]));
     }
-    TetPoints {
-        e,
-        f,
-        t: scale(&acc, 0.25),
+    let mut t = scale(&acc, 0.25);
+    // barycentric coordinates of t: volume of the tet with vertex q replaced by t
+    let det = |p: [&[f64; 3]; 4]| dot(&sub(p[1], p[0]), &cross(&sub(p[2], p[0]), &sub(p[3], p[0])));
+    let vol = det([&x[0], &x[1], &x[2], &x[3]]);
+    let lam: [f64; 4] = std::array::from_fn(|q| {
+        let mut p = [&x[0], &x[1], &x[2], &x[3]];
+        p[q] = &t;
+        det(p) / vol
+    });
+    let centroid = scale(&add(&add(&x[0], &x[1]), &add(&x[2], &x[3])), 0.25);
+    if let Some(p) = pull_inside(&t, &lam, &centroid) {
+        t = p;
+        repaired |= 1 << 4;
     }
+    TetPoints { e, f, t, repaired }
 }
 
 /// Orientation signs of the 12 facets on a positively oriented tet, from the barycentric
@@ -326,6 +385,10 @@ pub struct FacetQuality {
     pub inverted: usize,
     /// Sub-tets with a negative volume.
     pub negative_sub_volumes: usize,
+    /// Tets whose tet point was pulled inside ([`REPAIR_MARGIN`]).
+    pub repaired_tet_points: usize,
+    /// Face points pulled inside their face, counted once per tet that uses them.
+    pub repaired_face_points: usize,
     /// Smallest projected area, mm².
     pub min_area: f64,
     /// Smallest true area, mm².
@@ -385,6 +448,9 @@ pub fn build(positions: &[[f64; 3]], radii: &[f64], tets: &[[u32; 4]], density: 
             .collect();
         for (k, fs) in block.iter().enumerate() {
             let t = (start + k) as u32;
+            let rep = points[start + k].repaired;
+            quality.repaired_tet_points += usize::from(rep & 16 != 0);
+            quality.repaired_face_points += (rep & 15).count_ones() as usize;
             for g in fs {
                 facets.nodes.push(g.nodes);
                 facets.tet.push(t);

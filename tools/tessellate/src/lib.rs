@@ -43,6 +43,122 @@ pub use delaunay::{CheckReport, DelaunayError, DelaunayStats};
 pub use ldpm::FacetQuality;
 pub use material::{MaterialSpec, MaterialStats, Transform};
 
+/// Tets removed by [`remove_face_tets`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct FaceTets {
+    /// Tets removed.
+    pub removed: usize,
+    /// Their volume, mm³.
+    pub volume: f64,
+    /// The longest edge among them, mm.
+    pub longest_edge: f64,
+}
+
+/// Removes the tets whose four nodes all lie on one face of the specimen.
+///
+/// On a planar face four nodes are coplanar, so no such tet exists (the tets are strictly
+/// positive). On a curved face (the cylinder mantle) the convex hull of the nodes bulges
+/// past the face's own triangulation: the Delaunay tetrahedralization fills the lens
+/// between them with thin tets of four mantle nodes, about h²/8R thick but up to the
+/// specimen's height long (a sphere can graze the mantle along a generator). They are not
+/// material: the reference generator (TetGen with the surface mesh preserved, §4) has no
+/// volume outside the surface triangulation, and their facets would join surface nodes
+/// 300 mm apart. Removing them leaves a closed mesh whose boundary triangles join surface
+/// nodes of one face. The neighbour array is renumbered (removed neighbours become
+/// [`NO_NEIGHBOR`]); the order of the kept tets is unchanged.
+pub fn remove_face_tets(
+    positions: &[[f64; 3]],
+    faces: &[ldpm_formats::particles::SurfaceFace],
+    dt: &mut delaunay::Delaunay,
+) -> FaceTets {
+    // face membership of every node, a bit per face (the faces beyond 64 are ignored: no
+    // specimen has them)
+    let mut member = vec![0u64; positions.len()];
+    for (k, f) in faces.iter().enumerate().take(64) {
+        for &i in &f.nodes {
+            if let Some(m) = member.get_mut(i as usize) {
+                *m |= 1 << k;
+            }
+        }
+    }
+    let on_one_face = |v: &[u32; 4]| v.iter().fold(u64::MAX, |a, &i| a & member[i as usize]) != 0;
+    let mut out = FaceTets::default();
+    let mut new_index = vec![NO_NEIGHBOR; dt.tets.len()];
+    let mut kept = 0u32;
+    for (t, v) in dt.tets.iter().enumerate() {
+        if on_one_face(v) {
+            let x = v.map(|i| positions[i as usize]);
+            out.removed += 1;
+            out.volume += predicates::det6(&x[0], &x[1], &x[2], &x[3]) / 6.0;
+            for (a, b) in ldpm::EDGES {
+                let l = (0..3)
+                    .map(|k| (x[a][k] - x[b][k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                out.longest_edge = out.longest_edge.max(l);
+            }
+        } else {
+            new_index[t] = kept;
+            kept += 1;
+        }
+    }
+    if out.removed == 0 {
+        return out;
+    }
+    let mut tets = Vec::with_capacity(kept as usize);
+    let mut neighbors = Vec::with_capacity(kept as usize);
+    for (t, v) in dt.tets.iter().enumerate() {
+        if new_index[t] != NO_NEIGHBOR {
+            tets.push(*v);
+            neighbors.push(dt.neighbors[t].map(|n| {
+                if n == NO_NEIGHBOR {
+                    NO_NEIGHBOR
+                } else {
+                    new_index[n as usize]
+                }
+            }));
+        }
+    }
+    let hull_faces = neighbors
+        .iter()
+        .flatten()
+        .filter(|&&n| n == NO_NEIGHBOR)
+        .count();
+    dt.tets = tets;
+    dt.neighbors = neighbors;
+    dt.stats.tets = dt.tets.len();
+    dt.stats.hull_faces = hull_faces;
+    out
+}
+
+/// Volume enclosed by the faces' triangles (counter-clockwise seen from outside), by the
+/// divergence theorem; 0 when there are none.
+pub fn surface_mesh_volume(
+    positions: &[[f64; 3]],
+    faces: &[ldpm_formats::particles::SurfaceFace],
+) -> f64 {
+    let mut v = 0.0;
+    for f in faces {
+        for t in &f.triangles {
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            v += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                + a[2] * (b[0] * c[1] - b[1] * c[0]);
+        }
+    }
+    v / 6.0
+}
+
+/// The first node no tet uses, if any.
+fn unused_node(n: usize, tets: &[[u32; 4]]) -> Option<usize> {
+    let mut used = vec![false; n];
+    for v in tets {
+        for &i in v {
+            used[i as usize] = true;
+        }
+    }
+    used.iter().position(|u| !u)
+}
+
 /// Parameters of a tessellation run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Params {
@@ -55,6 +171,11 @@ pub struct Params {
     /// Verify the Delaunay property on every interior face after construction. Default
     /// false.
     pub check: bool,
+    /// Keep the tets whose four nodes all lie on one face of the specimen (only possible on
+    /// a curved face: the cylinder mantle). Default false: they are removed
+    /// ([`remove_face_tets`]).
+    #[serde(default)]
+    pub keep_face_tets: bool,
 }
 
 impl Default for Params {
@@ -64,6 +185,7 @@ impl Default for Params {
             d0: None,
             surface_factor: 1.1,
             check: false,
+            keep_face_tets: false,
         }
     }
 }
@@ -151,6 +273,18 @@ pub struct Report {
     pub min_tet_quality: f64,
     /// Tets with shape quality below 0.1 (slivers).
     pub slivers: usize,
+    /// The tets removed because their four nodes lie on one (curved) face.
+    pub face_tets: FaceTets,
+    /// Volume of the kept tets, mm³ (the hull less the removed tets).
+    pub mesh_volume: f64,
+    /// (cell volume − mesh volume) / mesh volume.
+    pub cell_vs_mesh: f64,
+    /// Volume enclosed by the surface triangulation of `place` (divergence theorem), mm³;
+    /// 0 when the particles carry no triangles.
+    pub surface_mesh_volume: f64,
+    /// Slivers whose four nodes are all surface nodes (on a curved face they are thin by
+    /// construction, about h²/8R thick).
+    pub surface_slivers: usize,
     /// Delaunay counters.
     pub delaunay: DelaunayStats,
     /// Result of the exact Delaunay check, when asked for.
@@ -238,7 +372,7 @@ pub fn tessellate(
     let pos = &particles.positions;
 
     let t = Instant::now();
-    let dt = delaunay::tetrahedralize(pos).map_err(|e| match e {
+    let mut dt = delaunay::tetrahedralize(pos).map_err(|e| match e {
         DelaunayError::Internal(m) => TessellateError::Internal(m),
         e => input(format!(
             "the nodes have no tetrahedralization: {e}; regenerate the particles (place) so that the nodes span a volume without duplicates"
@@ -255,6 +389,18 @@ pub fn tessellate(
         None
     };
     timings.check = secs(t);
+    let delaunay_hull_volume = delaunay::total_volume(pos, &dt.tets);
+    let face_tets = if params.keep_face_tets {
+        FaceTets::default()
+    } else {
+        remove_face_tets(pos, &particles.faces, &mut dt)
+    };
+    if let Some(i) = unused_node(pos.len(), &dt.tets) {
+        return Err(input(format!(
+            "node {i} belongs to no tet after removing the {} tets on one face; the surface nodes are too sparse for the particles (regenerate with place, or pass --keep-face-tets)",
+            face_tets.removed
+        )));
+    }
 
     let t = Instant::now();
     let built = ldpm::build(pos, &radii, &dt.tets, params.density);
@@ -298,7 +444,8 @@ pub fn tessellate(
     // Report.
     let n = pos.len();
     let nt = dt.tets.len();
-    let hull_volume = delaunay::total_volume(pos, &dt.tets);
+    let hull_volume = delaunay_hull_volume;
+    let mesh_volume = delaunay::total_volume(pos, &dt.tets);
     let cell_volume: f64 = built.cells.volume.iter().sum();
     let specimen_volume = specimen_volume(&particles.specimen);
     let mut per_node = vec![0usize; n];
@@ -306,7 +453,7 @@ pub fn tessellate(
         per_node[ij[0] as usize] += 1;
         per_node[ij[1] as usize] += 1;
     }
-    let (mut min_q, mut slivers) = (f64::INFINITY, 0);
+    let (mut min_q, mut slivers, mut surface_slivers) = (f64::INFINITY, 0, 0);
     for v in &dt.tets {
         let x = v.map(|i| pos[i as usize]);
         let vol = predicates::det6(&x[0], &x[1], &x[2], &x[3]) / 6.0;
@@ -319,6 +466,11 @@ pub fn tessellate(
         min_q = min_q.min(q);
         if q < 0.1 {
             slivers += 1;
+            if v.iter()
+                .all(|&i| particles.kinds[i as usize] != NodeKind::Interior)
+            {
+                surface_slivers += 1;
+            }
         }
     }
     let faces = (4 * nt + dt.stats.hull_faces) / 2;
@@ -334,6 +486,10 @@ pub fn tessellate(
         cell_volume,
         cell_vs_specimen: (cell_volume - specimen_volume) / specimen_volume,
         cell_vs_hull: (cell_volume - hull_volume) / hull_volume,
+        mesh_volume,
+        cell_vs_mesh: (cell_volume - mesh_volume) / mesh_volume,
+        face_tets,
+        surface_mesh_volume: surface_mesh_volume(pos, &particles.faces),
         total_mass: built.cells.mass.iter().sum(),
         facets_per_node: PerNode {
             min: per_node.iter().copied().min().unwrap_or(0),
@@ -343,6 +499,7 @@ pub fn tessellate(
         facet_quality: built.quality,
         min_tet_quality: min_q,
         slivers,
+        surface_slivers,
         delaunay: dt.stats,
         check,
         materials: mat_stats,

@@ -114,6 +114,73 @@ fn unequal_diameters_hand_values() {
     assert_eq!(q.e[3], p.e[3]);
 }
 
+/// A thin tet of four equal surface nodes (four mantle nodes of the seed cylinder, 58 mm
+/// long and a fraction of a millimetre thick, kept with `--keep-face-tets`):
+/// the reference construction puts its tet point outside it (|x_v − F_v| < r_v), which
+/// inverts facets; the repaired points lie inside, every sub-volume is positive and the 24
+/// sub-tets still tile the tet. A regular tet is left untouched.
+#[test]
+fn thin_tet_points_are_pulled_inside() {
+    let x = [
+        [0.0, 0.0, 0.0],
+        [-0.068, 0.073, 58.406],
+        [-0.025, 0.027, 37.735],
+        [-0.252, 0.270, 31.387],
+    ];
+    let v = [0, 1, 2, 3];
+    // orient positively
+    let det = |x: &[[f64; 3]; 4]| {
+        let d = |k: usize| [x[k][0] - x[0][0], x[k][1] - x[0][1], x[k][2] - x[0][2]];
+        let (a, b, c) = (d(1), d(2), d(3));
+        a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0])
+    };
+    let x = if det(&x) > 0.0 {
+        x
+    } else {
+        [x[1], x[0], x[2], x[3]]
+    };
+    let vol = det(&x) / 6.0;
+    let r = [2.2; 4]; // 1.1 d_0 / 2 with d_0 = 4
+    let p = tet_points(v, x, r);
+    assert!(p.repaired & 16 != 0, "tet point not repaired: {p:?}");
+    // barycentric coordinates of T all at least the margin
+    for q in 0..4 {
+        let mut y = x;
+        y[q] = p.t;
+        assert!(
+            det(&y) / det(&x) >= tessellate::ldpm::REPAIR_MARGIN * (1.0 - 1e-9),
+            "{q}"
+        );
+    }
+    let fs = tet_facets(v, x, &p);
+    let mut total = 0.0;
+    for g in &fs {
+        assert!(g.sub_volumes[0] > 0.0 && g.sub_volumes[1] > 0.0, "{g:?}");
+        assert!(
+            g.true_normal
+                .iter()
+                .zip(&g.n)
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+                > 0.0
+        );
+        total += g.sub_volumes[0] + g.sub_volumes[1];
+    }
+    assert!(
+        close(total, vol, 1e-12 * vol.abs().max(1.0)),
+        "{total} vs {vol}"
+    );
+    // a regular tet: nothing moves
+    let reg = [
+        [0.0, 0.0, 0.0],
+        [10.0, 0.0, 0.0],
+        [0.0, 10.0, 0.0],
+        [0.0, 0.0, 10.0],
+    ];
+    assert_eq!(tet_points(v, reg, [2.0, 3.0, 1.0, 1.0]).repaired, 0);
+}
+
 /// A single tet through the whole tool: positive orientation, 12 facets, cells = V.
 #[test]
 fn single_tet_through_tessellate() {
