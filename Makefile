@@ -3,7 +3,7 @@ CARGO ?= cargo
 BIN   ?= $(CURDIR)/target/release
 OUT   ?= out/demo
 
-.PHONY: all build test lint fmt demo bench clean help
+.PHONY: all build test lint fmt demo bench accuracy clean help
 
 all: build
 
@@ -12,6 +12,7 @@ help:
 	@echo "make test    the whole suite: cargo fmt --check, clippy -D warnings, all tests (release)"
 	@echo "make demo    the pipeline on a small embedded case, results in $(OUT)/"
 	@echo "make bench   benchmarks, peers included; figures go to docs/BENCHMARKS.md"
+	@echo "make accuracy  speed-against-accuracy studies, reduced size (FULL=1: full size), in out/accuracy/"
 	@echo "make fmt     format the code"
 	@echo "make clean   remove target/ and out/"
 
@@ -33,6 +34,10 @@ demo: build
 
 bench: build
 	bash bench/run.sh
+
+# one case after another: the timings are the data
+accuracy: build
+	$(MAKE) --no-print-directory -j 1 -f pipelines/accuracy.mk BIN=$(BIN) OUT=out/accuracy FULL=$(or $(FULL),0)
 
 clean:
 	$(CARGO) clean

@@ -41,6 +41,11 @@ struct Cli {
     /// exit status 1 when it goes unstable).
     #[arg(long)]
     force_dt: bool,
+    /// Override a config value: KEY=VALUE with KEY a dotted path (time.safety=0.5,
+    /// loading.rate_scale=4, plate.1.velocity=-16 for the second [[plate]]); repeatable,
+    /// applied in order after --material; recorded in the run's config.toml.
+    #[arg(long, value_name = "KEY=VALUE")]
+    set: Vec<String>,
     /// Override `time.t_end`, s.
     #[arg(long)]
     t_end: Option<f64>,
@@ -116,6 +121,11 @@ pub fn run() -> Result<(), CliError> {
     };
     let (dir, tess_path, config_text, restart) = match &cli.restart {
         Some(dir) => {
+            if !cli.set.is_empty() {
+                return Err(input(
+                    "--set with --restart: a restart continues the recorded config.toml unchanged",
+                ));
+            }
             let text = std::fs::read_to_string(dir.join("config.toml"))
                 .map_err(|e| input(format!("--restart {}: config.toml: {e}", dir.display())))?;
             let tess = std::fs::read_to_string(dir.join("tessellation.path")).map_err(|e| {
@@ -147,6 +157,8 @@ pub fn run() -> Result<(), CliError> {
                 text = ldpm_run::config::merge_material_preset(&text, &preset)
                     .map_err(|e| input(format!("{} + {}: {e}", cfg.display(), m.display())))?;
             }
+            let text = ldpm_run::config::apply_overrides(&text, &cli.set)
+                .map_err(|e| input(format!("{}: {e}", cfg.display())))?;
             (out, tess, text, false)
         }
     };

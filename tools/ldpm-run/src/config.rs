@@ -217,6 +217,67 @@ pub fn merge_material_preset(config: &str, preset: &str) -> Result<String, Strin
     toml::to_string(&cfg).map_err(|e| e.to_string())
 }
 
+/// Applies `KEY=VALUE` overrides to a config text: `KEY` is a dotted path of tables
+/// (`time.safety`, `loading.rate_scale`), an array element by its index (`plate.1.velocity`:
+/// the second `[[plate]]`); `VALUE` is read as a TOML value (`0.5`, `true`, `"power"`) and
+/// as a string when it is not one (`power`). Missing tables are created; an index past the
+/// end of an array is an error.
+pub fn apply_overrides(config: &str, sets: &[String]) -> Result<String, String> {
+    if sets.is_empty() {
+        return Ok(config.to_string());
+    }
+    let mut cfg: toml::Table =
+        toml::from_str(config).map_err(|e| format!("config: {}", e.message()))?;
+    for set in sets {
+        let (key, value) = set
+            .split_once('=')
+            .filter(|(k, _)| !k.trim().is_empty())
+            .ok_or_else(|| format!("--set {set}: give KEY=VALUE (e.g. time.safety=0.5)"))?;
+        let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(value.to_string()));
+        let parts: Vec<&str> = key.trim().split('.').collect();
+        let (last, path) = parts.split_last().expect("split gives one part at least");
+        let mut node = &mut cfg;
+        let mut i = 0;
+        while i < path.len() {
+            let part = path[i];
+            let entry = node
+                .entry(part.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            node = match entry {
+                toml::Value::Table(t) => {
+                    i += 1;
+                    t
+                }
+                toml::Value::Array(a) => {
+                    let n = a.len();
+                    let idx: usize = path.get(i + 1).and_then(|s| s.parse().ok()).ok_or_else(
+                        || {
+                            format!(
+                                "--set {set}: `{part}` is an array; give an index ({part}.0.KEY)"
+                            )
+                        },
+                    )?;
+                    i += 2;
+                    match a.get_mut(idx) {
+                        Some(toml::Value::Table(t)) => t,
+                        _ => {
+                            return Err(format!(
+                                "--set {set}: `{part}` has {n} entries (indices 0..{n})"
+                            ));
+                        }
+                    }
+                }
+                _ => return Err(format!("--set {set}: `{part}` is not a table")),
+            };
+        }
+        node.insert(last.to_string(), value);
+    }
+    toml::to_string(&cfg).map_err(|e| e.to_string())
+}
+
 /// Time step choice.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
@@ -699,6 +760,32 @@ ramp = 0.0005
         let c = RunConfig::from_toml(GOOD).unwrap();
         assert_eq!(c.loading_plate(), Some(1));
         assert_eq!(c.time.safety, 0.9);
+        // overrides: tables, array elements, bare strings, created tables
+        let text = "[time]\nsafety = 0.9\n[[plate]]\nname = \"a\"\n[[plate]]\nname = \"b\"\nvelocity = -8.0\n";
+        let o = apply_overrides(
+            text,
+            &[
+                "time.safety=0.5".into(),
+                "time.estimate=power".into(),
+                "plate.1.velocity=-16".into(),
+                "loading.rate_scale=2".into(),
+            ],
+        )
+        .unwrap();
+        let t: toml::Table = toml::from_str(&o).unwrap();
+        assert_eq!(t["time"]["safety"].as_float(), Some(0.5));
+        assert_eq!(t["time"]["estimate"].as_str(), Some("power"));
+        assert_eq!(t["plate"][1]["velocity"].as_integer(), Some(-16));
+        assert_eq!(t["plate"][0]["name"].as_str(), Some("a"));
+        assert_eq!(t["loading"]["rate_scale"].as_integer(), Some(2));
+        for bad in [
+            "plate.5.velocity=1",
+            "plate.velocity=1",
+            "=3",
+            "time.safety.x=1",
+        ] {
+            assert!(apply_overrides(text, &[bad.into()]).is_err(), "{bad}");
+        }
         assert_eq!(c.plates[0].mode, PlateMode::Frictionless);
     }
 

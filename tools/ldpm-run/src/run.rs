@@ -304,6 +304,8 @@ pub struct Monitor {
     pub peak_snapshot_step: Option<u64>,
     /// Set once the load fell below the post-peak fraction.
     pub post_peak_reached: bool,
+    /// Wall time from the start of the run to the step of the peak, s (a cost figure).
+    pub peak_wall_s: f64,
 }
 
 impl<H: Serialize + serde::de::DeserializeOwned> Artifact for Checkpoint<H> {
@@ -431,6 +433,7 @@ pub fn run<L: FacetLaw>(
                 step: row.step,
             };
             mon.peak_dirty = true;
+            mon.peak_wall_s = wall0 + t_start.elapsed().as_secs_f64();
             if s.energy.external > 0.0
                 && mon
                     .rising
@@ -601,6 +604,7 @@ fn write_summary<L: FacetLaw>(
         },
         "timings": {
             "wall_s": r.wall_s, "per_step_s": per_step,
+            "wall_to_peak_s": r.monitor.peak_wall_s,
             "ns_per_facet_step": per_step * 1e9 / m.facet_count().max(1) as f64,
             "threads": rayon::current_num_threads(),
         },

@@ -39,6 +39,7 @@ use ldpm_formats::container::write_atomic;
 use rayon::prelude::*;
 use serde::Serialize;
 
+pub mod accuracy;
 pub mod charts;
 pub mod curves;
 pub mod group;
