@@ -65,7 +65,7 @@ SAFETY := 0.3 0.5 0.7 0.9 1.0
 BEYOND := 1.5 3.0
 GERSHGORIN_SAFETY := 0.5 0.9 1.0
 MASS := 1 4 16 64 256
-SELECTIVE := 4 16
+SELECTIVE := 1.5 2 4 16
 RATES := 1 2 4 8 16
 GAPS := 0.05 0.1 0.2 0.3
 ATTEMPTS := 10 100 1000 10000 100000
@@ -108,10 +108,10 @@ massscale: $(MS_CASES)
 $(OUT)/cases/massscale/uniform_%/case.json: $(OUT)/inputs/cube.tess
 	$(CASE) $(@D) $* uniform 1 $(RUN) $< -c $(CUBE_RUN) $(COMMON) --set time.mass_scaling=$* -o $(@D)
 
-# selective: the DOFs that need a step below target_dt = sqrt(factor) × the unscaled
-# power-iteration step get mass (x = the factor by which the step grows, squared)
+# selective: the DOFs whose Gershgorin bound needs a step below target_dt = sqrt(factor) ×
+# the unscaled Gershgorin step get the mass that step needs (x = factor)
 $(OUT)/cases/massscale/selective_%/case.json: $(OUT)/cases/massscale/uniform_1/case.json
-	dt=$$(sed -n 's/.*"stable_power_iteration_s": *\([0-9.eE+-]*\).*/\1/p' $(OUT)/cases/massscale/uniform_1/summary.json | head -n 1); \
+	dt=$$(sed -n 's/.*"stable_gershgorin_s": *\([0-9.eE+-]*\).*/\1/p' $(OUT)/cases/massscale/uniform_1/summary.json | head -n 1); \
 	dt=$$(awk -v d=$$dt -v f=$* 'BEGIN { printf "%.6e", d * sqrt(f) }'); \
 	$(CASE) $(@D) $* selective 1 $(RUN) $(OUT)/inputs/cube.tess -c $(CUBE_RUN) $(COMMON) --set time.target_dt=$$dt -o $(@D)
 

@@ -94,6 +94,11 @@ pub struct StudySpec {
     /// `min` or `max`: the reference group per series (the finest setting).
     #[serde(default)]
     pub reference: Option<String>,
+    /// Compare every series with the reference group of this series (e.g. selective mass
+    /// scaling against the unscaled run of the `uniform` series); default: each series with
+    /// its own.
+    #[serde(default)]
+    pub reference_series: Option<String>,
     /// `error` (default): error against cost; `value`: the first metric against x.
     #[serde(default = "default_mode")]
     pub mode: String,
@@ -405,23 +410,46 @@ pub fn study(spec: &StudySpec, root: &Path) -> Result<StudyResult, AccuracyError
     if let Some(r) = &spec.reference {
         let mut series: Vec<String> = groups.iter().map(|g| g.series.clone()).collect();
         series.dedup();
-        for s in series {
-            let ok = |g: &&GroupRow| g.series == s && g.failed == 0;
-            let cand = groups.iter().filter(ok);
+        // the reference group of each series: smallest or largest x among its ran groups
+        let ref_of = |s: &str, groups: &[GroupRow]| {
+            let cand = groups.iter().filter(|g| g.series == s && g.failed == 0);
             let refx = if r == "min" {
                 cand.map(|g| g.x).fold(f64::INFINITY, f64::min)
             } else {
                 cand.map(|g| g.x).fold(f64::NEG_INFINITY, f64::max)
             };
-            let Some(ri) = groups.iter().position(|g| g.series == s && g.x == refx) else {
+            groups.iter().position(|g| g.series == s && g.x == refx)
+        };
+        if let Some(rs) = &spec.reference_series
+            && !series.contains(rs)
+        {
+            return Err(input(format!(
+                "study {}: reference_series = \"{rs}\" has no cases (series: {})",
+                spec.name,
+                series.join(", ")
+            )));
+        }
+        for s in &series {
+            let from = spec.reference_series.as_deref().unwrap_or(s);
+            let Some(ri) = ref_of(from, &groups) else {
                 continue;
             };
             let refm = groups[ri].mean.clone();
             groups[ri].reference = true;
-            for g in groups.iter_mut().filter(|g| g.series == s && g.failed == 0) {
+            for (gi, g) in groups.iter_mut().enumerate() {
+                if &g.series != s || g.failed > 0 || gi == ri {
+                    continue;
+                }
                 for k in 0..nm {
                     if spec.metrics[k].exact.is_none() {
                         g.error[k] = ((g.mean[k] - refm[k]) / refm[k]).abs();
+                    }
+                }
+            }
+            if let Some(g) = groups.get_mut(ri) {
+                for k in 0..nm {
+                    if spec.metrics[k].exact.is_none() {
+                        g.error[k] = 0.0;
                     }
                 }
             }
