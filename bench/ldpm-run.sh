@@ -39,6 +39,33 @@ row cusatis 2 pipelines/configs/materials/seed.toml
 echo
 echo "Wall time of the step loop only (setup, the stable-step estimate and file I/O excluded); peak RSS of the whole process, no VTK snapshots."
 echo
+# Wall time to the peak of the seed cube at the seed rate (8 mm/s), full law, 2 threads:
+# PEAK=1 (default) with the recommended quick-look setting (power step, uniform mass
+# scaling 16, docs/ACCURACY.md); PEAK_UNSCALED=1 also without mass scaling (about 40 min).
+peak_row() { # label extra-set-args...
+  local label=$1; shift
+  local out="$tmp/peak_$label"
+  "$BIN/ldpm-run" "$tmp/cube.tess" --material pipelines/configs/materials/seed.toml \
+    --config pipelines/configs/runs/cube_compression.toml -o "$out" -q --threads 2 \
+    --set time.estimate=power --set end.post_peak_fraction=0.95 --set output.no_vtk=true "$@" > /dev/null
+  python3 - "$label" "$out/summary.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[2]))
+p, t, k = d["peak"], d["timings"], d["knobs"]
+print(f"| {sys.argv[1]} | {k['mass_scaling']:g} | {d['time_step']['dt_s']:.3e} | {p['step']} | {p['stress_MPa']:.3f} | {p['strain']:.3e} | {t['per_step_s']*1e3:.1f} | {t['wall_to_peak_s']/60:.1f} |")
+PY
+}
+if [ "${PEAK:-1}" = 1 ]; then
+  echo "### ldpm-run: seed cube to its peak at the seed rate (8 mm/s, full law, 2 threads)"
+  echo
+  echo "| setting | mass scaling | dt (s) | steps to peak | F@P (MPa) | D@P | ms/step | wall to peak (min) |"
+  echo "|---|---|---|---|---|---|---|---|"
+  peak_row "power step, mass ×16" --set time.mass_scaling=16
+  if [ "${PEAK_UNSCALED:-0}" = 1 ]; then peak_row "power step" ; fi
+  echo
+  echo "Goal: under 15 min. Without mass scaling (PEAK_UNSCALED=1) the run takes 4× the steps; docs/ACCURACY.md measures what mass scaling and rate scaling cost in accuracy."
+  echo
+fi
 if ! command -v yade >/dev/null 2>&1; then
   (apt-get install -y -q yade >/dev/null 2>&1 || (apt-get update -q >/dev/null 2>&1 && apt-get install -y -q yade >/dev/null 2>&1)) || true
 fi

@@ -363,12 +363,6 @@ fn drive<L: FacetLaw>(
             100.0 * setup.config.end.kinetic_warning
         );
     }
-    if setup.config.time.target_dt > 0.0 && setup.added_mass > 0.05 && !ctx.cli.quiet {
-        eprintln!(
-            "ldpm-run: warning: selective mass scaling added {:.0} % to the translational mass (more to the rotational inertia); above a few % it changes the response (docs/ACCURACY.md, study 2); lower time.target_dt or use uniform mass_scaling",
-            100.0 * setup.added_mass
-        );
-    }
     let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
     if ctx.cli.json {
         println!("{summary}");

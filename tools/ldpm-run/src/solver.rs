@@ -617,9 +617,14 @@ pub fn gershgorin_rows<L: FacetLaw>(model: &Model, law: &L) -> Vec<[f64; 6]> {
 }
 
 /// Mass scaling (`ldpm-reference.md` §12.3): multiplies every mass by `uniform` (≥ 1), then,
-/// when `target_dt` > 0, raises the mass of every DOF whose Gershgorin bound would need a step
-/// below `target_dt` to just what that step needs (selective scaling). Returns the added mass
-/// as a fraction of the translational mass. `rows` are the [`gershgorin_rows`] of the model.
+/// when `target_dt` > 0, scales the whole mass of every node (its mass and its rotational
+/// inertia by one factor) whose Gershgorin bound would need a step below `target_dt`, by just
+/// what that step needs (selective scaling, per node as [LAB] does per tet). Scaling the six
+/// DOFs of a node by one factor keeps its rotational-to-translational inertia ratio: scaling
+/// each DOF on its own, as a first version did, raised mostly the rotational inertia (whose
+/// rows are the tightest), which froze the rotations and raised the peak of the demo cube by
+/// 5 % for 0.7 % of added mass (docs/ACCURACY.md, study 2). Returns the added mass as a
+/// fraction of the translational mass. `rows` are the [`gershgorin_rows`] of the model.
 pub fn scale_masses(model: &mut Model, rows: &[[f64; 6]], uniform: f64, target_dt: f64) -> f64 {
     let m0: f64 = model.mass.iter().map(|m| m[0]).sum();
     for m in model.mass.iter_mut() {
@@ -630,10 +635,12 @@ pub fn scale_masses(model: &mut Model, rows: &[[f64; 6]], uniform: f64, target_d
     if target_dt > 0.0 {
         let lam = (2.0 / target_dt).powi(2);
         for (m, r) in model.mass.iter_mut().zip(rows) {
-            for d in 0..6 {
-                if r[d] / m[d] > lam {
-                    m[d] = r[d] / lam;
-                }
+            let f = (0..6)
+                .filter(|&d| m[d] > 0.0)
+                .map(|d| r[d] / (m[d] * lam))
+                .fold(1.0, f64::max);
+            if f > 1.0 {
+                m.iter_mut().for_each(|v| *v *= f);
             }
         }
     }

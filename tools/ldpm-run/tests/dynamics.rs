@@ -193,6 +193,21 @@ fn uniform_and_selective_mass_scaling_raise_the_stable_step() {
     );
     assert!((sel.dt / (0.9 * sel.stable.gershgorin) - 1.0).abs() < 1e-12);
     assert!(sel.added_mass > 0.0, "selective scaling adds mass");
+    // Per node: a scaled node keeps its rotational-to-translational inertia ratio.
+    let mut scaled = 0;
+    for (a, b) in base.model.mass.iter().zip(&sel.model.mass) {
+        let f = b[0] / a[0];
+        if f > 1.0 {
+            scaled += 1;
+        }
+        for d in 0..6 {
+            assert!((b[d] / a[d] - f).abs() <= 1e-12 * f, "{a:?} → {b:?}");
+        }
+    }
+    assert!(
+        scaled > 0 && scaled < base.model.mass.len(),
+        "{scaled} nodes scaled"
+    );
     // Selective scaling adds far less mass than the uniform factor giving the same step (9).
     assert!(sel.added_mass < 8.0, "added {}", sel.added_mass);
 }

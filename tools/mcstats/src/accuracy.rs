@@ -509,7 +509,7 @@ pub fn table_md(spec: &StudySpec, r: &StudyResult) -> String {
         for (k, ms) in spec.metrics.iter().enumerate() {
             let _ = write!(row, " {} | {} |", fmt(g.mean[k]), fmt(g.cov[k]));
             if ms.error {
-                let e = if g.reference {
+                let e = if g.reference && ms.exact.is_none() {
                     "reference".to_string()
                 } else {
                     fmt(g.error[k])
@@ -593,11 +593,27 @@ pub fn chart(spec: &StudySpec, r: &StudyResult) -> Chart {
         }
     }
     let top = (top * 3.0).max(1e-3);
+    // whole decades on the cost axis, so that it carries labels
+    let (lo, hi) = r
+        .groups
+        .iter()
+        .map(|g| g.cost)
+        .filter(|c| c.is_finite() && *c > 0.0)
+        .fold((f64::INFINITY, 0.0f64), |(a, b), c| (a.min(c), b.max(c)));
+    let (lo, hi) = if lo.is_finite() && hi > 0.0 {
+        (
+            10f64.powf(lo.log10().floor()),
+            10f64.powf((hi.log10() + 1e-9).ceil()),
+        )
+    } else {
+        (1e-3, 1.0)
+    };
     let mut c = Chart::new(&r.title)
         .x_label(&spec.cost_label)
         .y_label("relative error (against the reference)")
         .log_x()
         .log_y()
+        .x_range(lo, hi)
         .y_range(floor, top)
         .legend(LegendPosition::UpperRight);
     for s in &series {
