@@ -204,10 +204,18 @@ fn uniform_and_selective_mass_scaling_raise_the_stable_step() {
             assert!((b[d] / a[d] - f).abs() <= 1e-12 * f, "{a:?} → {b:?}");
         }
     }
-    assert!(
-        scaled > 0 && scaled < base.model.mass.len(),
-        "{scaled} nodes scaled"
-    );
+    assert!(scaled > 0, "no node scaled");
+    // A target just above the bound scales only the nodes that need it.
+    let (mild, _) = setup(&format!("target_dt = {:e}\n", 1.1 * g0), None);
+    let n = base.model.mass.len();
+    let some = base
+        .model
+        .mass
+        .iter()
+        .zip(&mild.model.mass)
+        .filter(|(a, b)| b[0] > a[0])
+        .count();
+    assert!(some > 0 && some < n, "{some} of {n} nodes scaled");
     // Selective scaling adds far less mass than the uniform factor giving the same step (9).
     assert!(sel.added_mass < 8.0, "added {}", sel.added_mass);
 }
