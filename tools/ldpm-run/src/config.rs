@@ -312,8 +312,9 @@ pub struct TimeConfig {
     /// system: larger steps, no guarantee — the run still stops itself if it goes unstable).
     #[serde(default)]
     pub estimate: Estimate,
-    /// Selective mass scaling: raise the masses of the DOFs that would need a step below
-    /// this one (s; 0 = off). With `dt = "auto"` the run then uses `safety × target_dt`.
+    /// Selective mass scaling: scale the mass and inertia of every node that would need a
+    /// step below this one by the factor that step needs (s; 0 = off). With `dt = "auto"` the
+    /// run then uses `safety ×` the chosen estimate of the scaled system.
     #[serde(default)]
     pub target_dt: f64,
 }
