@@ -72,6 +72,10 @@ ATTEMPTS := 10 100 1000 10000 100000
 FIELD_REPS := $(shell seq 1 16)
 PLACE_REPS := 1 2 3
 
+# $(call json_num,KEY,FILE): the shell command substitution giving the number after "KEY":
+# in a pretty-printed JSON file (the stable steps of a finished run's summary.json)
+json_num = $$(sed -n 's/.*"$(1)": *\([0-9.eE+-]*\).*/\1/p' $(2) | head -n 1)
+
 .PHONY: all report timestep massscale rate resolution placement fields
 all: report
 
@@ -96,7 +100,7 @@ $(OUT)/cases/timestep/gershgorin_%/case.json: $(OUT)/inputs/cube.tess
 # beyond the limit: a fixed dt = factor × the power-iteration estimate (read from the
 # safety-0.9 case); the run must stop itself (exit 1)
 $(OUT)/cases/timestep/fixed_%/case.json: $(OUT)/cases/timestep/power_0.9/case.json
-	dt=$$(sed -n 's/.*"stable_power_iteration_s": *\([0-9.eE+-]*\).*/\1/p' $(OUT)/cases/timestep/power_0.9/summary.json | head -n 1); \
+	dt=$(call json_num,stable_power_iteration_s,$(OUT)/cases/timestep/power_0.9/summary.json); \
 	dt=$$(awk -v d=$$dt -v f=$* 'BEGIN { printf "%.6e", d * f }'); \
 	$(CASE) $(@D) $* "fixed dt" 1 $(RUN) $(OUT)/inputs/cube.tess -c $(CUBE_RUN) $(COMMON) --set time.dt=$$dt --force-dt -o $(@D)
 
@@ -111,7 +115,7 @@ $(OUT)/cases/massscale/uniform_%/case.json: $(OUT)/inputs/cube.tess
 # selective: the DOFs whose Gershgorin bound needs a step below target_dt = sqrt(factor) ×
 # the unscaled Gershgorin step get the mass that step needs (x = factor)
 $(OUT)/cases/massscale/selective_%/case.json: $(OUT)/cases/massscale/uniform_1/case.json
-	dt=$$(sed -n 's/.*"stable_gershgorin_s": *\([0-9.eE+-]*\).*/\1/p' $(OUT)/cases/massscale/uniform_1/summary.json | head -n 1); \
+	dt=$(call json_num,stable_gershgorin_s,$(OUT)/cases/massscale/uniform_1/summary.json); \
 	dt=$$(awk -v d=$$dt -v f=$* 'BEGIN { printf "%.6e", d * sqrt(f) }'); \
 	$(CASE) $(@D) $* selective 1 $(RUN) $(OUT)/inputs/cube.tess -c $(CUBE_RUN) $(COMMON) --set time.target_dt=$$dt -o $(@D)
 

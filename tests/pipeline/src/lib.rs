@@ -18,3 +18,16 @@ pub fn tool(name: &str) -> PathBuf {
     );
     p
 }
+
+/// Runs a tool binary with `args` and panics with its stderr unless it succeeds.
+pub fn run_tool(name: &str, args: &[&str]) {
+    let o = std::process::Command::new(tool(name))
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("{name}: cannot start ({e})"));
+    assert!(
+        o.status.success(),
+        "{name} {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

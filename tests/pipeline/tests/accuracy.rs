@@ -52,16 +52,19 @@ fn accuracy_pipeline_runs_and_marks_the_failed_setting() {
         "{bad}"
     );
     let report = out.join("report");
-    let o = Command::new(tool("mcstats-accuracy"))
-        .arg("--spec")
-        .arg(root.join("pipelines/configs/accuracy/studies.toml"))
-        .arg("--cases")
-        .arg(out.join("cases"))
-        .arg("-o")
-        .arg(&report)
-        .args(["--only", "timestep,placement,fields"])
-        .output()
-        .unwrap();
+    let accuracy = |only: &str| {
+        Command::new(tool("mcstats-accuracy"))
+            .arg("--spec")
+            .arg(root.join("pipelines/configs/accuracy/studies.toml"))
+            .arg("--cases")
+            .arg(out.join("cases"))
+            .arg("-o")
+            .arg(&report)
+            .args(["--only", only])
+            .output()
+            .unwrap()
+    };
+    let o = accuracy("timestep,placement,fields");
     assert!(
         o.status.success(),
         "mcstats-accuracy failed: {}",
@@ -90,16 +93,7 @@ fn accuracy_pipeline_runs_and_marks_the_failed_setting() {
         assert!(report.join(f).exists(), "{f}");
     }
     // an unknown study is a clear input error
-    let o = Command::new(tool("mcstats-accuracy"))
-        .arg("--spec")
-        .arg(root.join("pipelines/configs/accuracy/studies.toml"))
-        .arg("--cases")
-        .arg(out.join("cases"))
-        .arg("-o")
-        .arg(&report)
-        .args(["--only", "nosuch"])
-        .output()
-        .unwrap();
+    let o = accuracy("nosuch");
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--only nosuch"));
 }

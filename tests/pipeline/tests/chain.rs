@@ -4,16 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use pipeline_tests::tool;
-
-fn run(name: &str, args: &[&str]) {
-    let o = Command::new(tool(name)).args(args).output().unwrap();
-    assert!(
-        o.status.success(),
-        "{name} {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
+use pipeline_tests::{run_tool as run, tool};
 
 const RUN: &str = r#"
 [time]

@@ -4,18 +4,7 @@
 //! by default, and with `--keep-face-tets` it pulls their construction points inside so
 //! that no facet is inverted either way (docs/tessellate.md, "Curved faces").
 
-use std::process::Command;
-
-use pipeline_tests::tool;
-
-fn run(name: &str, args: &[&str]) {
-    let o = Command::new(tool(name)).args(args).output().unwrap();
-    assert!(
-        o.status.success(),
-        "{name} {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
+use pipeline_tests::run_tool as run;
 
 fn report(path: &str) -> serde_json::Value {
     let json: serde_json::Value =

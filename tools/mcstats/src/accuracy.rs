@@ -37,6 +37,8 @@ use serde_json::Value;
 
 use ldpm_formats::chart::{Chart, LegendPosition, Series};
 
+use crate::{McError, write_text};
+
 /// The study spec file.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -119,16 +121,8 @@ fn default_mode() -> String {
     "error".into()
 }
 
-/// Errors of the aggregation (all input errors: exit status 2).
-#[derive(Debug, thiserror::Error)]
-pub enum AccuracyError {
-    /// A bad spec or case file.
-    #[error("{0}")]
-    Input(String),
-}
-
-fn input(m: impl Into<String>) -> AccuracyError {
-    AccuracyError::Input(m.into())
+fn input(m: impl Into<String>) -> McError {
+    McError::Input(m.into())
 }
 
 /// One case as read.
@@ -194,24 +188,22 @@ pub struct StudyResult {
     pub groups: Vec<GroupRow>,
 }
 
-fn read_json(path: &Path, cache: &mut BTreeMap<PathBuf, Value>) -> Result<Value, AccuracyError> {
-    if let Some(v) = cache.get(path) {
-        return Ok(v.clone());
+/// The parsed JSON files of one case directory, each read once.
+type Files = BTreeMap<PathBuf, Value>;
+
+fn read_json<'a>(path: &Path, cache: &'a mut Files) -> Result<&'a Value, McError> {
+    if !cache.contains_key(path) {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| input(format!("{}: {e}", path.display())))?;
+        let v: Value = serde_json::from_str(&text)
+            .map_err(|e| input(format!("{}: not JSON: {e}", path.display())))?;
+        cache.insert(path.to_path_buf(), v);
     }
-    let text =
-        std::fs::read_to_string(path).map_err(|e| input(format!("{}: {e}", path.display())))?;
-    let v: Value = serde_json::from_str(&text)
-        .map_err(|e| input(format!("{}: not JSON: {e}", path.display())))?;
-    cache.insert(path.to_path_buf(), v.clone());
-    Ok(v)
+    Ok(&cache[path])
 }
 
 /// Reads `FILE#/pointer` in a case directory (`case#…` is `case.json`).
-fn lookup(
-    dir: &Path,
-    address: &str,
-    cache: &mut BTreeMap<PathBuf, Value>,
-) -> Result<f64, AccuracyError> {
+fn lookup(dir: &Path, address: &str, cache: &mut Files) -> Result<f64, McError> {
     let (file, pointer) = address.split_once('#').ok_or_else(|| {
         input(format!(
             "value address `{address}`: give FILE#/json/pointer (e.g. summary.json#/peak/stress_MPa)"
@@ -241,31 +233,8 @@ fn mean_cov(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt() / m.abs())
 }
 
-/// Finds the case directories of a study (sub-directories with a `case.json`, recursively),
-/// in path order.
-fn case_dirs(root: &Path) -> Result<Vec<PathBuf>, AccuracyError> {
-    let mut out = Vec::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let rd = std::fs::read_dir(&d).map_err(|e| input(format!("{}: {e}", d.display())))?;
-        let mut subs = Vec::new();
-        for e in rd.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                subs.push(p);
-            } else if p.file_name().is_some_and(|n| n == "case.json") {
-                out.push(d.clone());
-            }
-        }
-        stack.extend(subs);
-    }
-    out.sort();
-    out.dedup();
-    Ok(out)
-}
-
 /// Aggregates one study from its case folder.
-pub fn study(spec: &StudySpec, root: &Path) -> Result<StudyResult, AccuracyError> {
+pub fn study(spec: &StudySpec, root: &Path) -> Result<StudyResult, McError> {
     if spec.metrics.is_empty() {
         return Err(input(format!("study {}: no [[study.metrics]]", spec.name)));
     }
@@ -285,7 +254,11 @@ pub fn study(spec: &StudySpec, root: &Path) -> Result<StudyResult, AccuracyError
         )));
     }
     let dir = root.join(&spec.name);
-    let dirs = case_dirs(&dir)?;
+    let dirs = if dir.is_dir() {
+        crate::input::dirs_with(&dir, "case.json")?
+    } else {
+        Vec::new()
+    };
     if dirs.is_empty() {
         return Err(input(format!(
             "{}: no case directories (with case.json) for study {}; run `make accuracy` first",
@@ -293,9 +266,9 @@ pub fn study(spec: &StudySpec, root: &Path) -> Result<StudyResult, AccuracyError
             spec.name
         )));
     }
-    let mut cache = BTreeMap::new();
     let mut cases = Vec::new();
     for d in &dirs {
+        let mut cache = Files::new();
         let c = read_json(&d.join("case.json"), &mut cache)?;
         let num = |k: &str| {
             c.get(k)
@@ -649,42 +622,33 @@ pub fn chart(spec: &StudySpec, r: &StudyResult) -> Chart {
 }
 
 /// Runs all studies of a spec over `root` and writes the outputs to `out`.
-pub fn run(spec: &Spec, root: &Path, out: &Path) -> Result<Vec<StudyResult>, AccuracyError> {
-    std::fs::create_dir_all(out).map_err(|e| input(format!("{}: {e}", out.display())))?;
+///
+/// # Errors
+/// A bad spec or case (input), a file that cannot be written (output).
+pub fn run(spec: &Spec, root: &Path, out: &Path) -> Result<Vec<StudyResult>, McError> {
+    std::fs::create_dir_all(out).map_err(|e| {
+        McError::Output(format!("{}: cannot create the folder ({e})", out.display()))
+    })?;
+    let mut files = Vec::new();
     let mut results = Vec::new();
     let mut all = String::from("# Speed against accuracy: generated tables\n\n");
     for st in &spec.study {
         let r = study(st, root)?;
         let md = table_md(st, &r);
-        let w = |name: &str, text: &str| {
-            ldpm_formats::container::write_atomic(&out.join(name), |f| {
-                use std::io::Write;
-                f.write_all(text.as_bytes())
-            })
-            .map_err(|e| input(format!("{}: {e}", out.join(name).display())))
-        };
-        w(&format!("{}.md", st.name), &md)?;
-        w(&format!("{}.csv", st.name), &table_csv(&r))?;
+        write_text(out, &format!("{}.md", st.name), &md, &mut files)?;
+        write_text(out, &format!("{}.csv", st.name), &table_csv(&r), &mut files)?;
         let c = chart(st, &r);
         for ext in ["png", "svg"] {
             let p = out.join(format!("{}.{ext}", st.name));
             c.save(&p)
-                .map_err(|e| input(format!("{}: {e}", p.display())))?;
+                .map_err(|e| McError::Output(format!("{}: {e}", p.display())))?;
         }
         let _ = writeln!(all, "{md}\n![{}]({}.png)\n", r.title, st.name);
         results.push(r);
     }
-    ldpm_formats::container::write_atomic(&out.join("accuracy.md"), |f| {
-        use std::io::Write;
-        f.write_all(all.as_bytes())
-    })
-    .map_err(|e| input(format!("accuracy.md: {e}")))?;
-    let json = serde_json::to_string_pretty(&results).map_err(|e| input(e.to_string()))?;
-    ldpm_formats::container::write_atomic(&out.join("accuracy.json"), |f| {
-        use std::io::Write;
-        f.write_all(json.as_bytes())?;
-        f.write_all(b"\n")
-    })
-    .map_err(|e| input(format!("accuracy.json: {e}")))?;
+    write_text(out, "accuracy.md", &all, &mut files)?;
+    let json =
+        serde_json::to_string_pretty(&results).map_err(|e| McError::Output(e.to_string()))?;
+    write_text(out, "accuracy.json", &(json + "\n"), &mut files)?;
     Ok(results)
 }

@@ -8,7 +8,7 @@ use ldpm_formats::cli::{CliError, set_threads};
 
 use mcstats::group::GroupParams;
 use mcstats::subsample::SubsampleParams;
-use mcstats::{Format, McError, Params};
+use mcstats::{Format, Params};
 
 /// Monte Carlo statistics of ldpm-run run directories (stage 6 of ldpmkit).
 ///
@@ -108,13 +108,6 @@ pub struct Cli {
     /// Worker threads (0 = all cores); outputs do not depend on it.
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
-}
-
-fn lib_err(e: McError) -> CliError {
-    match e {
-        McError::Input(m) => CliError::Input(m),
-        McError::Output(m) => CliError::Run(m),
-    }
 }
 
 fn keys(v: &[String], opt: &str) -> Result<Vec<String>, CliError> {
@@ -228,17 +221,17 @@ pub fn run() -> Result<(), CliError> {
             eprintln!("mcstats: {s}");
         }
     };
-    let dirs = mcstats::input::discover(&cli.runs).map_err(lib_err)?;
+    let dirs = mcstats::input::discover(&cli.runs).map_err(CliError::from)?;
     log(&format!("reading {} run directories", dirs.len()));
-    let runs = mcstats::read_runs(&dirs, params.curves).map_err(lib_err)?;
-    let analysis = mcstats::analyze(runs, params).map_err(lib_err)?;
+    let runs = mcstats::read_runs(&dirs, params.curves).map_err(CliError::from)?;
+    let analysis = mcstats::analyze(runs, params).map_err(CliError::from)?;
     log(&format!(
         "{} runs in {} groups, {} sweep families",
         analysis.runs.len(),
         analysis.groups.len(),
         analysis.families.len()
     ));
-    let written = mcstats::write_outputs(&analysis, &cli.output).map_err(lib_err)?;
+    let written = mcstats::write_outputs(&analysis, &cli.output).map_err(CliError::from)?;
     for (f, why) in &written.skipped {
         log(&format!("warning: chart {f} skipped: {why}"));
     }

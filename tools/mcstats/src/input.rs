@@ -491,7 +491,7 @@ pub fn discover(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, McError> {
             )));
         }
         let before = out.len();
-        walk(p, &mut out, 0)?;
+        walk(p, "summary.json", &mut out, 0)?;
         if out.len() == before {
             return Err(McError::Input(format!(
                 "{}: no summary.json in it or below it; is the campaign finished? (ldpm-run writes summary.json when a run ends)",
@@ -504,8 +504,21 @@ pub fn discover(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, McError> {
     Ok(out)
 }
 
-fn walk(dir: &Path, out: &mut Vec<PathBuf>, depth: usize) -> Result<(), McError> {
-    if dir.join("summary.json").is_file() {
+/// The directories at or below `root` that hold a file named `marker` (a directory that
+/// holds it is not searched further), sorted by path, in sorted order; empty when none.
+///
+/// # Errors
+/// A directory that cannot be listed.
+pub fn dirs_with(root: &Path, marker: &str) -> Result<Vec<PathBuf>, McError> {
+    let mut out = Vec::new();
+    walk(root, marker, &mut out, 0)?;
+    out.sort();
+    out.dedup();
+    Ok(out)
+}
+
+fn walk(dir: &Path, marker: &str, out: &mut Vec<PathBuf>, depth: usize) -> Result<(), McError> {
+    if dir.join(marker).is_file() {
         out.push(dir.to_path_buf());
         return Ok(());
     }
@@ -521,7 +534,7 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>, depth: usize) -> Result<(), McError>
         .collect();
     subs.sort();
     for s in subs {
-        walk(&s, out, depth + 1)?;
+        walk(&s, marker, out, depth + 1)?;
     }
     Ok(())
 }

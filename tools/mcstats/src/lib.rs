@@ -66,6 +66,16 @@ pub enum McError {
     Output(String),
 }
 
+impl From<McError> for ldpm_formats::cli::CliError {
+    /// Input errors exit with status 2, output errors with 1.
+    fn from(e: McError) -> Self {
+        match e {
+            McError::Input(m) => Self::Input(m),
+            McError::Output(m) => Self::Run(m),
+        }
+    }
+}
+
 /// Chart file formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -271,7 +281,12 @@ pub fn all_charts(a: &Analysis) -> Vec<(String, Chart)> {
     out
 }
 
-fn write_text(dir: &Path, name: &str, text: &str, files: &mut Vec<String>) -> Result<(), McError> {
+pub(crate) fn write_text(
+    dir: &Path,
+    name: &str,
+    text: &str,
+    files: &mut Vec<String>,
+) -> Result<(), McError> {
     let p = dir.join(name);
     write_atomic(&p, |w| w.write_all(text.as_bytes()))
         .map_err(|e| McError::Output(format!("{}: cannot write ({e})", p.display())))?;

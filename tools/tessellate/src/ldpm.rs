@@ -205,7 +205,7 @@ pub fn tet_points(v: [u32; 4], x: [[f64; 3]; 4], r: [f64; 4]) -> TetPoints {
     }
     let mut t = scale(&acc, 0.25);
     // barycentric coordinates of t: volume of the tet with vertex q replaced by t
-    let det = |p: [&[f64; 3]; 4]| dot(&sub(p[1], p[0]), &cross(&sub(p[2], p[0]), &sub(p[3], p[0])));
+    let det = |p: [&[f64; 3]; 4]| crate::predicates::det6(p[0], p[1], p[2], p[3]);
     let vol = det([&x[0], &x[1], &x[2], &x[3]]);
     let lam: [f64; 4] = std::array::from_fn(|q| {
         let mut p = [&x[0], &x[1], &x[2], &x[3]];

@@ -137,12 +137,12 @@ pub fn surface_mesh_volume(
     positions: &[[f64; 3]],
     faces: &[ldpm_formats::particles::SurfaceFace],
 ) -> f64 {
+    let origin = [0.0; 3];
     let mut v = 0.0;
     for f in faces {
         for t in &f.triangles {
-            let [a, b, c] = t.map(|i| positions[i as usize]);
-            v += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
-                + a[2] * (b[0] * c[1] - b[1] * c[0]);
+            let [a, b, c] = t.map(|i| &positions[i as usize]);
+            v += predicates::det6(&origin, a, b, c);
         }
     }
     v / 6.0
@@ -389,13 +389,15 @@ pub fn tessellate(
         None
     };
     timings.check = secs(t);
-    let delaunay_hull_volume = delaunay::total_volume(pos, &dt.tets);
     let face_tets = if params.keep_face_tets {
         FaceTets::default()
     } else {
         remove_face_tets(pos, &particles.faces, &mut dt)
     };
-    if let Some(i) = unused_node(pos.len(), &dt.tets) {
+    // every node is a vertex of the Delaunay tetrahedralization; only a removal can orphan one
+    if face_tets.removed > 0
+        && let Some(i) = unused_node(pos.len(), &dt.tets)
+    {
         return Err(input(format!(
             "node {i} belongs to no tet after removing the {} tets on one face; the surface nodes are too sparse for the particles (regenerate with place, or pass --keep-face-tets)",
             face_tets.removed
@@ -444,8 +446,6 @@ pub fn tessellate(
     // Report.
     let n = pos.len();
     let nt = dt.tets.len();
-    let hull_volume = delaunay_hull_volume;
-    let mesh_volume = delaunay::total_volume(pos, &dt.tets);
     let cell_volume: f64 = built.cells.volume.iter().sum();
     let specimen_volume = specimen_volume(&particles.specimen);
     let mut per_node = vec![0usize; n];
@@ -454,9 +454,12 @@ pub fn tessellate(
         per_node[ij[1] as usize] += 1;
     }
     let (mut min_q, mut slivers, mut surface_slivers) = (f64::INFINITY, 0, 0);
+    let mut det_sum = 0.0;
     for v in &dt.tets {
         let x = v.map(|i| pos[i as usize]);
-        let vol = predicates::det6(&x[0], &x[1], &x[2], &x[3]) / 6.0;
+        let det = predicates::det6(&x[0], &x[1], &x[2], &x[3]);
+        det_sum += det;
+        let vol = det / 6.0;
         let mut l2 = 0.0;
         for (a, b) in ldpm::EDGES {
             l2 += (0..3).map(|k| (x[a][k] - x[b][k]).powi(2)).sum::<f64>();
@@ -473,6 +476,9 @@ pub fn tessellate(
             }
         }
     }
+    // the kept tets (summed as delaunay::total_volume does) and the hull they came from
+    let mesh_volume = det_sum / 6.0;
+    let hull_volume = mesh_volume + face_tets.volume;
     let faces = (4 * nt + dt.stats.hull_faces) / 2;
     let report = Report {
         nodes: n,

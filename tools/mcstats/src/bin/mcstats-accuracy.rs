@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use ldpm_formats::cli::{CliError, input};
-use mcstats::accuracy::{self, AccuracyError, Spec};
+use mcstats::accuracy::{self, Spec};
 
 /// Speed against accuracy: for each study of the spec, the error of every setting against
 /// the reference (finest setting or exact value) and its cost, as NAME.csv, NAME.md and an
@@ -47,9 +47,7 @@ fn run() -> Result<(), CliError> {
         }
         spec.study.retain(|s| cli.only.contains(&s.name));
     }
-    let results = accuracy::run(&spec, &cli.cases, &cli.output).map_err(|e| match e {
-        AccuracyError::Input(m) => input(m),
-    })?;
+    let results = accuracy::run(&spec, &cli.cases, &cli.output)?;
     for r in &results {
         let failed = r.groups.iter().filter(|g| g.failed > 0).count();
         println!(
