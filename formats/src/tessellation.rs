@@ -250,6 +250,12 @@ impl Artifact for Tessellation {
             if t as usize != k / FACETS_PER_TET {
                 return Err(format!("facet {k} claims tet {t}, expected {}", k / 12));
             }
+            let q = &self.tets[t as usize];
+            if !(q.contains(&ij[0]) && q.contains(&ij[1])) {
+                return Err(format!(
+                    "facet {k} has nodes {ij:?}, which are not both vertices of its tet {t} {q:?}"
+                ));
+            }
         }
         if f.area.iter().chain(&f.length).any(|x| !x.is_finite())
             || !f.centroid.iter().chain(&f.normal).all(finite3)

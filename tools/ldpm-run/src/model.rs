@@ -45,15 +45,6 @@ impl FacetGeom {
     }
 }
 
-/// One entry of a node's facet list: the facet and whether the node is its I (true) or J.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Incidence {
-    /// Facet index (internal order).
-    pub facet: u32,
-    /// True when the node is the facet's node I.
-    pub is_i: bool,
-}
-
 /// The model a run works on.
 #[derive(Debug, Clone)]
 pub struct Model {
@@ -67,16 +58,18 @@ pub struct Model {
     pub facet_nodes: Vec<[u32; 2]>,
     /// Facet geometry.
     pub facet_geom: Vec<FacetGeom>,
-    /// The tet of each facet (internal tet order).
-    pub facet_tet: Vec<u32>,
+    /// Local slots (0–3) of the facet's nodes I and J in its tet's node list, packed as
+    /// `I | J << 2` (facet f belongs to tet f / 12: the facets of a tet are contiguous).
+    pub facet_slots: Vec<u8>,
     /// Tets (internal node numbers).
     pub tets: Vec<[u32; 4]>,
     /// Initial tet volumes, mm³.
     pub tet_volume0: Vec<f64>,
-    /// CSR offsets of each node's facet list.
-    pub incidence_start: Vec<u32>,
-    /// The facet lists.
-    pub incidence: Vec<Incidence>,
+    /// CSR offsets of each node's tet list.
+    pub node_tets_start: Vec<u32>,
+    /// The tet lists: entries `tet << 2 | slot` (the node is vertex `slot` of `tet`), each
+    /// node's tets in ascending order, so the force gather sums in a fixed order.
+    pub node_tets: Vec<u32>,
     /// File node number of each internal node.
     pub file_node: Vec<u32>,
     /// Internal node number of each file node.
@@ -180,7 +173,7 @@ impl Model {
         let f = &tess.facets;
         let mut facet_nodes = Vec::with_capacity(nf);
         let mut facet_geom = Vec::with_capacity(nf);
-        let mut facet_tet = Vec::with_capacity(nf);
+        let mut facet_slots = Vec::with_capacity(nf);
         let mut file_facet = Vec::with_capacity(nf);
         let mut verts = facet_vertices.map(|_| Vec::with_capacity(nf));
         for (it, &t) in tet_order.iter().enumerate() {
@@ -188,7 +181,14 @@ impl Model {
                 let ff = t as usize * FACETS_PER_TET + k;
                 let [i, j] = f.nodes[ff];
                 let (xi, xc) = (pos[i as usize], f.centroid[ff]);
-                facet_nodes.push([internal_node[i as usize], internal_node[j as usize]]);
+                let (ii, jj) = (internal_node[i as usize], internal_node[j as usize]);
+                let q = &tets[it];
+                let slot = |v: u32| q.iter().position(|&w| w == v);
+                let (Some(si), Some(sj)) = (slot(ii), slot(jj)) else {
+                    unreachable!("facet {ff}: its nodes are not vertices of its tet")
+                };
+                facet_slots.push((si | sj << 2) as u8);
+                facet_nodes.push([ii, jj]);
                 facet_geom.push(FacetGeom {
                     n: f.normal[ff],
                     m: f.tangent_m[ff],
@@ -196,38 +196,33 @@ impl Model {
                     area: f.area[ff],
                     length: f.length[ff],
                 });
-                facet_tet.push(it as u32);
                 file_facet.push(ff as u32);
                 if let (Some(v), Some(src)) = (verts.as_mut(), facet_vertices) {
                     v.push(src[ff]);
                 }
             }
         }
-        // Incidence lists (CSR), each node's facets in ascending facet order.
+        // Tet lists (CSR), each node's tets in ascending tet order.
+        assert!(
+            nt < 1 << 30,
+            "{nt} tets: the tet lists pack tet << 2 | slot in 32 bits"
+        );
         let mut count = vec![0u32; np + 1];
-        for &[i, j] in &facet_nodes {
-            count[i as usize + 1] += 1;
-            count[j as usize + 1] += 1;
+        for q in &tets {
+            for &v in q {
+                count[v as usize + 1] += 1;
+            }
         }
         for k in 0..np {
             count[k + 1] += count[k];
         }
         let mut fill = count.clone();
-        let mut incidence = vec![
-            Incidence {
-                facet: 0,
-                is_i: true
-            };
-            2 * nf
-        ];
-        for (fi, &[i, j]) in facet_nodes.iter().enumerate() {
-            for (node, is_i) in [(i, true), (j, false)] {
-                let slot = &mut fill[node as usize];
-                incidence[*slot as usize] = Incidence {
-                    facet: fi as u32,
-                    is_i,
-                };
-                *slot += 1;
+        let mut node_tets = vec![0u32; 4 * nt];
+        for (ti, q) in tets.iter().enumerate() {
+            for (slot, &v) in q.iter().enumerate() {
+                let at = &mut fill[v as usize];
+                node_tets[*at as usize] = (ti as u32) << 2 | slot as u32;
+                *at += 1;
             }
         }
         let mut sets = BTreeMap::new();
@@ -243,11 +238,11 @@ impl Model {
             mass,
             facet_nodes,
             facet_geom,
-            facet_tet,
+            facet_slots,
             tets,
             tet_volume0,
-            incidence_start: count,
-            incidence,
+            node_tets_start: count,
+            node_tets,
             file_node,
             internal_node,
             file_facet,
@@ -266,12 +261,14 @@ impl Model {
         self.facet_nodes.len()
     }
 
-    /// The facets incident to internal node `i`.
-    pub fn incident(&self, i: usize) -> &[Incidence] {
-        &self.incidence[self.incidence_start[i] as usize..self.incidence_start[i + 1] as usize]
+    /// The tets of internal node `i`, as `tet << 2 | slot` entries.
+    #[inline]
+    pub fn node_tets(&self, i: usize) -> &[u32] {
+        &self.node_tets[self.node_tets_start[i] as usize..self.node_tets_start[i + 1] as usize]
     }
 
     /// Volume of internal tet `t` with the nodes displaced by `u` (translations).
+    #[inline]
     pub fn tet_volume_displaced(&self, t: usize, u: &[[f64; 6]]) -> f64 {
         let q = self.tets[t];
         let p = |k: usize| {

@@ -2,10 +2,13 @@
 //! (leapfrog) update, with constraints, damping and energy bookkeeping.
 //!
 //! One step from `(u_n, v_{n−½})`:
-//! 1. `compute_facet_strains` and `update_facet_stresses` (one parallel pass over facets,
-//!    which also stores each facet's force and moments and its internal-work increment);
-//! 2. `assemble_internal_forces`: a gather over each node's facet list (fixed order, so the
-//!    sum is identical for any thread count);
+//! 1. `update_facets`: one parallel pass over the tets; for each tet its volumetric strain,
+//!    then the strains, stresses, forces and work increments of its 12 facets (contiguous in
+//!    memory), whose forces and moments are summed into one 4-node force record per tet;
+//! 2. `assemble_internal_forces`: a gather over each node's tet list (fixed order, so the
+//!    sum is identical for any thread count). Summing per tet first moves 16 bytes per facet
+//!    through memory instead of 72 and lets the volumetric strain live in a register
+//!    (docs/BENCHMARKS.md);
 //! 3. `integrate_central_difference`: v_{n+½} = v_{n−½} + Δt M⁻¹(f_int − c M v_{n−½}),
 //!    then the constrained DOFs are overwritten with their prescribed velocity and their
 //!    reactions recorded, and u_{n+1} = u_n + Δt v_{n+½}.
@@ -20,9 +23,12 @@ use serde::{Deserialize, Serialize};
 use crate::bc::{Constraints, Owner};
 use crate::law::{FacetInput, FacetLaw};
 use crate::model::Model;
+use ldpm_formats::tessellation::FACETS_PER_TET;
 
-/// Facets handed to one rayon task (fixed: reductions run over these blocks in order).
-pub const FACET_BLOCK: usize = 2048;
+/// Tets handed to one rayon task (fixed: reductions run over these blocks in order).
+pub const TET_BLOCK: usize = 192;
+/// Facets handed to one rayon task (the facets of [`TET_BLOCK`] tets).
+pub const FACET_BLOCK: usize = TET_BLOCK * FACETS_PER_TET;
 /// Nodes handed to one rayon task.
 pub const NODE_BLOCK: usize = 1024;
 
@@ -157,14 +163,14 @@ pub struct StableStep {
     pub power_iteration: f64,
 }
 
-/// Solver scratch (no state): per-facet forces, node forces, tet volumetric strains.
+/// Solver scratch (no state): per-tet and per-node forces.
 #[derive(Debug)]
 pub struct Solver {
-    facet_force: Vec<[f64; 9]>,
+    /// Forces and moments of each tet's facets on its four nodes (tet vertex order).
+    tet_force: Vec<[[f64; 6]; 4]>,
     facet_work: Vec<f64>,
     node_force: Vec<[f64; 6]>,
     v_old: Vec<[f64; 6]>,
-    eps_v: Vec<f64>,
     /// Reaction of each constrained DOF at the last step.
     pub reactions: Vec<f64>,
     /// Mass-proportional damping c, 1/s.
@@ -212,11 +218,10 @@ impl Solver {
     /// Scratch for a model and its constraints.
     pub fn new(model: &Model, constraints: &Constraints, dt: f64, damping: f64) -> Self {
         Self {
-            facet_force: vec![[0.0; 9]; model.facet_count()],
+            tet_force: vec![[[0.0; 6]; 4]; model.tets.len()],
             facet_work: Vec::new(),
             node_force: vec![[0.0; 6]; model.node_count()],
             v_old: vec![[0.0; 6]; model.node_count()],
-            eps_v: vec![0.0; model.tets.len()],
             reactions: vec![0.0; constraints.dofs.len()],
             damping,
             dt,
@@ -230,82 +235,85 @@ impl Solver {
         &self.node_force
     }
 
-    /// Volumetric strain (V − V₀)/(3V₀) of every tet at displacements `u`.
-    fn compute_volumetric_strains(&mut self, model: &Model, u: &[[f64; 6]]) {
-        self.eps_v.par_iter_mut().enumerate().for_each(|(t, e)| {
-            let v0 = model.tet_volume0[t];
-            *e = if v0 > 1e-10 {
-                (model.tet_volume_displaced(t, u) - v0) / (3.0 * v0)
-            } else {
-                0.0
-            };
-        });
-    }
-
-    /// Strains, stresses, facet forces and the internal-work increment at `u`; returns ΔW_int.
+    /// Strains, stresses, per-tet forces and the internal-work increment at `u`; returns
+    /// ΔW_int.
     fn update_facets<L: FacetLaw>(
         &mut self,
         model: &Model,
         law: &L,
         s: &mut State<L::History>,
     ) -> f64 {
-        if L::USES_VOLUMETRIC_STRAIN {
-            self.compute_volumetric_strains(model, &s.u);
-        }
         let u = &s.u;
-        let eps_v = &self.eps_v;
         let dt = self.dt;
         let work: Vec<f64> = s
             .eps
             .par_chunks_mut(FACET_BLOCK)
             .zip(s.sigma.par_chunks_mut(FACET_BLOCK))
             .zip(s.history.par_chunks_mut(FACET_BLOCK))
-            .zip(self.facet_force.par_chunks_mut(FACET_BLOCK))
+            .zip(self.tet_force.par_chunks_mut(TET_BLOCK))
             .enumerate()
-            .map(|(b, (((eps, sig), hist), force))| {
-                let base = b * FACET_BLOCK;
+            .map(|(b, (((eps, sig), hist), tforce))| {
                 let mut w = 0.0;
-                for k in 0..eps.len() {
-                    let f = base + k;
-                    let g = &model.facet_geom[f];
-                    let [i, j] = model.facet_nodes[f];
-                    let e = facet_strain(g, &u[i as usize], &u[j as usize]);
-                    let input = FacetInput {
-                        facet: f,
-                        eps: e,
-                        eps_old: eps[k],
-                        sigma_old: sig[k],
-                        eps_v: if L::USES_VOLUMETRIC_STRAIN {
-                            eps_v[model.facet_tet[f] as usize]
+                for (lt, tf) in tforce.iter_mut().enumerate() {
+                    let t = b * TET_BLOCK + lt;
+                    let q = model.tets[t];
+                    // Volumetric strain (V − V₀)/(3V₀) of the tet.
+                    let eps_v = if L::USES_VOLUMETRIC_STRAIN {
+                        let v0 = model.tet_volume0[t];
+                        if v0 > 1e-10 {
+                            (model.tet_volume_displaced(t, u) - v0) / (3.0 * v0)
                         } else {
                             0.0
-                        },
-                        length: g.length,
-                        dt,
+                        }
+                    } else {
+                        0.0
                     };
-                    let sn = law.stress(&input, &mut hist[k]);
-                    let so = sig[k];
-                    let eo = eps[k];
-                    w += g.area
-                        * g.length
-                        * 0.5
-                        * ((so[0] + sn[0]) * (e[0] - eo[0])
-                            + (so[1] + sn[1]) * (e[1] - eo[1])
-                            + (so[2] + sn[2]) * (e[2] - eo[2]));
-                    eps[k] = e;
-                    sig[k] = sn;
-                    // F = A(σ_N n + σ_M m + σ_L l): force on I; −F on J.
-                    let gl = g.l();
-                    let fv = [
-                        g.area * (sn[0] * g.n[0] + sn[1] * g.m[0] + sn[2] * gl[0]),
-                        g.area * (sn[0] * g.n[1] + sn[1] * g.m[1] + sn[2] * gl[1]),
-                        g.area * (sn[0] * g.n[2] + sn[1] * g.m[2] + sn[2] * gl[2]),
-                    ];
-                    let mi = cross(g.ci, fv);
-                    let mj = cross(g.cj(), fv);
-                    force[k] = [
-                        fv[0], fv[1], fv[2], mi[0], mi[1], mi[2], -mj[0], -mj[1], -mj[2],
-                    ];
+                    let mut acc = [[0.0f64; 6]; 4];
+                    for kf in 0..FACETS_PER_TET {
+                        let k = lt * FACETS_PER_TET + kf;
+                        let f = t * FACETS_PER_TET + kf;
+                        let g = &model.facet_geom[f];
+                        let slots = model.facet_slots[f];
+                        let (si, sj) = ((slots & 3) as usize, (slots >> 2 & 3) as usize);
+                        let e = facet_strain(g, &u[q[si] as usize], &u[q[sj] as usize]);
+                        let input = FacetInput {
+                            facet: f,
+                            eps: e,
+                            eps_old: eps[k],
+                            sigma_old: sig[k],
+                            eps_v,
+                            length: g.length,
+                            dt,
+                        };
+                        let sn = law.stress(&input, &mut hist[k]);
+                        let so = sig[k];
+                        let eo = eps[k];
+                        w += g.area
+                            * g.length
+                            * 0.5
+                            * ((so[0] + sn[0]) * (e[0] - eo[0])
+                                + (so[1] + sn[1]) * (e[1] - eo[1])
+                                + (so[2] + sn[2]) * (e[2] - eo[2]));
+                        eps[k] = e;
+                        sig[k] = sn;
+                        // F = A(σ_N n + σ_M m + σ_L l): force on I, moment c_I × F; −F and
+                        // −c_J × F on J.
+                        let gl = g.l();
+                        let fv = [
+                            g.area * (sn[0] * g.n[0] + sn[1] * g.m[0] + sn[2] * gl[0]),
+                            g.area * (sn[0] * g.n[1] + sn[1] * g.m[1] + sn[2] * gl[1]),
+                            g.area * (sn[0] * g.n[2] + sn[1] * g.m[2] + sn[2] * gl[2]),
+                        ];
+                        let mi = cross(g.ci, fv);
+                        let mj = cross(g.cj(), fv);
+                        for d in 0..3 {
+                            acc[si][d] += fv[d];
+                            acc[si][3 + d] += mi[d];
+                            acc[sj][d] -= fv[d];
+                            acc[sj][3 + d] -= mj[d];
+                        }
+                    }
+                    *tf = acc;
                 }
                 w
             })
@@ -314,9 +322,9 @@ impl Solver {
         self.facet_work.iter().sum()
     }
 
-    /// Gathers facet forces into node forces (each node's facets in a fixed order).
+    /// Gathers the per-tet forces into node forces (each node's tets in a fixed order).
     fn assemble_internal_forces(&mut self, model: &Model) {
-        let ff = &self.facet_force;
+        let tf = &self.tet_force;
         self.node_force
             .par_chunks_mut(NODE_BLOCK)
             .enumerate()
@@ -324,17 +332,10 @@ impl Solver {
                 for (k, out) in chunk.iter_mut().enumerate() {
                     let node = b * NODE_BLOCK + k;
                     let mut acc = [0.0; 6];
-                    for inc in model.incident(node) {
-                        let f = &ff[inc.facet as usize];
-                        if inc.is_i {
-                            for d in 0..6 {
-                                acc[d] += f[d];
-                            }
-                        } else {
-                            for d in 0..3 {
-                                acc[d] -= f[d];
-                                acc[3 + d] += f[6 + d];
-                            }
+                    for &e in model.node_tets(node) {
+                        let f = &tf[(e >> 2) as usize][(e & 3) as usize];
+                        for d in 0..6 {
+                            acc[d] += f[d];
                         }
                     }
                     *out = acc;

@@ -69,6 +69,44 @@ pub const CHI: f64 = 0.99;
 /// Volumetric strain above which a facet carries no stress (§8.6).
 pub const EPS_V_FAIL: f64 = 0.2;
 
+/// atan2(y, x) for y > 0 and x ≥ 0 (the facet direction ω of the law), to within a few ulp
+/// of `f64::atan2` and about 5× cheaper: the ratio of the smaller to the larger argument is
+/// reduced to |t| ≤ tan(π/12) (atan r = π/6 + atan((√3r − 1)/(r + √3)) above it, one
+/// division either way), where atan t = t·P(t²) with P the degree-7 least-squares fit on
+/// Chebyshev nodes (relative error below 3e-16 on the interval). `f64::atan2` was 21 % of the
+/// wall time of the seed cube in the damaged regime (docs/BENCHMARKS.md).
+#[inline]
+pub fn atan2_first_quadrant(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
+    const TAN_PI_12: f64 = 0.267_949_192_431_122_7;
+    const SQRT3: f64 = 1.732_050_807_568_877_2;
+    const C: [f64; 8] = [
+        0.999_999_999_999_999,
+        -0.333_333_333_331_594_1,
+        0.199_999_999_488_537_14,
+        -0.142_857_085_453_910_3,
+        0.111_107_938_066_962_43,
+        -0.090_813_355_238_748_76,
+        0.075_306_369_688_631_9,
+        -0.052_083_839_313_795_496,
+    ];
+    let (lo, hi, swap) = if y > x { (x, y, true) } else { (y, x, false) };
+    let (t, base) = if lo > TAN_PI_12 * hi {
+        ((SQRT3 * lo - hi) / (lo + SQRT3 * hi), FRAC_PI_6)
+    } else {
+        (lo / hi, 0.0)
+    };
+    // Estrin's scheme (shorter dependency chain than Horner's).
+    let s = t * t;
+    let s2 = s * s;
+    let s4 = s2 * s2;
+    let p = (C[0] + C[1] * s)
+        + s2 * (C[2] + C[3] * s)
+        + s4 * ((C[4] + C[5] * s) + s2 * (C[6] + C[7] * s));
+    let a = base + t * p;
+    if swap { FRAC_PI_2 - a } else { a }
+}
+
 /// Per-facet history.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct CusatisHistory {
@@ -93,23 +131,33 @@ pub struct Multipliers {
     pub sigma_c0: Option<Vec<f64>>,
 }
 
-/// The law: parameters plus optional per-facet multipliers (internal facet order).
+/// The law: parameters plus optional per-facet multipliers (internal facet order), with the
+/// constants the hot loop derives from them computed once (the fields are private so that
+/// the two cannot drift apart; read them with [`Cusatis::params`] and [`Cusatis::multipliers`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cusatis {
-    /// Parameters.
-    pub p: CusatisParams,
-    /// Multipliers.
-    pub mult: Multipliers,
+    p: CusatisParams,
+    mult: Multipliers,
+    /// The facet-local values when no multiplier is given (every facet shares them).
+    base: Local,
+    /// True when no multiplier is given.
+    uniform: bool,
+    sqrt_a: f64,
+    inv_a: f64,
 }
 
-/// Facet-local values of the parameters that multipliers can change.
-#[derive(Debug, Clone, Copy)]
+/// Facet-local values of the parameters that multipliers can change, and their derived
+/// constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Local {
     e0: f64,
+    inv_e0: f64,
     et: f64,
     sigma_t: f64,
     sigma_s: f64,
     sigma_c0: f64,
+    /// σ_t/σ_s (for edges shorter than χℓ_t).
+    inv_r: f64,
 }
 
 #[inline]
@@ -117,27 +165,67 @@ fn pick(v: &Option<Vec<f64>>, f: usize) -> f64 {
     v.as_ref().map_or(1.0, |m| m[f])
 }
 
+impl Local {
+    fn new(p: &CusatisParams, m_e0: f64, m_t: f64, m_s: f64, m_c0: f64) -> Self {
+        let e0 = p.e0 * m_e0;
+        let sigma_t = p.sigma_t * m_t;
+        let sigma_s = p.r_st * p.sigma_t * m_s * m_t;
+        Local {
+            e0,
+            inv_e0: 1.0 / e0,
+            et: p.alpha * e0,
+            sigma_t,
+            sigma_s,
+            sigma_c0: p.sigma_c0 * m_c0,
+            inv_r: sigma_t / sigma_s,
+        }
+    }
+}
+
 impl Cusatis {
     /// A law without multipliers.
     pub fn new(p: CusatisParams) -> Self {
+        Self::with_multipliers(p, Multipliers::default())
+    }
+
+    /// A law with per-facet multipliers (internal facet order).
+    pub fn with_multipliers(p: CusatisParams, mult: Multipliers) -> Self {
+        let uniform = mult.e0.is_none()
+            && mult.sigma_t.is_none()
+            && mult.sigma_s.is_none()
+            && mult.sigma_c0.is_none();
         Self {
+            base: Local::new(&p, 1.0, 1.0, 1.0, 1.0),
+            uniform,
+            sqrt_a: p.alpha.sqrt(),
+            inv_a: 1.0 / p.alpha,
             p,
-            mult: Multipliers::default(),
+            mult,
         }
     }
 
+    /// The parameters.
+    pub fn params(&self) -> &CusatisParams {
+        &self.p
+    }
+
+    /// The per-facet multipliers.
+    pub fn multipliers(&self) -> &Multipliers {
+        &self.mult
+    }
+
+    #[inline(always)]
     fn local(&self, f: usize) -> Local {
-        let e0 = self.p.e0 * pick(&self.mult.e0, f);
-        let sigma_t = self.p.sigma_t * pick(&self.mult.sigma_t, f);
-        Local {
-            e0,
-            et: self.p.alpha * e0,
-            sigma_t,
-            sigma_s: self.p.r_st
-                * self.p.sigma_t
-                * pick(&self.mult.sigma_s, f)
-                * pick(&self.mult.sigma_t, f),
-            sigma_c0: self.p.sigma_c0 * pick(&self.mult.sigma_c0, f),
+        if self.uniform {
+            self.base
+        } else {
+            Local::new(
+                &self.p,
+                pick(&self.mult.e0, f),
+                pick(&self.mult.sigma_t, f),
+                pick(&self.mult.sigma_s, f),
+                pick(&self.mult.sigma_c0, f),
+            )
         }
     }
 
@@ -201,6 +289,7 @@ impl Cusatis {
             - (p.mu0 - p.muinf) * p.sigma_n0 * (sigma_n / p.sigma_n0).exp()
     }
 
+    #[inline]
     fn rate_factor(&self, input: &FacetInput) -> f64 {
         if !self.p.rate_effect || input.dt <= 0.0 {
             return 1.0;
@@ -257,6 +346,7 @@ impl FacetLaw for Cusatis {
         "cusatis"
     }
 
+    #[inline]
     fn stress(&self, input: &FacetInput, h: &mut CusatisHistory) -> [f64; 3] {
         let p = &self.p;
         let l = self.local(input.facet);
@@ -264,40 +354,51 @@ impl FacetLaw for Cusatis {
         let e = input.eps;
         let eo = input.eps_old;
         let so = input.sigma_old;
-        let et_now = (e[1] * e[1] + e[2] * e[2]).sqrt();
+        let et2 = e[1] * e[1] + e[2] * e[2];
+        let et_now = et2.sqrt();
         h.eps_n_max = h.eps_n_max.max(e[0]);
         h.eps_t_max = h.eps_t_max.max(et_now);
         let sigma = if input.eps_v > EPS_V_FAIL {
             [0.0; 3]
         } else if e[0] > 0.0 {
-            // Fracture and cohesion (§8.3).
+            // Fracture and cohesion (§8.3). The hot path of the whole solver: written with as
+            // few square roots and divisions as the law allows (docs/BENCHMARKS.md).
             let fr = self.rate_factor(input);
-            let eff = (e[0] * e[0] + a * et_now * et_now).sqrt();
+            let eff = (e[0] * e[0] + a * et2).sqrt();
             let eff_old = (eo[0] * eo[0] + a * (eo[1] * eo[1] + eo[2] * eo[2])).sqrt();
-            let (st, ht) = self.tensile_regularisation(l.e0, l.sigma_t, input.length);
-            // sin ω = ε_N/ε, cos ω = √α ε_T/ε (tan ω = ε_N/(√α ε_T)): no trigonometry.
-            let (sw, cw) = (e[0] / eff, a.sqrt() * et_now / eff);
-            let r = l.sigma_s / st;
-            let s0 = 2.0 * st / (sw + (sw * sw + 4.0 * a * cw * cw / (r * r)).sqrt());
-            let eps0 = s0 / l.e0;
+            // Snap-back guard (see `tensile_regularisation`): only edges of χℓ_t or longer
+            // have their strength lowered.
+            let long = input.length >= CHI * p.lt;
+            let (st, inv_r) = if long {
+                let st = l.sigma_t * (CHI * p.lt / input.length).sqrt();
+                (st, st / l.sigma_s)
+            } else {
+                (l.sigma_t, l.inv_r)
+            };
+            // σ_0(ω) with sin ω = ε_N/ε, cos ω = √α ε_T/ε, multiplied through by ε:
+            // σ_0 = 2σ_t ε / (ε_N + √(ε_N² + 4α² ε_T²/r²)) (no trigonometry, one root).
+            let s0 =
+                2.0 * st * eff / (e[0] + (e[0] * e[0] + 4.0 * a * a * inv_r * inv_r * et2).sqrt());
+            let eps0 = s0 * l.inv_e0;
             let eps_max = (h.eps_n_max * h.eps_n_max + a * h.eps_t_max * h.eps_t_max).sqrt();
             let excess = eps_max - fr * eps0;
             let mut sbt = if excess > 0.0 {
-                let omega = e[0].atan2(a.sqrt() * et_now);
-                let hs = p.rs * l.e0;
+                let (_, ht) = self.tensile_regularisation(l.e0, l.sigma_t, input.length);
+                let omega = atan2_first_quadrant(e[0], self.sqrt_a * et_now);
+                let hs_a = p.rs * l.e0 * self.inv_a;
                 let x = 2.0 * omega / std::f64::consts::PI;
                 let xn = if p.nt == 1.0 { x } else { x.powf(p.nt) };
-                let h0 = hs / a + (ht - hs / a) * xn;
+                let h0 = hs_a + (ht - hs_a) * xn;
                 fr * s0 * (-h0 * excess / s0).exp()
             } else {
                 fr * s0
             };
-            if p.kt > 0.0 && eff <= p.kt * (eps_max - sbt / l.e0) {
+            if p.kt > 0.0 && eff <= p.kt * (eps_max - sbt * l.inv_e0) {
                 sbt = 0.0;
             }
             // A compressive σ_N of the previous step carries no tensile effective stress.
             let sn_old = so[0].max(0.0);
-            let s_eff_old = (sn_old * sn_old + (so[1] * so[1] + so[2] * so[2]) / a).sqrt();
+            let s_eff_old = (sn_old * sn_old + (so[1] * so[1] + so[2] * so[2]) * self.inv_a).sqrt();
             let s_eff = (s_eff_old + l.e0 * (eff - eff_old)).max(0.0).min(sbt);
             let k = s_eff / eff;
             [k * e[0], a * k * e[1], a * k * e[2]]
@@ -321,7 +422,7 @@ impl FacetLaw for Cusatis {
             let ss0 = fr * l.sigma_s;
             let ss = if p.rs > 0.0 {
                 let eps_max = (h.eps_n_max * h.eps_n_max + a * h.eps_t_max * h.eps_t_max).sqrt();
-                let x = eps_max / a.sqrt() - ss0 / l.et;
+                let x = eps_max / self.sqrt_a - ss0 / l.et;
                 if x > 0.0 {
                     ss0 * (-(p.rs * l.e0) * x / ss0).exp()
                 } else {
@@ -388,6 +489,56 @@ impl Cusatis {
                 other => unused.push(other.to_string()),
             }
         }
-        (Self { p, mult }, unused)
+        (Self::with_multipliers(p, mult), unused)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::atan2_first_quadrant;
+
+    /// Within 4 ulp of π/2 of `f64::atan2` over the whole first quadrant, exact at the ends
+    /// and at the reduction boundary, and monotonic in the angle.
+    #[test]
+    fn fast_atan2_matches_std_over_the_first_quadrant() {
+        let ulp = f64::EPSILON * std::f64::consts::FRAC_PI_2;
+        let mut worst = 0.0f64;
+        let mut prev = -1.0;
+        let n = 200_000;
+        for k in 0..=n {
+            // Angles from 0 to π/2 (y > 0 except k = 0, handled below).
+            let w = std::f64::consts::FRAC_PI_2 * k as f64 / n as f64;
+            let (y, x) = (w.sin() * 3.7, w.cos() * 3.7);
+            if y <= 0.0 {
+                continue;
+            }
+            let a = atan2_first_quadrant(y, x);
+            worst = worst.max((a - y.atan2(x)).abs());
+            assert!(a >= prev, "not monotonic at k = {k}: {a} < {prev}");
+            prev = a;
+        }
+        assert!(
+            worst <= 4.0 * ulp,
+            "worst error {worst:e} (4 ulp = {:e})",
+            4.0 * ulp
+        );
+        // Scale-free, the axes and the diagonal.
+        assert_eq!(atan2_first_quadrant(1.0, 0.0), std::f64::consts::FRAC_PI_2);
+        assert!((atan2_first_quadrant(2.0, 2.0) - std::f64::consts::FRAC_PI_4).abs() <= ulp);
+        assert!((atan2_first_quadrant(1e-300, 1.0) - 1e-300).abs() <= 1e-315);
+        assert_eq!(
+            atan2_first_quadrant(3e-7, 5e-3),
+            atan2_first_quadrant(3e-1, 5e3)
+        );
+        // Random ratios over many decades.
+        let mut z = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..100_000 {
+            z = ldpm_formats::seed::splitmix64(z);
+            let y = 10f64.powf((z >> 11) as f64 / (1u64 << 53) as f64 * 16.0 - 8.0);
+            z = ldpm_formats::seed::splitmix64(z);
+            let x = 10f64.powf((z >> 11) as f64 / (1u64 << 53) as f64 * 16.0 - 8.0);
+            let d = (atan2_first_quadrant(y, x) - y.atan2(x)).abs();
+            assert!(d <= 4.0 * ulp, "y = {y:e}, x = {x:e}: error {d:e}");
+        }
     }
 }
