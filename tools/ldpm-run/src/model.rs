@@ -111,6 +111,8 @@ fn tet_volume(p: &[[f64; 3]], t: &[u32; 4]) -> f64 {
 
 impl Model {
     /// Builds the model from a tessellation (`facet_vertices` optional, file facet order).
+    /// The tessellation must pass `Artifact::validate` (as every loaded `.tess` does):
+    /// a facet whose nodes are not vertices of its tet is a programming error here.
     pub fn new(tess: &Tessellation, facet_vertices: Option<&[[[f64; 3]; 3]]>) -> Self {
         let np = tess.nodes.positions.len();
         let pos = &tess.nodes.positions;

@@ -72,23 +72,24 @@ pub const EPS_V_FAIL: f64 = 0.2;
 /// atan2(y, x) for y > 0 and x ≥ 0 (the facet direction ω of the law), to within a few ulp
 /// of `f64::atan2` and about 5× cheaper: the ratio of the smaller to the larger argument is
 /// reduced to |t| ≤ tan(π/12) (atan r = π/6 + atan((√3r − 1)/(r + √3)) above it, one
-/// division either way), where atan t = t·P(t²) with P the degree-7 least-squares fit on
-/// Chebyshev nodes (relative error below 3e-16 on the interval). `f64::atan2` was 21 % of the
-/// wall time of the seed cube in the damaged regime (docs/BENCHMARKS.md).
+/// division either way), where atan t = t·P(t²) with P = 1 + s·Q(s) and Q the degree-6
+/// least-squares fit on Chebyshev nodes (absolute error below 4e-16 on the interval; P(0) = 1,
+/// so small angles are exact to rounding). `f64::atan2` was 21 % of the wall time of the seed
+/// cube in the damaged regime (docs/BENCHMARKS.md).
 #[inline]
 pub fn atan2_first_quadrant(y: f64, x: f64) -> f64 {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
     const TAN_PI_12: f64 = 0.267_949_192_431_122_7;
     const SQRT3: f64 = 1.732_050_807_568_877_2;
     const C: [f64; 8] = [
-        0.999_999_999_999_999,
-        -0.333_333_333_331_594_1,
-        0.199_999_999_488_537_14,
-        -0.142_857_085_453_910_3,
-        0.111_107_938_066_962_43,
-        -0.090_813_355_238_748_76,
-        0.075_306_369_688_631_9,
-        -0.052_083_839_313_795_496,
+        1.0,
+        -0.333_333_333_332_099_25,
+        0.199_999_999_564_524_83,
+        -0.142_857_090_493_776_76,
+        0.111_108_109_657_880_37,
+        -0.090_816_483_904_726_87,
+        0.075_335_420_819_020_41,
+        -0.052_191_740_659_960_93,
     ];
     let (lo, hi, swap) = if y > x { (x, y, true) } else { (y, x, false) };
     let (t, base) = if lo > TAN_PI_12 * hi {
@@ -497,8 +498,8 @@ impl Cusatis {
 mod tests {
     use super::atan2_first_quadrant;
 
-    /// Within 4 ulp of π/2 of `f64::atan2` over the whole first quadrant, exact at the ends
-    /// and at the reduction boundary, and monotonic in the angle.
+    /// Within 4 ulp of π/2 of `f64::atan2` over the whole first quadrant, exact at the
+    /// axes, π/4 on the diagonal, and monotonic in the angle.
     #[test]
     fn fast_atan2_matches_std_over_the_first_quadrant() {
         let ulp = f64::EPSILON * std::f64::consts::FRAC_PI_2;
@@ -525,7 +526,11 @@ mod tests {
         // Scale-free, the axes and the diagonal.
         assert_eq!(atan2_first_quadrant(1.0, 0.0), std::f64::consts::FRAC_PI_2);
         assert!((atan2_first_quadrant(2.0, 2.0) - std::f64::consts::FRAC_PI_4).abs() <= ulp);
-        assert!((atan2_first_quadrant(1e-300, 1.0) - 1e-300).abs() <= 1e-315);
+        assert_eq!(atan2_first_quadrant(1e-300, 1.0), 1e-300);
+        assert_eq!(
+            atan2_first_quadrant(1.0, 1e-300),
+            std::f64::consts::FRAC_PI_2
+        );
         assert_eq!(
             atan2_first_quadrant(3e-7, 5e-3),
             atan2_first_quadrant(3e-1, 5e3)
