@@ -39,31 +39,48 @@ row cusatis 2 pipelines/configs/materials/seed.toml
 echo
 echo "Wall time of the step loop only (setup, the stable-step estimate and file I/O excluded); peak RSS of the whole process, no VTK snapshots."
 echo
-# Wall time to the peak of the seed cube at the seed rate (8 mm/s), full law, 2 threads:
-# PEAK=1 (default) with the recommended quick-look setting (power step, uniform mass
-# scaling 16, docs/ACCURACY.md); PEAK_UNSCALED=1 also without mass scaling (about 40 min).
-peak_row() { # label extra-set-args...
-  local label=$1; shift
-  local out="$tmp/peak_$label"
-  "$BIN/ldpm-run" "$tmp/cube.tess" --material pipelines/configs/materials/seed.toml \
-    --config pipelines/configs/runs/cube_compression.toml -o "$out" -q --threads 2 \
+# Wall time to the peak at the seed rates, full law, 2 threads, with the recommended
+# quick-look setting (power step, uniform mass scaling 16, docs/ACCURACY.md):
+# PEAK=1 (default) the seed cube (8 mm/s, about 15 min); PEAK_ALL=1 also the seed beam
+# (2 mm/s, about 12 min) and the seed cylinder (5 mm/s, about 45 min); PEAK_UNSCALED=1 the
+# cube also without mass scaling (about an hour). PEAK_T_END overrides t_end (script tests).
+peak_row() { # label tess run-config extra-set-args...
+  local label=$1 tess=$2 config=$3; shift 3
+  local out="$tmp/peak_${label//[^A-Za-z0-9]/_}"
+  local tend=()
+  if [ -n "${PEAK_T_END:-}" ]; then tend=(--t-end "$PEAK_T_END"); fi
+  "$BIN/ldpm-run" "$tess" --material pipelines/configs/materials/seed.toml \
+    --config "$config" -o "$out" -q --threads 2 "${tend[@]}" \
     --set time.estimate=power --set end.post_peak_fraction=0.95 --set output.no_vtk=true "$@" > /dev/null
   python3 - "$label" "$out/summary.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[2]))
 p, t, k = d["peak"], d["timings"], d["knobs"]
-print(f"| {sys.argv[1]} | {k['mass_scaling']:g} | {d['time_step']['dt_s']:.3e} | {p['step']} | {p['stress_MPa']:.3f} | {p['strain']:.3e} | {t['per_step_s']*1e3:.1f} | {t['wall_to_peak_s']/60:.1f} |")
+beam = d.get("analysis", {}).get("beam_crack") is not None
+fp = f"{p['force_N']/1e3:.3f} kN" if beam else f"{p['stress_MPa']:.3f} MPa"
+dp = f"{p['displacement_mm']:.4f} mm" if beam else f"{p['strain']:.3e}"
+print(f"| {sys.argv[1]} | {d['model']['facets']} | {k['mass_scaling']:g} | {d['time_step']['dt_s']:.3e} | {p['step']} | {fp} | {dp} | {t['per_step_s']*1e3:.1f} | {t['ns_per_facet_step']:.1f} | {t['wall_to_peak_s']/60:.1f} |")
 PY
 }
 if [ "${PEAK:-1}" = 1 ]; then
-  echo "### ldpm-run: seed cube to its peak at the seed rate (8 mm/s, full law, 2 threads)"
+  echo "### ldpm-run: seed specimens to their peaks at the seed rates (full law, 2 threads)"
   echo
-  echo "| setting | mass scaling | dt (s) | steps to peak | F@P (MPa) | D@P | ms/step | wall to peak (min) |"
-  echo "|---|---|---|---|---|---|---|---|"
-  peak_row "power step, mass ×16" --set time.mass_scaling=16
-  if [ "${PEAK_UNSCALED:-0}" = 1 ]; then peak_row "power step" ; fi
+  echo "| specimen, setting | facets | mass scaling | dt (s) | steps to peak | F@P | D@P | ms/step | ns/facet/step | wall to peak (min) |"
+  echo "|---|---|---|---|---|---|---|---|---|---|"
+  peak_row "cube, power step, mass ×16" "$tmp/cube.tess" pipelines/configs/runs/cube_compression.toml --set time.mass_scaling=16
+  if [ "${PEAK_UNSCALED:-0}" = 1 ]; then
+    peak_row "cube, power step" "$tmp/cube.tess" pipelines/configs/runs/cube_compression.toml
+  fi
+  if [ "${PEAK_ALL:-0}" = 1 ]; then
+    "$BIN/place" -c pipelines/configs/specimens/beam100x100x400.toml -c pipelines/configs/mix/seed.toml --seed 1 -q -o "$tmp/beam.particles" > /dev/null
+    "$BIN/tessellate" "$tmp/beam.particles" -o "$tmp/beam.tess" -q > /dev/null
+    peak_row "beam, power step, mass ×16" "$tmp/beam.tess" pipelines/configs/runs/beam_bending.toml --set time.mass_scaling=16
+    "$BIN/place" -c pipelines/configs/specimens/cylinder150x300.toml -c pipelines/configs/mix/seed.toml --seed 1 -q -o "$tmp/cyl.particles" > /dev/null
+    "$BIN/tessellate" "$tmp/cyl.particles" -o "$tmp/cyl.tess" -q > /dev/null
+    peak_row "cylinder, power step, mass ×16" "$tmp/cyl.tess" pipelines/configs/runs/cylinder_compression.toml --set time.mass_scaling=16
+  fi
   echo
-  echo "Goal: under 15 min. Without mass scaling (PEAK_UNSCALED=1) the run takes 4× the steps; docs/ACCURACY.md measures what mass scaling and rate scaling cost in accuracy."
+  echo "F@P: nominal stress for compression, load for the beam; D@P: nominal strain, load-point displacement. ms/step and ns/facet/step are averages over the whole run (to 95 % of the peak after it). Goals: the cube under 15 min, at most 100 ns/facet/step. Without mass scaling (PEAK_UNSCALED=1) the run takes 4× the steps; docs/ACCURACY.md measures what mass scaling and rate scaling cost in accuracy."
   echo
 fi
 if ! command -v yade >/dev/null 2>&1; then
