@@ -168,7 +168,6 @@ pub struct StableStep {
 pub struct Solver {
     /// Forces and moments of each tet's facets on its four nodes (tet vertex order).
     tet_force: Vec<[[f64; 6]; 4]>,
-    facet_work: Vec<f64>,
     node_force: Vec<[f64; 6]>,
     v_old: Vec<[f64; 6]>,
     /// Reaction of each constrained DOF at the last step.
@@ -219,7 +218,6 @@ impl Solver {
     pub fn new(model: &Model, constraints: &Constraints, dt: f64, damping: f64) -> Self {
         Self {
             tet_force: vec![[[0.0; 6]; 4]; model.tets.len()],
-            facet_work: Vec::new(),
             node_force: vec![[0.0; 6]; model.node_count()],
             v_old: vec![[0.0; 6]; model.node_count()],
             reactions: vec![0.0; constraints.dofs.len()],
@@ -318,8 +316,7 @@ impl Solver {
                 w
             })
             .collect();
-        self.facet_work = work;
-        self.facet_work.iter().sum()
+        work.iter().sum()
     }
 
     /// Gathers the per-tet forces into node forces (each node's tets in a fixed order).

@@ -221,17 +221,17 @@ pub fn run() -> Result<(), CliError> {
             eprintln!("mcstats: {s}");
         }
     };
-    let dirs = mcstats::input::discover(&cli.runs).map_err(CliError::from)?;
+    let dirs = mcstats::input::discover(&cli.runs)?;
     log(&format!("reading {} run directories", dirs.len()));
-    let runs = mcstats::read_runs(&dirs, params.curves).map_err(CliError::from)?;
-    let analysis = mcstats::analyze(runs, params).map_err(CliError::from)?;
+    let runs = mcstats::read_runs(&dirs, params.curves)?;
+    let analysis = mcstats::analyze(runs, params)?;
     log(&format!(
         "{} runs in {} groups, {} sweep families",
         analysis.runs.len(),
         analysis.groups.len(),
         analysis.families.len()
     ));
-    let written = mcstats::write_outputs(&analysis, &cli.output).map_err(CliError::from)?;
+    let written = mcstats::write_outputs(&analysis, &cli.output)?;
     for (f, why) in &written.skipped {
         log(&format!("warning: chart {f} skipped: {why}"));
     }

@@ -505,7 +505,7 @@ pub fn discover(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, McError> {
 }
 
 /// The directories at or below `root` that hold a file named `marker` (a directory that
-/// holds it is not searched further), sorted by path, in sorted order; empty when none.
+/// holds it is not searched further), sorted by path; empty when none.
 ///
 /// # Errors
 /// A directory that cannot be listed.

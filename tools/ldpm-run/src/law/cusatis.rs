@@ -230,18 +230,29 @@ impl Cusatis {
         }
     }
 
-    /// Tensile strength and softening modulus of an edge of length ℓ, with the snap-back
-    /// guard: for ℓ ≥ χℓ_t the strength is lowered to σ_t√(χℓ_t/ℓ) so that the energy
-    /// dissipated per unit area stays G_t = ℓ_t σ_t²/(2E_0).
-    pub fn tensile_regularisation(&self, e0: f64, sigma_t: f64, length: f64) -> (f64, f64) {
+    /// Tensile strength of an edge of length ℓ with the snap-back guard, and σ_t/σ_s for it:
+    /// for ℓ ≥ χℓ_t the strength is lowered to σ_t√(χℓ_t/ℓ) so that the energy dissipated
+    /// per unit area stays G_t = ℓ_t σ_t²/(2E_0) (with [`Self::tensile_softening_modulus`]).
+    #[inline]
+    fn tensile_strength(&self, l: &Local, length: f64) -> (f64, f64) {
         let lt = self.p.lt;
         if length < CHI * lt {
-            (sigma_t, 2.0 * e0 / (lt / length - 1.0))
+            (l.sigma_t, l.inv_r)
         } else {
-            (
-                sigma_t * (CHI * lt / length).sqrt(),
-                2.0 * e0 / (1.0 / CHI - 1.0),
-            )
+            let st = l.sigma_t * (CHI * lt / length).sqrt();
+            (st, st / l.sigma_s)
+        }
+    }
+
+    /// Tensile softening modulus H_t of an edge of length ℓ: 2E_0/(ℓ_t/ℓ − 1), held at its
+    /// value for ℓ = χℓ_t on longer edges (the snap-back guard of [`Self::tensile_strength`]).
+    #[inline]
+    fn tensile_softening_modulus(&self, e0: f64, length: f64) -> f64 {
+        let lt = self.p.lt;
+        if length < CHI * lt {
+            2.0 * e0 / (lt / length - 1.0)
+        } else {
+            2.0 * e0 / (1.0 / CHI - 1.0)
         }
     }
 
@@ -367,15 +378,7 @@ impl FacetLaw for Cusatis {
             let fr = self.rate_factor(input);
             let eff = (e[0] * e[0] + a * et2).sqrt();
             let eff_old = (eo[0] * eo[0] + a * (eo[1] * eo[1] + eo[2] * eo[2])).sqrt();
-            // Snap-back guard (see `tensile_regularisation`): only edges of χℓ_t or longer
-            // have their strength lowered.
-            let long = input.length >= CHI * p.lt;
-            let (st, inv_r) = if long {
-                let st = l.sigma_t * (CHI * p.lt / input.length).sqrt();
-                (st, st / l.sigma_s)
-            } else {
-                (l.sigma_t, l.inv_r)
-            };
+            let (st, inv_r) = self.tensile_strength(&l, input.length);
             // σ_0(ω) with sin ω = ε_N/ε, cos ω = √α ε_T/ε, multiplied through by ε:
             // σ_0 = 2σ_t ε / (ε_N + √(ε_N² + 4α² ε_T²/r²)) (no trigonometry, one root).
             let s0 =
@@ -384,7 +387,7 @@ impl FacetLaw for Cusatis {
             let eps_max = (h.eps_n_max * h.eps_n_max + a * h.eps_t_max * h.eps_t_max).sqrt();
             let excess = eps_max - fr * eps0;
             let mut sbt = if excess > 0.0 {
-                let (_, ht) = self.tensile_regularisation(l.e0, l.sigma_t, input.length);
+                let ht = self.tensile_softening_modulus(l.e0, input.length);
                 let omega = atan2_first_quadrant(e[0], self.sqrt_a * et_now);
                 let hs_a = p.rs * l.e0 * self.inv_a;
                 let x = 2.0 * omega / std::f64::consts::PI;
