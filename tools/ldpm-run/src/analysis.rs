@@ -1,10 +1,11 @@
-//! Post-processing of a finished run: crack openings, dissipated energy, the main crack of a
-//! beam.
+//! Post-processing of a run: crack openings, dissipated energy (and where it was dissipated
+//! before the peak), the main crack of a beam.
 
 use serde_json::json;
 
 use crate::law::cusatis::{Cusatis, CusatisHistory};
 use crate::model::Model;
+use crate::run::{DissipationSplit, Setup};
 use crate::solver::State;
 
 /// Crack opening magnitude |w| (mm) of every facet (internal order).
@@ -43,12 +44,7 @@ pub fn cusatis_arrays(
 
 /// Total dissipated energy Σ A ℓ D_f, N·mm.
 pub fn dissipated_energy(model: &Model, law: &Cusatis, s: &State<CusatisHistory>) -> f64 {
-    (0..model.facet_count())
-        .map(|f| {
-            let g = &model.facet_geom[f];
-            g.area * g.length * law.dissipated_density(f, &s.history[f], s.sigma[f])
-        })
-        .sum()
+    facet_dissipation(model, law, s).iter().sum()
 }
 
 /// The main crack of a beam (x long, z up, span centred at `mid` = L/2): among the facets
@@ -97,4 +93,84 @@ pub fn beam_crack(
         "distance_from_midspan_mm": (x - 0.5 * length).abs(),
         "max_bottom_opening_mm": wmax,
     })
+}
+
+/// Squared distance from a point to a box `[min, max]` (a degenerate box is a segment).
+fn dist2_to_box(p: [f64; 3], b: &[[f64; 3]; 2]) -> f64 {
+    (0..3)
+        .map(|a| {
+            let d = (b[0][a] - p[a]).max(p[a] - b[1][a]).max(0.0);
+            d * d
+        })
+        .sum()
+}
+
+/// Splits per-facet dissipated energies (N·mm, internal order) into regions: the contact
+/// zone of every plate and roller (facet centroids within `analysis.contact_zone`, default
+/// 2 d_a, of its footprint; the first body in config order wins where zones overlap), then
+/// for a beam (`analysis.beam_crack`) the mid-span band |x − L/2| ≤ `analysis.midspan_band`
+/// (default h/2), then the rest.
+pub fn dissipation_split(
+    setup: &Setup,
+    energy: &[f64],
+    step: u64,
+    reaction: f64,
+) -> DissipationSplit {
+    let model = &setup.model;
+    let an = &setup.config.analysis;
+    let zone = an
+        .contact_zone
+        .unwrap_or(2.0 * setup.largest_particle);
+    let bbox = setup.specimen.bbox();
+    let band = if an.beam_crack {
+        an.midspan_band.unwrap_or(0.5 * bbox[2])
+    } else {
+        0.0
+    };
+    let bodies = &setup.constraints.plates;
+    let mut sums = vec![0.0; bodies.len() + 2];
+    let z2 = zone * zone;
+    for (f, &e) in energy.iter().enumerate() {
+        if e == 0.0 {
+            continue;
+        }
+        let [i, _] = model.facet_nodes[f];
+        let (x, ci) = (model.positions[i as usize], model.facet_geom[f].ci);
+        let c = [x[0] + ci[0], x[1] + ci[1], x[2] + ci[2]];
+        let k = bodies
+            .iter()
+            .position(|b| dist2_to_box(c, &b.footprint) <= z2)
+            .unwrap_or(if band > 0.0 && (c[0] - 0.5 * bbox[0]).abs() <= band {
+                bodies.len()
+            } else {
+                bodies.len() + 1
+            });
+        sums[k] += e;
+    }
+    let mut regions: Vec<(String, f64)> = bodies
+        .iter()
+        .zip(&sums)
+        .map(|(b, &v)| (format!("near_{}", b.name), v))
+        .collect();
+    if band > 0.0 {
+        regions.push(("midspan_band".into(), sums[bodies.len()]));
+    }
+    regions.push(("rest".into(), sums[bodies.len() + 1]));
+    DissipationSplit {
+        step,
+        reaction,
+        regions,
+        contact_zone_mm: zone,
+        midspan_band_mm: band,
+    }
+}
+
+/// Energy dissipated in every facet, A ℓ D_f (N·mm, internal order).
+pub fn facet_dissipation(model: &Model, law: &Cusatis, s: &State<CusatisHistory>) -> Vec<f64> {
+    (0..model.facet_count())
+        .map(|f| {
+            let g = &model.facet_geom[f];
+            g.area * g.length * law.dissipated_density(f, &s.history[f], s.sigma[f])
+        })
+        .collect()
 }

@@ -1,9 +1,10 @@
 //! Boundary conditions resolved to DOF constraints: fixed DOFs, prescribed velocities and
-//! displacements (with ramps), and rigid plates (bonded or frictionless).
+//! displacements (with ramps), rigid plates (bonded, frictionless or in contact) and rigid
+//! rollers in contact.
 
 use std::collections::BTreeMap;
 
-use crate::config::{ConstraintKind, NodeSet, PlateMode, RunConfig};
+use crate::config::{ConstraintKind, NodeSet, PlateMode, Roller, RollerSupport, RunConfig};
 use crate::model::Model;
 
 /// A motion law of a constrained DOF.
@@ -103,8 +104,30 @@ pub struct PlateDef {
     pub axis: usize,
     /// Motion along the axis.
     pub motion: Motion,
-    /// Nodes held (internal).
+    /// Nodes held (internal); for a contact body, the nodes it may touch.
     pub nodes: Vec<u32>,
+    /// Where the body bears on the specimen at the start, as a box `[min, max]` (mm): the
+    /// bounding box of a plate's nodes, the contact line of a seated roller. The pre-peak
+    /// dissipation split measures its contact zones from it.
+    pub footprint: [[f64; 3]; 2],
+}
+
+/// The shape of a contact body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ContactShape {
+    /// A plane normal to the body's axis of motion.
+    Plane,
+    /// A circular cylinder whose axis is normal to the axis of motion.
+    Roller {
+        /// A point of the roller's axis at t = 0 (after seating), mm.
+        center: [f64; 3],
+        /// The roller's axis 0..3.
+        axis: usize,
+        /// Radius, mm.
+        radius: f64,
+        /// A node in contact does not slip across the roller's axis.
+        pinned: bool,
+    },
 }
 
 /// A contact plate: unilateral, frictional (§13.3).
@@ -112,10 +135,12 @@ pub struct PlateDef {
 pub struct ContactDef {
     /// Index of the plate in [`Constraints::plates`].
     pub plate: usize,
+    /// Plane or roller.
+    pub shape: ContactShape,
     /// +1 when the specimen lies on the + side of the plate along its axis, −1 otherwise;
     /// the plate pushes along `side` × axis.
     pub side: f64,
-    /// Initial plate position along its axis, mm.
+    /// Initial position along the axis of motion, mm (a roller: its axis's).
     pub x0: f64,
     /// μ_s.
     pub mu_s: f64,
@@ -144,6 +169,8 @@ pub struct Constraints {
     pub contacts: Vec<ContactDef>,
     /// DOF definitions dropped because an earlier one held the same DOF.
     pub overridden: usize,
+    /// How far each roller was moved to seat it (mm, along its direction; config order).
+    pub roller_seating: Vec<f64>,
 }
 
 fn axis_index(c: char) -> usize {
@@ -152,6 +179,115 @@ fn axis_index(c: char) -> usize {
         'y' => 1,
         _ => 2,
     }
+}
+
+/// The bounding box of some nodes.
+fn bbox_of(model: &Model, nodes: &[u32]) -> [[f64; 3]; 2] {
+    let mut b = [[f64::INFINITY; 3], [f64::NEG_INFINITY; 3]];
+    for &n in nodes {
+        let p = model.positions[n as usize];
+        for a in 0..3 {
+            b[0][a] = b[0][a].min(p[a]);
+            b[1][a] = b[1][a].max(p[a]);
+        }
+    }
+    b
+}
+
+/// A roller resolved on the model: its candidate nodes (within radius + reach of its axis)
+/// and its seated position (moved along its direction of motion until it touches the first
+/// of them). Returns the plate and contact definitions and the seating shift (mm).
+fn resolve_roller(
+    model: &Model,
+    k: usize,
+    r: &Roller,
+    plate: usize,
+) -> Result<(PlateDef, ContactDef, f64), String> {
+    let name = |e: String| format!("roller[{k}] '{}': {e}", r.name);
+    let (a, d) = (axis_index(r.axis), axis_index(r.direction));
+    let w = 3 - a - d;
+    let set = NodeSet {
+        set: r.set.clone(),
+        within: None,
+    };
+    let reach = r.radius + r.reach();
+    let nodes: Vec<u32> = resolve_set(model, &set)
+        .map_err(name)?
+        .into_iter()
+        .filter(|&n| {
+            let p = model.positions[n as usize];
+            (p[d] - r.center[d]).hypot(p[w] - r.center[w]) <= reach
+        })
+        .collect();
+    if nodes.is_empty() {
+        return Err(name(format!(
+            "no node of set '{}' lies within radius + reach = {reach} mm of its axis; move `center` next to the face it bears on or raise `reach`",
+            r.set
+        )));
+    }
+    // The specimen's side of the roller along the direction of motion, and the shift at
+    // which each node would touch: (p_d − s)² + p_w² = R² on the near branch.
+    let mean_d = nodes
+        .iter()
+        .map(|&n| model.positions[n as usize][d] - r.center[d])
+        .sum::<f64>()
+        / nodes.len() as f64;
+    let side = if mean_d >= 0.0 { 1.0 } else { -1.0 };
+    let shift = nodes
+        .iter()
+        .filter_map(|&n| {
+            let p = model.positions[n as usize];
+            let (pd, pw) = (p[d] - r.center[d], p[w] - r.center[w]);
+            (pw.abs() <= r.radius).then(|| side * (pd - side * (r.radius * r.radius - pw * pw).sqrt()))
+        })
+        .reduce(f64::min)
+        .map(|s| side * s)
+        .ok_or_else(|| {
+            name(format!(
+                "none of its {} candidate nodes lies within its radius across its motion; move `center`",
+                nodes.len()
+            ))
+        })?;
+    let mut center = r.center;
+    center[d] += shift;
+    // The contact line: the roller's generatrix facing the specimen, over the candidates'
+    // extent along its axis.
+    let span = bbox_of(model, &nodes);
+    let mut line = [center, center];
+    line[0][d] += side * r.radius;
+    line[1][d] += side * r.radius;
+    line[0][a] = span[0][a];
+    line[1][a] = span[1][a];
+    let motion = if r.velocity == 0.0 {
+        Motion::Fixed
+    } else {
+        Motion::Velocity {
+            v: r.velocity,
+            ramp: r.ramp,
+        }
+    };
+    let contact = ContactDef {
+        plate,
+        shape: ContactShape::Roller {
+            center,
+            axis: a,
+            radius: r.radius,
+            pinned: r.support == RollerSupport::Pinned,
+        },
+        side,
+        x0: center[d],
+        mu_s: r.mu_s,
+        mu_d: r.mu_d,
+        s0: r.s0,
+    };
+    let def = PlateDef {
+        name: r.name.clone(),
+        axis: d,
+        motion,
+        nodes,
+        footprint: line,
+    };
+    Ok((def, contact, shift))
 }
 
 /// Resolves a node set to internal node numbers.
@@ -196,6 +332,7 @@ impl Constraints {
             plates: Vec::new(),
             contacts: Vec::new(),
             overridden: 0,
+            roller_seating: Vec::new(),
         }
     }
 
@@ -240,6 +377,7 @@ impl Constraints {
                 };
                 contacts.push(ContactDef {
                     plate: k,
+                    shape: ContactShape::Plane,
                     side,
                     x0,
                     mu_s: p.mu_s,
@@ -250,6 +388,7 @@ impl Constraints {
                     name: p.name.clone(),
                     axis,
                     motion,
+                    footprint: bbox_of(model, &nodes),
                     nodes,
                 });
                 continue;
@@ -301,8 +440,16 @@ impl Constraints {
                 name: p.name.clone(),
                 axis,
                 motion,
+                footprint: bbox_of(model, &nodes),
                 nodes,
             });
+        }
+        let mut roller_seating = Vec::new();
+        for (k, r) in cfg.rollers.iter().enumerate() {
+            let (def, contact, shift) = resolve_roller(model, k, r, plates.len())?;
+            plates.push(def);
+            contacts.push(contact);
+            roller_seating.push(shift);
         }
         for (k, c) in cfg.constraints.iter().enumerate() {
             let nodes =
@@ -334,6 +481,7 @@ impl Constraints {
             plates,
             contacts,
             overridden,
+            roller_seating,
         })
     }
 }

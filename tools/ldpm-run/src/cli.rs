@@ -157,7 +157,12 @@ pub fn run() -> Result<(), CliError> {
                 text = ldpm_run::config::merge_material_preset(&text, &preset)
                     .map_err(|e| input(format!("{} + {}: {e}", cfg.display(), m.display())))?;
             }
-            let text = ldpm_run::config::apply_overrides(&text, &cli.set)
+            let mut sets = cli.set.clone();
+            if let Some(t) = cli.t_end {
+                // Into the recorded text, so a restart continues to the same end.
+                sets.push(format!("time.t_end={t:e}"));
+            }
+            let text = ldpm_run::config::apply_overrides(&text, &sets)
                 .map_err(|e| input(format!("{}: {e}", cfg.display())))?;
             (out, tess, text, false)
         }
@@ -167,14 +172,13 @@ pub fn run() -> Result<(), CliError> {
         (None, Some(c)) => c.display().to_string(),
         _ => "config".into(),
     };
-    let mut config =
-        RunConfig::from_toml(&config_text).map_err(|e| input(format!("{cfg_name}: {e}")))?;
-    if let Some(t) = cli.t_end {
-        config.time.t_end = t;
-        config
-            .validate()
-            .map_err(|e| input(format!("--t-end: {e}")))?;
+    if restart && cli.t_end.is_some() {
+        return Err(input(
+            "--t-end with --restart: a restart continues the recorded config.toml unchanged",
+        ));
     }
+    let config =
+        RunConfig::from_toml(&config_text).map_err(|e| input(format!("{cfg_name}: {e}")))?;
     let (mut tess, checksum) = run::load_tessellation(&tess_path).map_err(map_err)?;
     let mut tags = serde_json::Map::new();
     for t in &cli.tag {
@@ -208,7 +212,7 @@ pub fn run() -> Result<(), CliError> {
             let (setup, law) = build(&ctx, tess, config, |_| law)?;
             let none = |_: &State<()>| Vec::new();
             let null = |_: &State<()>| serde_json::Value::Null;
-            drive(&ctx, &setup, &law, &none, &null)
+            drive(&ctx, &setup, &law, &none, &null, None)
         }
         LawKind::Cusatis => {
             let params = config
@@ -242,7 +246,10 @@ pub fn run() -> Result<(), CliError> {
                 }
                 v
             };
-            drive(&ctx, &setup, &law, &arrays, &post)
+            let dissipation = |s: &State<CusatisHistory>| {
+                ldpm_run::analysis::facet_dissipation(model, &law, s)
+            };
+            drive(&ctx, &setup, &law, &arrays, &post, Some(&dissipation))
         }
     }
 }
@@ -286,6 +293,7 @@ struct Ctx<'a> {
 
 type Arrays<'a, H> = &'a (dyn Fn(&State<H>) -> ldpm_run::output::ExtraFacetArrays + Sync);
 type Post<'a, H> = &'a (dyn Fn(&State<H>) -> serde_json::Value + Sync);
+type Dissipation<'a, H> = Option<&'a (dyn Fn(&State<H>) -> Vec<f64> + Sync)>;
 
 fn drive<L: FacetLaw>(
     ctx: &Ctx<'_>,
@@ -293,6 +301,7 @@ fn drive<L: FacetLaw>(
     law: &L,
     arrays: Arrays<'_, L::History>,
     post: Post<'_, L::History>,
+    dissipation: Dissipation<'_, L::History>,
 ) -> Result<(), CliError> {
     let resume = if ctx.restart {
         let ck = run::load_checkpoint::<L::History>(ctx.dir).map_err(map_err)?;
@@ -331,6 +340,8 @@ fn drive<L: FacetLaw>(
         options: ctx.options,
         extra_arrays: arrays,
         analysis: post,
+        dissipation,
+        assumptions: setup.config.assumptions(ctx.config_text),
         tags: serde_json::Value::Object(ctx.tags.clone()),
     };
     let report = if ctx.options.progress {

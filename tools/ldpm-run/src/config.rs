@@ -29,7 +29,15 @@ pub struct RunConfig {
     /// Rigid plates holding node sets to their motion.
     #[serde(default, rename = "plate")]
     pub plates: Vec<Plate>,
-    /// Which plate gives the load–displacement curve (default: the first moving plate).
+    /// Rigid rollers (supports and loading rollers of bending tests) in contact with the
+    /// surface nodes they touch.
+    #[serde(default, rename = "roller")]
+    pub rollers: Vec<Roller>,
+    /// Displacement and strain gauges read every curve row (`curve.csv` columns).
+    #[serde(default, rename = "gauge")]
+    pub gauges: Vec<Gauge>,
+    /// Which plate or roller gives the load–displacement curve (default: the first moving
+    /// plate, else the first moving roller).
     #[serde(default)]
     pub loading: LoadingConfig,
     /// Post-processing.
@@ -108,6 +116,31 @@ pub struct Material {
     pub rate_c0: Option<f64>,
     /// Rate-effect factor c_1 (needed when `rate_effect`).
     pub rate_c1: Option<f64>,
+    /// Where values come from, by key (`sigma_c0 = "assumed: [P2] §3, not in the seed"`):
+    /// informational, copied into `summary.json` under `assumptions.declared`.
+    #[serde(default)]
+    pub sources: std::collections::BTreeMap<String, String>,
+}
+
+/// The Cusatis parameters that may be left out, with the value the law then uses and where
+/// that value comes from (`ldpm-reference.md` §10.2). One home: [`Material::cusatis`] takes its
+/// defaults from here and `summary.json` lists the ones a run used under `assumptions`.
+pub const CUSATIS_DEFAULTS: [(&str, f64, &str); 7] = [
+    ("hc1", 0.1, "H_c1/E_0 = 0.1: the post-2011 final hardening ratio of the open LDPM codes (ldpm-reference.md §10.2)"),
+    ("kc3", 0.1, "ε_V0/ε_c0 = 0.1, hard-coded in [VUEL]/[JAX] (ldpm-reference.md §10.1)"),
+    ("muinf", 0.0, "μ_∞ = 0, every calibrated set of Cusatis et al. 2011 Part II (ldpm-reference.md §10.2)"),
+    ("ed", 1.0, "E_d/E_0 = 1, Cusatis et al. 2011 Part II §3 (ldpm-reference.md §10.2)"),
+    ("beta", 0.0, "β = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)"),
+    ("kt", 0.0, "k_t = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)"),
+    ("rs", 0.0, "r_s = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)"),
+];
+
+fn cusatis_default(key: &str) -> f64 {
+    CUSATIS_DEFAULTS
+        .iter()
+        .find(|d| d.0 == key)
+        .map(|d| d.1)
+        .expect("key is in CUSATIS_DEFAULTS")
 }
 
 impl Material {
@@ -126,18 +159,18 @@ impl Material {
             nt: need(self.nt, "nt")?,
             sigma_c0: need(self.sigma_c0, "sigma_c0")?,
             hc0: need(self.hc0, "hc0")?,
-            hc1: or(self.hc1, 0.1),
+            hc1: or(self.hc1, cusatis_default("hc1")),
             kc0: need(self.kc0, "kc0")?,
             kc1: need(self.kc1, "kc1")?,
             kc2: need(self.kc2, "kc2")?,
-            kc3: or(self.kc3, 0.1),
+            kc3: or(self.kc3, cusatis_default("kc3")),
             mu0: need(self.mu0, "mu0")?,
-            muinf: or(self.muinf, 0.0),
+            muinf: or(self.muinf, cusatis_default("muinf")),
             sigma_n0: need(self.sigma_n0, "sigma_n0")?,
-            ed: or(self.ed, 1.0),
-            beta: or(self.beta, 0.0),
-            kt: or(self.kt, 0.0),
-            rs: or(self.rs, 0.0),
+            ed: or(self.ed, cusatis_default("ed")),
+            beta: or(self.beta, cusatis_default("beta")),
+            kt: or(self.kt, cusatis_default("kt")),
+            rs: or(self.rs, cusatis_default("rs")),
             rate_effect: self.rate_effect,
             rate_c0: if self.rate_effect {
                 need(self.rate_c0, "rate_c0")?
@@ -276,6 +309,69 @@ pub fn apply_overrides(config: &str, sets: &[String]) -> Result<String, String> 
         node.insert(last.to_string(), value);
     }
     toml::to_string(&cfg).map_err(|e| e.to_string())
+}
+
+/// Where an ldpm-run default comes from, by the setting's dotted path.
+fn default_source(path: &str) -> &'static str {
+    let leaf = path.rsplit('.').next().unwrap_or(path);
+    match leaf {
+        "radius" if path.starts_with("roller") => {
+            "ldpm-run default: a 10 mm roller, the usual 3PB bearing (EN 12390-5 allows rollers of 20–40 mm diameter)"
+        }
+        "mu_s" | "mu_d" => "ldpm-run default: frictionless contact",
+        "s0" => "ldpm-run default s_0 = 1 mm (only used with friction)",
+        "support" => "ldpm-run default: a roller free to roll",
+        "safety" | "dt" | "estimate" | "mass_scaling" | "target_dt" => {
+            "ldpm-run default time stepping (docs/ldpm-run.md, docs/ACCURACY.md)"
+        }
+        "radius" | "set" | "length" | "reach" | "direction" | "axis" => {
+            "ldpm-run default (docs/ldpm-run.md)"
+        }
+        _ => "ldpm-run default (docs/ldpm-run.md)",
+    }
+}
+
+fn toml_to_json(v: toml::Value) -> serde_json::Value {
+    serde_json::to_value(v).unwrap_or(serde_json::Value::Null)
+}
+
+/// Lists the leaves of `full` that `given` does not hold (arrays of tables element-wise).
+fn walk_defaults(
+    full: &toml::Table,
+    given: Option<&toml::Table>,
+    prefix: &str,
+    out: &mut Vec<serde_json::Value>,
+) {
+    for (k, v) in full {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        if path == "material.sources" || path == "material.name" {
+            continue;
+        }
+        let g = given.and_then(|t| t.get(k));
+        match v {
+            toml::Value::Table(t) => {
+                walk_defaults(t, g.and_then(|x| x.as_table()), &path, out);
+            }
+            toml::Value::Array(a) if a.is_empty() => {}
+            toml::Value::Array(a) if a.iter().all(|x| x.is_table()) => {
+                let ga = g.and_then(|x| x.as_array());
+                for (i, x) in a.iter().enumerate() {
+                    let gi = ga.and_then(|ga| ga.get(i)).and_then(|y| y.as_table());
+                    if let Some(t) = x.as_table() {
+                        walk_defaults(t, gi, &format!("{path}.{i}"), out);
+                    }
+                }
+            }
+            _ if g.is_none() => out.push(serde_json::json!({
+                "name": path, "value": toml_to_json(v.clone()), "source": default_source(&path),
+            })),
+            _ => {}
+        }
+    }
 }
 
 /// Time step choice.
@@ -445,6 +541,14 @@ pub struct AnalysisConfig {
     /// bottom face, and its distance from mid-span.
     #[serde(default)]
     pub beam_crack: bool,
+    /// Radius of the zone around each plate or roller contact in the pre-peak dissipation
+    /// split, mm (default 2 d_a, d_a the largest particle of the tessellation).
+    #[serde(default)]
+    pub contact_zone: Option<f64>,
+    /// Half-width of the mid-span band of a beam (`beam_crack = true`) in the pre-peak
+    /// dissipation split, mm (default half the beam's height).
+    #[serde(default)]
+    pub midspan_band: Option<f64>,
 }
 
 /// The curve's loading plate and the loading-rate knob.
@@ -592,6 +696,137 @@ fn default_s0() -> f64 {
     1.0
 }
 
+/// How a roller holds the surface it touches along its tangent across its axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RollerSupport {
+    /// A roller free to roll: no tangential force but friction (μ, default 0).
+    #[default]
+    Free,
+    /// A pinned bearing: a node in contact does not slip across the roller's axis (the
+    /// specimen cannot slide off it); along the axis friction as for `free`.
+    Pinned,
+}
+
+/// A rigid roller: a circular cylinder of `radius` whose axis runs along `axis` through
+/// `center`, in unilateral contact with the nodes of `set` that it touches (node
+/// translations only: node rotations stay free). Before the run it is moved along
+/// `direction` until it touches the nearest node (seated, as a lab seats a specimen).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Roller {
+    /// Name used in outputs (unique among plates and rollers).
+    pub name: String,
+    /// A point on the roller's axis, mm.
+    pub center: [f64; 3],
+    /// Radius, mm (default 10).
+    #[serde(default = "default_roller_radius")]
+    pub radius: f64,
+    /// The roller's axis: `x`, `y` or `z` (default `y`).
+    #[serde(default = "default_roller_axis")]
+    pub axis: char,
+    /// Axis along which the roller moves and is seated (default `z`; not the roller's axis).
+    #[serde(default = "default_roller_direction")]
+    pub direction: char,
+    /// `free` (default) or `pinned`.
+    #[serde(default)]
+    pub support: RollerSupport,
+    /// Velocity along `direction`, mm/s (0 = a fixed roller).
+    #[serde(default)]
+    pub velocity: f64,
+    /// Ramp time to reach the velocity, s.
+    #[serde(default)]
+    pub ramp: f64,
+    /// Static friction coefficient μ_s (default 0: frictionless).
+    #[serde(default)]
+    pub mu_s: f64,
+    /// Dynamic friction coefficient μ_d (default 0).
+    #[serde(default)]
+    pub mu_d: f64,
+    /// Characteristic slip s_0, mm.
+    #[serde(default = "default_s0")]
+    pub s0: f64,
+    /// Nodes the roller may touch (default `surface`); of them, those within `reach` of its
+    /// surface are contact candidates.
+    #[serde(default = "default_roller_set")]
+    pub set: String,
+    /// Candidates lie within radius + reach of the axis, mm (default half the radius).
+    #[serde(default)]
+    pub reach: Option<f64>,
+}
+
+fn default_roller_radius() -> f64 {
+    10.0
+}
+fn default_roller_axis() -> char {
+    'y'
+}
+fn default_roller_direction() -> char {
+    'z'
+}
+fn default_roller_set() -> String {
+    "surface".into()
+}
+
+impl Roller {
+    /// Contact candidates lie within `radius + reach()` of the axis, mm.
+    pub fn reach(&self) -> f64 {
+        self.reach.unwrap_or(0.5 * self.radius)
+    }
+}
+
+/// A gauge: the mean displacement of the points `at` minus that of the points `from`,
+/// along `direction`, divided by `length` when given (a strain). A point's displacement is
+/// the mean over the nodes of `set` within `radius` of it of the rigid-body motion of each
+/// node's cell carried to the point, u_i + θ_i × (p − x_i); with `along`, the points are
+/// lines along that axis (a knife edge across the width) and the nodes within `radius` of
+/// the line count. Examples: net mid-span deflection (a yoke), CMOD (a clip gauge over the
+/// bottom face), an extensometer over the middle third of a compression specimen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gauge {
+    /// Name: the `curve.csv` column and the key in `summary.json` (letters, digits, `_`).
+    pub name: String,
+    /// Direction the displacement difference is read along (normalised).
+    pub direction: [f64; 3],
+    /// Measuring points (their displacements averaged).
+    pub at: Vec<[f64; 3]>,
+    /// Reference points (their mean displacement is subtracted; none: absolute).
+    #[serde(default)]
+    pub from: Vec<[f64; 3]>,
+    /// Gauge length, mm: the value is divided by it (a strain); 0 = a displacement in mm.
+    #[serde(default)]
+    pub length: f64,
+    /// Nodes within this distance of a point (or line) are averaged, mm (default 5).
+    #[serde(default = "default_gauge_radius")]
+    pub radius: f64,
+    /// The points are lines along this axis (`x`, `y`, `z`).
+    #[serde(default)]
+    pub along: Option<char>,
+    /// Nodes the gauge attaches to (default `surface`).
+    #[serde(default = "default_roller_set")]
+    pub set: String,
+}
+
+fn default_gauge_radius() -> f64 {
+    5.0
+}
+
+/// Names of the `curve.csv` columns every run writes (a gauge may not take one).
+pub const CURVE_COLUMNS: [&str; 11] = [
+    "step",
+    "time_s",
+    "displacement_mm",
+    "reaction_N",
+    "stress_MPa",
+    "strain",
+    "kinetic_Nmm",
+    "internal_Nmm",
+    "external_Nmm",
+    "damping_Nmm",
+    "balance_error",
+];
+
 impl RunConfig {
     /// Parses TOML; errors name the offending key.
     pub fn from_toml(text: &str) -> Result<Self, String> {
@@ -711,19 +946,162 @@ impl RunConfig {
                 ));
             }
         }
+        for (k, r) in self.rollers.iter().enumerate() {
+            let at = |key: &str| format!("roller[{k}].{key}");
+            for (key, c) in [("axis", r.axis), ("direction", r.direction)] {
+                if !matches!(c, 'x' | 'y' | 'z') {
+                    return Err(format!("{} = '{c}': use x, y or z", at(key)));
+                }
+            }
+            if r.axis == r.direction {
+                return Err(format!(
+                    "{} = '{}' is the roller's own axis: a roller moves across its axis (e.g. axis = \"y\", direction = \"z\")",
+                    at("direction"),
+                    r.direction
+                ));
+            }
+            if r.center.iter().any(|v| !v.is_finite()) {
+                return Err(format!("{}: give three numbers, mm", at("center")));
+            }
+            pos(&at("radius"), r.radius)?;
+            pos(&at("reach"), r.reach())?;
+            if !r.velocity.is_finite() {
+                return Err(format!("{}: must be a number", at("velocity")));
+            }
+            nonneg(&at("ramp"), r.ramp)?;
+            nonneg(&at("mu_s"), r.mu_s)?;
+            nonneg(&at("mu_d"), r.mu_d)?;
+            pos(&at("s0"), r.s0)?;
+            if self.plates.iter().any(|p| p.name == r.name)
+                || self.rollers[..k].iter().any(|q| q.name == r.name)
+            {
+                return Err(format!(
+                    "{} = '{}': names must be unique among plates and rollers",
+                    at("name"),
+                    r.name
+                ));
+            }
+        }
+        for (k, g) in self.gauges.iter().enumerate() {
+            let at = |key: &str| format!("gauge[{k}].{key}");
+            if g.name.is_empty()
+                || !g
+                    .name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_')
+            {
+                return Err(format!(
+                    "{} = '{}': use letters, digits and _ (it names a curve.csv column)",
+                    at("name"),
+                    g.name
+                ));
+            }
+            if CURVE_COLUMNS.contains(&g.name.as_str())
+                || self.gauges[..k].iter().any(|q| q.name == g.name)
+            {
+                return Err(format!(
+                    "{} = '{}': taken by another column of curve.csv; choose another name",
+                    at("name"),
+                    g.name
+                ));
+            }
+            let norm = g.direction.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(norm.is_finite() && norm > 0.0) {
+                return Err(format!(
+                    "{}: give a non-zero vector, e.g. [0, 0, -1]",
+                    at("direction")
+                ));
+            }
+            if g.at.is_empty() {
+                return Err(format!("{}: give at least one point [x, y, z]", at("at")));
+            }
+            if g.at.iter().chain(&g.from).flatten().any(|v| !v.is_finite()) {
+                return Err(format!("{}: points must be numbers, mm", at("at/from")));
+            }
+            nonneg(&at("length"), g.length)?;
+            pos(&at("radius"), g.radius)?;
+            if let Some(c) = g.along
+                && !matches!(c, 'x' | 'y' | 'z')
+            {
+                return Err(format!("{} = '{c}': use x, y or z", at("along")));
+            }
+        }
+        if let Some(v) = self.analysis.contact_zone {
+            pos("analysis.contact_zone", v)?;
+        }
+        if let Some(v) = self.analysis.midspan_band {
+            pos("analysis.midspan_band", v)?;
+        }
         if let Some(name) = &self.loading.plate
-            && !self.plates.iter().any(|p| &p.name == name)
+            && self.body_index(name).is_none()
         {
-            return Err(format!("loading.plate = '{name}': no plate has that name"));
+            return Err(format!(
+                "loading.plate = '{name}': no plate or roller has that name"
+            ));
         }
         Ok(())
     }
 
-    /// Index of the loading plate, if any.
+    /// What a run takes from defaults rather than from the user's files, as `summary.json`
+    /// records it: `defaults` lists every setting absent from `given` (the config text as
+    /// read, preset and `--set` overrides merged) with the value used and its source, the
+    /// Cusatis parameters the law fills in included; `declared` lists the
+    /// `[material.sources]` entries (what a preset says of where its values come from).
+    pub fn assumptions(&self, given: &str) -> serde_json::Value {
+        let given: toml::Table = toml::from_str(given).unwrap_or_default();
+        let full = toml::Table::try_from(self).unwrap_or_default();
+        let mut out = Vec::new();
+        walk_defaults(&full, Some(&given), "", &mut out);
+        if self.material.law == LawKind::Cusatis {
+            let m = toml::Table::try_from(&self.material).unwrap_or_default();
+            for (key, value, source) in CUSATIS_DEFAULTS {
+                if !m.contains_key(key) {
+                    out.push(serde_json::json!({
+                        "name": format!("material.{key}"), "value": value, "source": source,
+                    }));
+                }
+            }
+        }
+        let declared: Vec<serde_json::Value> = self
+            .material
+            .sources
+            .iter()
+            .map(|(k, src)| {
+                let value = toml::Table::try_from(&self.material)
+                    .ok()
+                    .and_then(|m| m.get(k).cloned())
+                    .map(toml_to_json)
+                    .unwrap_or(serde_json::Value::Null);
+                serde_json::json!({ "name": format!("material.{k}"), "value": value, "source": src })
+            })
+            .collect();
+        serde_json::json!({ "defaults": out, "declared": declared })
+    }
+
+    /// Index of a plate or roller by name in the list of rigid bodies (plates first, then
+    /// rollers: the order of [`crate::bc::Constraints::plates`]).
+    pub fn body_index(&self, name: &str) -> Option<usize> {
+        self.plates
+            .iter()
+            .position(|p| p.name == name)
+            .or_else(|| {
+                self.rollers
+                    .iter()
+                    .position(|r| r.name == name)
+                    .map(|k| self.plates.len() + k)
+            })
+    }
+
+    /// Index of the loading body (plate or roller, as [`body_index`](Self::body_index)).
     pub fn loading_plate(&self) -> Option<usize> {
         match &self.loading.plate {
-            Some(name) => self.plates.iter().position(|p| &p.name == name),
-            None => self.plates.iter().position(|p| p.velocity != 0.0),
+            Some(name) => self.body_index(name),
+            None => self.plates.iter().position(|p| p.velocity != 0.0).or_else(|| {
+                self.rollers
+                    .iter()
+                    .position(|r| r.velocity != 0.0)
+                    .map(|k| self.plates.len() + k)
+            }),
         }
     }
 }

@@ -8,7 +8,8 @@
 //! * [`law`]: facet constitutive laws behind one trait ([`law::FacetLaw`]);
 //! * [`solver`]: state ([`solver::State`]) apart from the machinery ([`solver::Solver`]):
 //!   strains → stresses → forces → central-difference update; stable time step;
-//! * [`bc`]: fixed and prescribed DOFs, rigid plates;
+//! * [`bc`]: fixed and prescribed DOFs, rigid plates and rollers;
+//! * [`gauges`]: lab measurements (net deflection, CMOD, extensometers) read every curve row;
 //! * [`run`]: the driver (outputs, end criteria, checkpoint/restart, summary);
 //! * [`output`]: `curve.csv`, VTK snapshots, `run.pvd`.
 //!
@@ -18,6 +19,7 @@
 pub mod analysis;
 pub mod bc;
 pub mod config;
+pub mod gauges;
 pub mod law;
 pub mod model;
 pub mod output;

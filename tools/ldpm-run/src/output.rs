@@ -12,11 +12,19 @@ use ldpm_formats::vtk::unstructured::{CellKind, UnstructuredMesh};
 use crate::model::Model;
 use crate::solver::State;
 
-/// Header of `curve.csv`.
-pub const CURVE_HEADER: &str = "step,time_s,displacement_mm,reaction_N,stress_MPa,strain,kinetic_Nmm,internal_Nmm,external_Nmm,damping_Nmm,balance_error\n";
+/// Header of `curve.csv`: the columns every run writes, then one per gauge.
+pub fn curve_header<'a>(gauges: impl IntoIterator<Item = &'a str>) -> String {
+    let mut h = crate::config::CURVE_COLUMNS.join(",");
+    for g in gauges {
+        h.push(',');
+        h.push_str(g);
+    }
+    h.push('\n');
+    h
+}
 
 /// One row of the curve.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CurveRow {
     /// Step.
     pub step: u64,
@@ -30,6 +38,8 @@ pub struct CurveRow {
     pub stress: f64,
     /// Nominal strain displacement / height.
     pub strain: f64,
+    /// Gauge readings, in config order (mm, or strains).
+    pub gauges: Vec<f64>,
 }
 
 /// Appends rows to `curve.csv.part` while the run goes; renamed to `curve.csv` at the end.
@@ -42,8 +52,9 @@ pub struct CurveWriter {
 }
 
 impl CurveWriter {
-    /// Starts a new curve in `dir` (or continues one truncated to `resume_bytes`).
-    pub fn open(dir: &Path, resume_bytes: Option<u64>) -> io::Result<Self> {
+    /// Starts a new curve in `dir` with `header` (or continues one truncated to
+    /// `resume_bytes`).
+    pub fn open(dir: &Path, resume_bytes: Option<u64>, header: &str) -> io::Result<Self> {
         let part = dir.join("curve.csv.part");
         let done = dir.join("curve.csv");
         let (file, bytes) = match resume_bytes {
@@ -57,8 +68,8 @@ impl CurveWriter {
             }
             None => {
                 let mut f = File::create(&part)?;
-                f.write_all(CURVE_HEADER.as_bytes())?;
-                (f, CURVE_HEADER.len() as u64)
+                f.write_all(header.as_bytes())?;
+                (f, header.len() as u64)
             }
         };
         Ok(Self {
@@ -72,8 +83,8 @@ impl CurveWriter {
     /// Writes a row.
     pub fn row<H>(&mut self, r: &CurveRow, s: &State<H>) -> io::Result<()> {
         let e = &s.energy;
-        let line = format!(
-            "{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.3e}\n",
+        let mut line = format!(
+            "{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.3e}",
             r.step,
             r.t,
             r.displacement,
@@ -86,6 +97,10 @@ impl CurveWriter {
             e.damping,
             e.balance_error()
         );
+        for g in &r.gauges {
+            line.push_str(&format!(",{g:.9e}"));
+        }
+        line.push('\n');
         self.bytes += line.len() as u64;
         self.w.write_all(line.as_bytes())
     }

@@ -13,9 +13,10 @@ use serde_json::json;
 
 use crate::bc::Constraints;
 use crate::config::{Dt, RunConfig};
+use crate::gauges::GaugeDef;
 use crate::law::FacetLaw;
 use crate::model::Model;
-use crate::output::{CurveRow, CurveWriter, ExtraFacetArrays, Snapshots};
+use crate::output::{CurveRow, CurveWriter, ExtraFacetArrays, Snapshots, curve_header};
 use crate::solver::{Solver, StableStep, State, StepError};
 
 /// Errors of a run: bad input (exit 2) or a run that could not complete (exit 1).
@@ -90,6 +91,14 @@ pub struct Setup {
     pub specimen: Specimen,
     /// Mass added by mass scaling, as a fraction of the physical mass.
     pub added_mass: f64,
+    /// The gauges, resolved.
+    pub gauges: Vec<GaugeDef>,
+    /// Diameter of the largest particle, mm (d_a: the default contact zone is 2 d_a).
+    pub largest_particle: f64,
+}
+
+fn largest_particle(tess: &Tessellation) -> f64 {
+    tess.nodes.diameters.iter().copied().fold(0.0, f64::max)
 }
 
 /// Nominal cross-section and length of a specimen along an axis.
@@ -114,13 +123,15 @@ impl Setup {
         law: &L,
         force_dt: bool,
     ) -> Result<Self, RunError> {
-        Self::from_model(
+        let mut s = Self::from_model(
             Model::new(tess, facet_vertices),
             &tess.specimen,
             config,
             law,
             force_dt,
-        )
+        )?;
+        s.largest_particle = largest_particle(tess);
+        Ok(s)
     }
 
     /// As [`new`](Self::new), with a law made from the model (for laws whose per-facet data
@@ -134,7 +145,8 @@ impl Setup {
     ) -> Result<(Self, L), RunError> {
         let model = Model::new(tess, facet_vertices);
         let law = make_law(&model);
-        let setup = Self::from_model(model, &tess.specimen, config, &law, force_dt)?;
+        let mut setup = Self::from_model(model, &tess.specimen, config, &law, force_dt)?;
+        setup.largest_particle = largest_particle(tess);
         Ok((setup, law))
     }
 
@@ -153,6 +165,7 @@ impl Setup {
             )));
         }
         let mut constraints = Constraints::new(&model, &config).map_err(RunError::Input)?;
+        let gauges = crate::gauges::resolve(&model, &config).map_err(RunError::Input)?;
         let rs = config.loading.rate_scale;
         if rs != 1.0 {
             use crate::bc::Motion;
@@ -213,6 +226,8 @@ impl Setup {
             height,
             specimen: specimen.clone(),
             added_mass,
+            gauges,
+            largest_particle: 0.0,
         })
     }
 
@@ -238,12 +253,22 @@ impl Setup {
             reaction,
             stress: reaction / self.area,
             strain: disp / self.height,
+            gauges: self
+                .gauges
+                .iter()
+                .map(|g| g.value(&self.model, &s.u))
+                .collect(),
         }
+    }
+
+    /// The `curve.csv` header of this run.
+    pub fn curve_header(&self) -> String {
+        curve_header(self.gauges.iter().map(|g| g.name.as_str()))
     }
 }
 
 /// The peak of the load–displacement curve (tracked at every step).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Peak {
     /// Largest reaction, N.
     pub reaction: f64,
@@ -257,6 +282,25 @@ pub struct Peak {
     pub t: f64,
     /// Step at it.
     pub step: u64,
+    /// Gauge readings at it (config order).
+    pub gauges: Vec<f64>,
+}
+
+/// Energy dissipated up to the peak, split into regions: the contact zone of each plate and
+/// roller (within `contact_zone` of where it bears on the specimen), the mid-span band of a
+/// beam, and the rest. Tells a pre-peak nonlinearity of bending from local crushing.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct DissipationSplit {
+    /// Step it was taken at (the first step 0.1 % below the peak, or the last step).
+    pub step: u64,
+    /// Load at that step, N.
+    pub reaction: f64,
+    /// (region, dissipated energy N·mm), regions in order.
+    pub regions: Vec<(String, f64)>,
+    /// Radius of the contact zones, mm.
+    pub contact_zone_mm: f64,
+    /// Half-width of the mid-span band, mm (0: none).
+    pub midspan_band_mm: f64,
 }
 
 /// A checkpoint: the state and the output bookkeeping, enough to continue bit-identically.
@@ -306,11 +350,15 @@ pub struct Monitor {
     pub post_peak_reached: bool,
     /// Wall time from the start of the run to the step of the peak, s (a cost figure).
     pub peak_wall_s: f64,
+    /// The loading displacement and the gauge readings of every `rising` entry.
+    pub rising_measures: Vec<Vec<f64>>,
+    /// Energy dissipated before the peak by region (laws that dissipate).
+    pub prepeak_dissipation: Option<DissipationSplit>,
 }
 
 impl<H: Serialize + serde::de::DeserializeOwned> Artifact for Checkpoint<H> {
     const KIND: &'static str = "checkpoint";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
 }
 
 /// What a finished run reports.
@@ -348,6 +396,11 @@ pub struct RunInputs<'a, L: FacetLaw> {
     pub extra_arrays: &'a (dyn Fn(&State<L::History>) -> ExtraFacetArrays + Sync),
     /// Law- or specimen-specific results added to `summary.json` under `analysis`.
     pub analysis: &'a (dyn Fn(&State<L::History>) -> serde_json::Value + Sync),
+    /// Energy dissipated in every facet so far (N·mm, internal order), for laws that
+    /// dissipate: the pre-peak dissipation split.
+    pub dissipation: Option<&'a (dyn Fn(&State<L::History>) -> Vec<f64> + Sync)>,
+    /// Parameters taken from defaults and declared assumptions (`summary.json` `assumptions`).
+    pub assumptions: serde_json::Value,
     /// User tags (`--tag KEY=VALUE`), written to `summary.json` under `tags`.
     pub tags: serde_json::Value,
 }
@@ -375,7 +428,8 @@ pub fn run<L: FacetLaw>(
     solver.dt_stable = setup.stable.gershgorin;
     let (mut s, mut curve, mut snaps, mut peak, mut max_err, wall0, mut mon) = match resume {
         Some(c) => {
-            let curve = CurveWriter::open(dir, Some(c.curve_bytes)).map_err(io_fail(dir))?;
+            let curve = CurveWriter::open(dir, Some(c.curve_bytes), &setup.curve_header())
+                .map_err(io_fail(dir))?;
             (
                 c.state,
                 curve,
@@ -389,7 +443,8 @@ pub fn run<L: FacetLaw>(
         None => {
             let mut s = State::for_constraints(model, &setup.constraints);
             solver.start(&mut s, model);
-            let mut curve = CurveWriter::open(dir, None).map_err(io_fail(dir))?;
+            let mut curve =
+                CurveWriter::open(dir, None, &setup.curve_header()).map_err(io_fail(dir))?;
             curve.row(&setup.curve_row(&s), &s).map_err(io_fail(dir))?;
             let mut snaps = Snapshots::default();
             if !cfg.output.no_vtk {
@@ -431,6 +486,7 @@ pub fn run<L: FacetLaw>(
                 strain: row.strain,
                 t: row.t,
                 step: row.step,
+                gauges: row.gauges.clone(),
             };
             mon.peak_dirty = true;
             mon.peak_wall_s = wall0 + t_start.elapsed().as_secs_f64();
@@ -442,10 +498,21 @@ pub fn run<L: FacetLaw>(
             {
                 mon.rising
                     .push((row.reaction, s.energy.kinetic / s.energy.external));
+                let mut m = vec![row.displacement];
+                m.extend_from_slice(&row.gauges);
+                mon.rising_measures.push(m);
             }
         } else if mon.peak_dirty && row.reaction < (1.0 - 1e-3) * peak.reaction {
-            // Just past the peak (0.1 % below it): the peak snapshot.
+            // Just past the peak (0.1 % below it): the peak snapshot and the dissipation split.
             mon.peak_dirty = false;
+            if let Some(f) = inp.dissipation {
+                mon.prepeak_dissipation = Some(crate::analysis::dissipation_split(
+                    setup,
+                    &f(&s),
+                    s.step,
+                    row.reaction,
+                ));
+            }
             if !cfg.output.no_vtk {
                 snaps.write(dir, model, &s, (inp.extra_arrays)(&s))?;
                 mon.peak_snapshot_step = Some(s.step);
@@ -491,7 +558,7 @@ pub fn run<L: FacetLaw>(
                 state: s.clone(),
                 curve_bytes: curve.flush().map_err(io_fail(dir))?,
                 snapshots: snaps.clone(),
-                peak,
+                peak: peak.clone(),
                 max_balance_error: max_err,
                 wall_s: wall0 + t_start.elapsed().as_secs_f64(),
                 monitor: mon.clone(),
@@ -515,6 +582,18 @@ pub fn run<L: FacetLaw>(
             };
             break;
         }
+    }
+    if mon.peak_dirty
+        && let Some(f) = inp.dissipation
+    {
+        // The run ended at or before 0.1 % below its peak: split what it dissipated so far.
+        let row = setup.curve_row(&s);
+        mon.prepeak_dissipation = Some(crate::analysis::dissipation_split(
+            setup,
+            &f(&s),
+            s.step,
+            row.reaction,
+        ));
     }
     if !cfg.output.no_vtk && snaps.entries.last().map(|e| e.1) != Some(s.step) {
         snaps.write(dir, model, &s, (inp.extra_arrays)(&s))?;
@@ -540,6 +619,37 @@ pub fn run<L: FacetLaw>(
     };
     write_summary(inp, &s, &report, max_err)?;
     Ok(report)
+}
+
+/// How linear the rising branch is, per measure: the secant stiffness at the peak over the
+/// secant at 40 % of the peak load (1 = linear up to the peak; the loading displacement
+/// first, then the gauges).
+fn linearity(setup: &Setup, r: &RunReport) -> serde_json::Value {
+    let mon = &r.monitor;
+    let target = 0.4 * r.peak.reaction;
+    let Some(k) = mon.rising.iter().position(|e| e.0 >= target) else {
+        return serde_json::Value::Null;
+    };
+    let at40 = &mon.rising_measures[k];
+    let load40 = mon.rising[k].0;
+    let mut peak = vec![r.peak.displacement];
+    peak.extend_from_slice(&r.peak.gauges);
+    let names = std::iter::once("displacement_mm").chain(setup.gauges.iter().map(|g| g.name.as_str()));
+    let mut out = serde_json::Map::new();
+    out.insert("load_at_40pct_N".into(), json!(load40));
+    for ((name, &dp), &d40) in names.zip(&peak).zip(at40) {
+        let ratio = if d40 != 0.0 && dp != 0.0 {
+            (r.peak.reaction / dp) / (load40 / d40)
+        } else {
+            f64::NAN
+        };
+        out.insert(
+            name.to_string(),
+            json!({ "at_40pct": d40, "at_peak": dp,
+                    "secant_at_peak_over_secant_at_40pct": if ratio.is_finite() { json!(ratio) } else { json!(null) } }),
+        );
+    }
+    serde_json::Value::Object(out)
 }
 
 fn write_summary<L: FacetLaw>(
@@ -586,7 +696,29 @@ fn write_summary<L: FacetLaw>(
             "force_N": r.peak.reaction, "displacement_mm": r.peak.displacement,
             "stress_MPa": r.peak.stress, "strain": r.peak.strain,
             "time_s": r.peak.t, "step": r.peak.step,
+            "gauges": setup.gauges.iter().zip(&r.peak.gauges)
+                .map(|(g, v)| (g.name.clone(), json!(v)))
+                .collect::<serde_json::Map<_, _>>(),
         },
+        "gauges": setup.gauges.iter().map(|g| json!({
+            "name": g.name, "unit": g.unit(), "direction": g.direction,
+            "length_mm": g.length,
+            "nodes_at": g.at.iter().map(|a| a.nodes.len()).collect::<Vec<_>>(),
+            "nodes_from": g.from.iter().map(|a| a.nodes.len()).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "rollers": setup.config.rollers.iter().zip(&setup.constraints.roller_seating).map(|(ro, sh)| json!({
+            "name": ro.name, "radius_mm": ro.radius, "support": ro.support,
+            "candidate_nodes": setup.constraints.plates[setup.config.body_index(&ro.name).unwrap_or(0)].nodes.len(),
+            "seated_by_mm": sh,
+        })).collect::<Vec<_>>(),
+        "linearity": linearity(setup, r),
+        "prepeak_dissipation": r.monitor.prepeak_dissipation.as_ref().map(|d| json!({
+            "step": d.step, "reaction_N": d.reaction,
+            "contact_zone_mm": d.contact_zone_mm, "midspan_band_mm": d.midspan_band_mm,
+            "total_Nmm": d.regions.iter().map(|x| x.1).sum::<f64>(),
+            "regions_Nmm": d.regions.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        })),
+        "assumptions": inp.assumptions,
         "kinetic_energy_check": {
             "max_ratio_to_external_work_before_peak": r.monitor.kinetic_ratio_prepeak,
             "limit": setup.config.end.kinetic_warning,
