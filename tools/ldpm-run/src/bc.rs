@@ -50,6 +50,17 @@ impl Motion {
         }
     }
 
+    /// The velocity that carries the DOF from `from` at t to the prescribed displacement at
+    /// t + Δt: (d(t + Δt) − from)/Δt. The central-difference update then lands every step
+    /// on the motion's own displacement — also across the end of a ramp, where the velocity
+    /// at the mid-step (the old rule) overshot a displacement ramp by up to Δt·d/ramp.
+    pub fn velocity_to(&self, from: f64, t: f64, dt: f64) -> f64 {
+        match self {
+            Motion::Fixed => -from / dt,
+            _ => (self.displacement(t + dt) - from) / dt,
+        }
+    }
+
     /// Displacement at time t.
     pub fn displacement(&self, t: f64) -> f64 {
         match *self {
@@ -507,5 +518,32 @@ mod tests {
         assert_eq!(d.displacement(0.5), 1.5);
         assert_eq!(d.displacement(2.0), 3.0);
         assert_eq!(d.velocity(2.0), 0.0);
+    }
+
+    #[test]
+    fn a_displacement_ramp_ending_inside_a_step_lands_on_its_target() {
+        // 2e-3 mm over 2e-3 s with a step that does not divide the ramp: the mid-step
+        // velocity of the old rule gave 2.000373e-3 mm.
+        let m = Motion::Displacement { d: 2e-3, ramp: 2e-3 };
+        let dt = 3.73e-7;
+        let (mut u, mut t, mut old) = (0.0f64, 0.0f64, 0.0f64);
+        while t < 3e-3 {
+            u += dt * m.velocity_to(u, t, dt);
+            old += dt * m.velocity(t + 0.5 * dt);
+            t += dt;
+            assert!(u <= 2e-3 * (1.0 + 1e-12), "overshoot {u:e} at t = {t:e}");
+        }
+        assert!((u - 2e-3).abs() < 1e-15, "{u:e}");
+        assert!(old > 2e-3 * (1.0 + 1e-5), "the old rule overshot: {old:e}");
+        // A velocity motion follows its displacement across the end of its ramp.
+        let v = Motion::Velocity { v: 2.0, ramp: 1e-3 };
+        let (mut u, mut t) = (0.0f64, 0.0f64);
+        for _ in 0..10_000 {
+            u += dt * v.velocity_to(u, t, dt);
+            t += dt;
+        }
+        assert!((u - v.displacement(t)).abs() < 1e-12, "{u:e} vs {:e}", v.displacement(t));
+        // A fixed DOF is pulled back to zero.
+        assert_eq!(Motion::Fixed.velocity_to(0.0, 1.0, dt), 0.0);
     }
 }

@@ -382,15 +382,15 @@ impl Solver {
                     }
                 }
             });
-        // Constrained DOFs: prescribed velocity at t + ½Δt, reaction = force needed.
-        let th = s.t + 0.5 * dt;
+        // Constrained DOFs: the velocity that lands them on their prescribed displacement at
+        // t + Δt; reaction = force needed.
         let mut ext = 0.0;
         for p in s.plates.iter_mut() {
             p.reaction = [0.0; 3];
         }
         for (r, dc) in self.reactions.iter_mut().zip(&cons.dofs) {
             let (i, d) = (dc.node as usize, dc.dof as usize);
-            let vp = dc.motion.velocity(th);
+            let vp = dc.motion.velocity_to(s.u[i][d], s.t, dt);
             let m = model.mass[i][d];
             let vo = v_old[i][d];
             *r = m * (vp - vo) / dt - nf[i][d] + c * m * vo;
@@ -414,8 +414,9 @@ impl Solver {
         for (ci, c) in cons.contacts.iter().enumerate() {
             let def = &cons.plates[c.plate];
             let a = def.axis;
-            let vp = def.motion.velocity(th);
-            let xp = c.x0 + def.motion.displacement(s.t);
+            let d_n = def.motion.displacement(s.t);
+            let vp = def.motion.velocity_to(d_n, s.t, dt);
+            let xp = c.x0 + d_n;
             if let ContactShape::Roller {
                 center,
                 axis,
@@ -518,7 +519,7 @@ impl Solver {
         s.energy.damping += dmp;
         s.energy.external += ext;
         for (p, def) in s.plates.iter_mut().zip(&cons.plates) {
-            p.velocity = def.motion.velocity(th);
+            p.velocity = def.motion.velocity_to(def.motion.displacement(s.t), s.t, dt);
             p.displacement = def.motion.displacement(s.t + dt);
         }
         s.t += dt;
