@@ -110,10 +110,13 @@ seed_of = $$(printf '%s' '$(SEED)/$(1)' | cksum | cut -d' ' -f1)
 # Resume a run from its checkpoint when the checkpoint is newer than the tessellation.
 resumable = $(and $(wildcard $(1)/checkpoint.ckpt),$(shell test '$(1)/checkpoint.ckpt' -nt '$(2)' && echo yes))
 
-# The run-config rewriter for SCALE, SPEED, VTK and CURVE_EVERY: `within` boxes and
-# max_displacement scale with the specimen (a box axis that scaling makes narrower than
-# 1.5·D0 is widened about its centre so that it still holds a row of surface nodes), velocity
-# with SPEED, t_end with SCALE/SPEED, ramp with SCALE; VTK=no adds output.no_vtk.
+# The run-config rewriter for SCALE, SPEED, VTK and CURVE_EVERY: `within` boxes,
+# max_displacement, roller and gauge points (center, at, from) and lengths (radius, length,
+# reach, contact_zone, midspan_band) scale with the specimen (a box axis that scaling makes
+# narrower than 1.5·D0 is widened about its centre so that it still holds a row of surface
+# nodes, and a gauge radius is kept at 1.5·D0 and a roller radius at 0.75·D0 at least for the
+# same reason), velocity with
+# SPEED, t_end with SCALE/SPEED, ramp with SCALE; VTK=no adds output.no_vtk.
 define RUN_AWK
 function num(x) { return sprintf("%.6g", x) }
 function value_line(key, f,    rest, val) {
@@ -144,6 +147,25 @@ table == "output" && /^[ \t]*(no_vtk|curve_every)[ \t]*=/ {
   } else { for (i = 0; i < n; i++) v[i] *= s }
   for (i = 0; i < n; i++) out = out pre[i] num(v[i])
   print out line; next
+}
+/^[ \t]*(center|at|from)[ \t]*=/ {
+  line = $$0; key = line; sub(/[ \t]*=.*/, "", key); out = key " ="; sub(/^[^=]*=/, "", line)
+  while (match(line, /-?[0-9]+(\.[0-9]*)?([eE][-+]?[0-9]+)?/)) {
+    out = out substr(line, 1, RSTART - 1) num(substr(line, RSTART, RLENGTH) * s)
+    line = substr(line, RSTART + RLENGTH)
+  }
+  print out line; next
+}
+/^[ \t]*radius[ \t]*=/ && (table == "gauge" || table == "roller") {
+  rest = $$0; sub(/^[^=]*=[ \t]*/, "", rest)
+  if (match(rest, /^-?[0-9]+(\.[0-9]*)?([eE][-+]?[0-9]+)?/)) {
+    val = substr(rest, 1, RLENGTH) * s; lo = (table == "gauge") ? wmin : wmin / 2; if (val < lo) val = lo
+    print "radius = " num(val) substr(rest, RLENGTH + 1); next
+  }
+}
+/^[ \t]*(radius|length|reach|contact_zone|midspan_band)[ \t]*=/ {
+  k = $$0; sub(/[ \t]*=.*/, "", k); gsub(/[ \t]/, "", k)
+  if (value_line(k, s)) next
 }
 /^[ \t]*velocity[ \t]*=/ { if (value_line("velocity", sp)) next }
 /^[ \t]*max_displacement[ \t]*=/ { if (value_line("max_displacement", s)) next }

@@ -118,9 +118,7 @@ pub fn dissipation_split(
 ) -> DissipationSplit {
     let model = &setup.model;
     let an = &setup.config.analysis;
-    let zone = an
-        .contact_zone
-        .unwrap_or(2.0 * setup.largest_particle);
+    let zone = an.contact_zone.unwrap_or(2.0 * setup.largest_particle);
     let bbox = setup.specimen.bbox();
     let band = if an.beam_crack {
         an.midspan_band.unwrap_or(0.5 * bbox[2])

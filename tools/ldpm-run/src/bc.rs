@@ -524,7 +524,10 @@ mod tests {
     fn a_displacement_ramp_ending_inside_a_step_lands_on_its_target() {
         // 2e-3 mm over 2e-3 s with a step that does not divide the ramp: the mid-step
         // velocity of the old rule gave 2.000373e-3 mm.
-        let m = Motion::Displacement { d: 2e-3, ramp: 2e-3 };
+        let m = Motion::Displacement {
+            d: 2e-3,
+            ramp: 2e-3,
+        };
         let dt = 3.73e-7;
         let (mut u, mut t, mut old) = (0.0f64, 0.0f64, 0.0f64);
         while t < 3e-3 {
@@ -542,7 +545,11 @@ mod tests {
             u += dt * v.velocity_to(u, t, dt);
             t += dt;
         }
-        assert!((u - v.displacement(t)).abs() < 1e-12, "{u:e} vs {:e}", v.displacement(t));
+        assert!(
+            (u - v.displacement(t)).abs() < 1e-12,
+            "{u:e} vs {:e}",
+            v.displacement(t)
+        );
         // A fixed DOF is pulled back to zero.
         assert_eq!(Motion::Fixed.velocity_to(0.0, 1.0, dt), 0.0);
     }

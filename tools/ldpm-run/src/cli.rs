@@ -246,9 +246,8 @@ pub fn run() -> Result<(), CliError> {
                 }
                 v
             };
-            let dissipation = |s: &State<CusatisHistory>| {
-                ldpm_run::analysis::facet_dissipation(model, &law, s)
-            };
+            let dissipation =
+                |s: &State<CusatisHistory>| ldpm_run::analysis::facet_dissipation(model, &law, s);
             drive(&ctx, &setup, &law, &arrays, &post, Some(&dissipation))
         }
     }
@@ -293,7 +292,7 @@ struct Ctx<'a> {
 
 type Arrays<'a, H> = &'a (dyn Fn(&State<H>) -> ldpm_run::output::ExtraFacetArrays + Sync);
 type Post<'a, H> = &'a (dyn Fn(&State<H>) -> serde_json::Value + Sync);
-type Dissipation<'a, H> = Option<&'a (dyn Fn(&State<H>) -> Vec<f64> + Sync)>;
+type Dissipation<'a, H> = Option<ldpm_run::run::FacetEnergies<'a, H>>;
 
 fn drive<L: FacetLaw>(
     ctx: &Ctx<'_>,

@@ -126,13 +126,41 @@ pub struct Material {
 /// that value comes from (`ldpm-reference.md` §10.2). One home: [`Material::cusatis`] takes its
 /// defaults from here and `summary.json` lists the ones a run used under `assumptions`.
 pub const CUSATIS_DEFAULTS: [(&str, f64, &str); 7] = [
-    ("hc1", 0.1, "H_c1/E_0 = 0.1: the post-2011 final hardening ratio of the open LDPM codes (ldpm-reference.md §10.2)"),
-    ("kc3", 0.1, "ε_V0/ε_c0 = 0.1, hard-coded in [VUEL]/[JAX] (ldpm-reference.md §10.1)"),
-    ("muinf", 0.0, "μ_∞ = 0, every calibrated set of Cusatis et al. 2011 Part II (ldpm-reference.md §10.2)"),
-    ("ed", 1.0, "E_d/E_0 = 1, Cusatis et al. 2011 Part II §3 (ldpm-reference.md §10.2)"),
-    ("beta", 0.0, "β = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)"),
-    ("kt", 0.0, "k_t = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)"),
-    ("rs", 0.0, "r_s = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)"),
+    (
+        "hc1",
+        0.1,
+        "H_c1/E_0 = 0.1: the post-2011 final hardening ratio of the open LDPM codes (ldpm-reference.md §10.2)",
+    ),
+    (
+        "kc3",
+        0.1,
+        "ε_V0/ε_c0 = 0.1, hard-coded in [VUEL]/[JAX] (ldpm-reference.md §10.1)",
+    ),
+    (
+        "muinf",
+        0.0,
+        "μ_∞ = 0, every calibrated set of Cusatis et al. 2011 Part II (ldpm-reference.md §10.2)",
+    ),
+    (
+        "ed",
+        1.0,
+        "E_d/E_0 = 1, Cusatis et al. 2011 Part II §3 (ldpm-reference.md §10.2)",
+    ),
+    (
+        "beta",
+        0.0,
+        "β = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)",
+    ),
+    (
+        "kt",
+        0.0,
+        "k_t = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)",
+    ),
+    (
+        "rs",
+        0.0,
+        "r_s = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)",
+    ),
 ];
 
 fn cusatis_default(key: &str) -> f64 {
@@ -1081,27 +1109,28 @@ impl RunConfig {
     /// Index of a plate or roller by name in the list of rigid bodies (plates first, then
     /// rollers: the order of [`crate::bc::Constraints::plates`]).
     pub fn body_index(&self, name: &str) -> Option<usize> {
-        self.plates
-            .iter()
-            .position(|p| p.name == name)
-            .or_else(|| {
-                self.rollers
-                    .iter()
-                    .position(|r| r.name == name)
-                    .map(|k| self.plates.len() + k)
-            })
+        self.plates.iter().position(|p| p.name == name).or_else(|| {
+            self.rollers
+                .iter()
+                .position(|r| r.name == name)
+                .map(|k| self.plates.len() + k)
+        })
     }
 
     /// Index of the loading body (plate or roller, as [`body_index`](Self::body_index)).
     pub fn loading_plate(&self) -> Option<usize> {
         match &self.loading.plate {
             Some(name) => self.body_index(name),
-            None => self.plates.iter().position(|p| p.velocity != 0.0).or_else(|| {
-                self.rollers
-                    .iter()
-                    .position(|r| r.velocity != 0.0)
-                    .map(|k| self.plates.len() + k)
-            }),
+            None => self
+                .plates
+                .iter()
+                .position(|p| p.velocity != 0.0)
+                .or_else(|| {
+                    self.rollers
+                        .iter()
+                        .position(|r| r.velocity != 0.0)
+                        .map(|k| self.plates.len() + k)
+                }),
         }
     }
 }
@@ -1183,5 +1212,75 @@ ramp = 0.0005
         ))
         .unwrap_err();
         assert!(e.contains("axis"), "{e}");
+    }
+
+    #[test]
+    fn rollers_gauges_and_assumptions() {
+        let text = format!(
+            "{GOOD}\n[[roller]]\nname = \"r\"\ncenter = [50.0, 50.0, -10.0]\n\n[[gauge]]\nname = \"net_mm\"\ndirection = [0.0, 0.0, -1.0]\nat = [[1.0, 2.0, 3.0]]\n"
+        );
+        let c = RunConfig::from_toml(&text).unwrap();
+        assert_eq!(c.rollers[0].radius, 10.0);
+        assert_eq!(c.rollers[0].reach(), 5.0);
+        assert_eq!(c.body_index("r"), Some(2));
+        for (from, to, key) in [
+            ("name = \"r\"", "name = \"top\"", "roller[0].name"),
+            (
+                "center = [50.0, 50.0, -10.0]",
+                "center = [50.0, 50.0, -10.0]\naxis = \"z\"",
+                "roller[0].direction",
+            ),
+            (
+                "center = [50.0, 50.0, -10.0]",
+                "center = [50.0, 50.0, -10.0]\nradius = 0.0",
+                "roller[0].radius",
+            ),
+            ("name = \"net_mm\"", "name = \"strain\"", "gauge[0].name"),
+            ("name = \"net_mm\"", "name = \"net mm\"", "gauge[0].name"),
+            (
+                "direction = [0.0, 0.0, -1.0]",
+                "direction = [0.0, 0.0, 0.0]",
+                "gauge[0].direction",
+            ),
+            ("at = [[1.0, 2.0, 3.0]]", "at = []", "gauge[0].at"),
+        ] {
+            let e = RunConfig::from_toml(&text.replace(from, to)).unwrap_err();
+            assert!(e.contains(key), "{key}: {e}");
+        }
+        // A Cusatis material without the optional parameters: the law's defaults are listed,
+        // with their sources; what the text gave is not.
+        let cus = text.replace(
+            "alpha = 0.25",
+            "alpha = 0.25\nlaw = \"cusatis\"\nsigma_t = 3.0\nlt = 120.0\nr_st = 2.7\nnt = 0.2\nsigma_c0 = 150.0\nhc0 = 0.4\nkc0 = 2.0\nkc1 = 1.0\nkc2 = 5.0\nmu0 = 0.2\nsigma_n0 = 600.0\n[material.sources]\nmu0 = \"assumed\"",
+        );
+        let c = RunConfig::from_toml(&cus).unwrap();
+        let a = c.assumptions(&cus);
+        let names: Vec<&str> = a["defaults"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|d| d["name"].as_str().unwrap())
+            .collect();
+        for k in [
+            "material.hc1",
+            "material.rs",
+            "time.safety",
+            "roller.0.mu_s",
+            "roller.0.radius",
+        ] {
+            assert!(names.contains(&k), "{k} in {names:?}");
+        }
+        for k in [
+            "material.E0",
+            "material.mu0",
+            "time.t_end",
+            "roller.0.center",
+            "gauge.0.at",
+        ] {
+            assert!(!names.contains(&k), "{k} in {names:?}");
+        }
+        assert_eq!(a["declared"][0]["name"], "material.mu0");
+        assert_eq!(a["declared"][0]["value"], 0.2);
+        assert_eq!(a["declared"][0]["source"], "assumed");
     }
 }

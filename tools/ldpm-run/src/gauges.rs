@@ -2,47 +2,71 @@
 //! net mid-span deflection of a beam (a yoke), its CMOD (a clip gauge over the bottom face),
 //! the strain over the middle third of a compression specimen (an extensometer).
 //!
-//! A gauge point's displacement is the mean, over the nodes of its set near the point, of
-//! the rigid-body motion of each node's cell carried to the point: u_i + θ_i × (p − x_i)
-//! (`ldpm-reference.md` §6.1: in LDPM a cell moves as a rigid body). A gauge reads
-//! d·(ū(at) − ū(from)) [/ length].
+//! A gauge point's displacement is the value at the point of the affine field
+//! u(x) = a + G (x − p) fitted by least squares to the translations of the nodes of its set
+//! near the point (a knife edge of finite size: it smooths the cell-to-cell scatter of the
+//! mesostructure, and reads any affine field, rigid motions included, exactly — a plain mean
+//! of the nodes would read their centroid, millimetres off the point on a coarse surface).
+//! The fit is a fixed weighted sum a = Σ w_i u_i, the weights computed once. A gauge reads
+//! d·(u(at) − u(from)) [/ length].
 
 use crate::bc::resolve_set;
 use crate::config::{Gauge, NodeSet, RunConfig};
 use crate::model::Model;
 
-/// A gauge point (or a line along `along`) and the nodes it averages.
+/// A gauge point (or a line along `along`), the nodes it reads and their weights.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Anchor {
     /// The point, mm.
     pub point: [f64; 3],
     /// The point is a line along this axis.
     pub along: Option<usize>,
-    /// Internal nodes averaged.
+    /// Internal nodes read.
     pub nodes: Vec<u32>,
+    /// Their weights (sum 1): the affine least-squares fit evaluated at the point.
+    pub weights: Vec<f64>,
 }
 
 impl Anchor {
-    /// Mean displacement of the point, mm.
-    pub fn displacement(&self, model: &Model, u: &[[f64; 6]]) -> [f64; 3] {
+    /// Displacement of the point, mm.
+    pub fn displacement(&self, u: &[[f64; 6]]) -> [f64; 3] {
         let mut acc = [0.0; 3];
-        for &n in &self.nodes {
-            let (x, q) = (model.positions[n as usize], &u[n as usize]);
-            let mut r = [0.0; 3];
+        for (&n, &w) in self.nodes.iter().zip(&self.weights) {
+            let q = &u[n as usize];
             for a in 0..3 {
-                r[a] = self.point[a] - x[a];
+                acc[a] += w * q[a];
             }
-            if let Some(a) = self.along {
-                r[a] = 0.0;
-            }
-            // u + θ × r
-            acc[0] += q[0] + q[4] * r[2] - q[5] * r[1];
-            acc[1] += q[1] + q[5] * r[0] - q[3] * r[2];
-            acc[2] += q[2] + q[3] * r[1] - q[4] * r[0];
         }
-        let k = 1.0 / self.nodes.len() as f64;
-        acc.map(|v| v * k)
+        acc
     }
+}
+
+/// Weights w_i with Σ w_i f(x_i) = a for the least-squares fit f ≈ a + g·r_i, r_i the
+/// offsets of the nodes from the point: w = e_0ᵀ (Σ φ_i φ_iᵀ + Λ)⁻¹ φ_i with φ_i = (1, r_i).
+/// A small ridge Λ on g (1e-6 of Σ|r_i|²) settles directions the nodes do not span (a
+/// face's normal, a line's axis), where g is then 0.
+fn affine_weights(offsets: &[[f64; 3]]) -> Vec<f64> {
+    let mut m = nalgebra::Matrix4::<f64>::zeros();
+    for r in offsets {
+        let phi = nalgebra::Vector4::new(1.0, r[0], r[1], r[2]);
+        m += phi * phi.transpose();
+    }
+    let ridge = 1e-6
+        * offsets
+            .iter()
+            .map(|r| r.iter().map(|v| v * v).sum::<f64>())
+            .sum::<f64>();
+    for k in 1..4 {
+        m[(k, k)] += ridge.max(1e-300);
+    }
+    let Some(inv) = m.try_inverse() else {
+        return vec![1.0 / offsets.len() as f64; offsets.len()];
+    };
+    let row = inv.row(0);
+    offsets
+        .iter()
+        .map(|r| row[0] + row[1] * r[0] + row[2] * r[1] + row[3] * r[2])
+        .collect()
 }
 
 /// A resolved gauge.
@@ -62,11 +86,11 @@ pub struct GaugeDef {
 
 impl GaugeDef {
     /// The gauge's reading: mm, or a strain when it has a length.
-    pub fn value(&self, model: &Model, u: &[[f64; 6]]) -> f64 {
+    pub fn value(&self, u: &[[f64; 6]]) -> f64 {
         let mean = |anchors: &[Anchor]| {
             let mut m = [0.0; 3];
             for a in anchors {
-                let d = a.displacement(model, u);
+                let d = a.displacement(u);
                 for k in 0..3 {
                     m[k] += d[k] / anchors.len() as f64;
                 }
@@ -75,7 +99,11 @@ impl GaugeDef {
         };
         let (p, q) = (mean(&self.at), mean(&self.from));
         let v: f64 = (0..3).map(|k| self.direction[k] * (p[k] - q[k])).sum();
-        if self.length > 0.0 { v / self.length } else { v }
+        if self.length > 0.0 {
+            v / self.length
+        } else {
+            v
+        }
     }
 
     /// The unit: `mm` or `-` (a strain).
@@ -92,6 +120,21 @@ fn axis_index(c: char) -> usize {
     }
 }
 
+/// How far from its point an anchor's fit reads, |Σ w_i r_i| (mm): 0 when the nodes
+/// surround the point, the distance to their row when they all lie in a row beside it.
+pub fn fit_offset(a: &Anchor, model: &Model) -> f64 {
+    let mut o = [0.0; 3];
+    for (&n, &w) in a.nodes.iter().zip(&a.weights) {
+        let x = model.positions[n as usize];
+        for k in 0..3 {
+            if Some(k) != a.along {
+                o[k] += w * (x[k] - a.point[k]);
+            }
+        }
+    }
+    (o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).sqrt()
+}
+
 fn anchor(model: &Model, g: &Gauge, set: &[u32], point: [f64; 3]) -> Option<Anchor> {
     let along = g.along.map(axis_index);
     let nodes: Vec<u32> = set
@@ -106,10 +149,26 @@ fn anchor(model: &Model, g: &Gauge, set: &[u32], point: [f64; 3]) -> Option<Anch
             d2 <= g.radius * g.radius
         })
         .collect();
-    (!nodes.is_empty()).then_some(Anchor {
+    if nodes.is_empty() {
+        return None;
+    }
+    let offsets: Vec<[f64; 3]> = nodes
+        .iter()
+        .map(|&n| {
+            let x = model.positions[n as usize];
+            let mut r = [x[0] - point[0], x[1] - point[1], x[2] - point[2]];
+            if let Some(a) = along {
+                r[a] = 0.0;
+            }
+            r
+        })
+        .collect();
+    let weights = affine_weights(&offsets);
+    Some(Anchor {
         point,
         along,
         nodes,
+        weights,
     })
 }
 
@@ -132,12 +191,23 @@ pub fn resolve(model: &Model, cfg: &RunConfig) -> Result<Vec<GaugeDef>, String> 
                 pts.iter()
                     .enumerate()
                     .map(|(j, &p)| {
-                        anchor(model, g, &set, p).ok_or_else(|| {
+                        let a = anchor(model, g, &set, p).ok_or_else(|| {
                             format!(
                                 "gauge[{k}] '{}': {key}[{j}] = {p:?}: no node of set '{}' within radius = {} mm; move the point onto the specimen's surface or raise `radius`",
                                 g.name, g.set, g.radius
                             )
-                        })
+                        })?;
+                        // Nodes all in a row beside the point read the row, not the point.
+                        let off = fit_offset(&a, model);
+                        if off > 0.5 * g.radius {
+                            return Err(format!(
+                                "gauge[{k}] '{}': {key}[{j}] = {p:?}: its {} nodes within radius = {} mm do not surround the point (they read {off:.2} mm off it); raise `radius`",
+                                g.name,
+                                a.nodes.len(),
+                                g.radius
+                            ));
+                        }
+                        Ok(a)
                     })
                     .collect::<Result<Vec<_>, String>>()
             };

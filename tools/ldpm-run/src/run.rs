@@ -253,11 +253,7 @@ impl Setup {
             reaction,
             stress: reaction / self.area,
             strain: disp / self.height,
-            gauges: self
-                .gauges
-                .iter()
-                .map(|g| g.value(&self.model, &s.u))
-                .collect(),
+            gauges: self.gauges.iter().map(|g| g.value(&s.u)).collect(),
         }
     }
 
@@ -378,6 +374,9 @@ pub struct RunReport {
     pub monitor: Monitor,
 }
 
+/// Per-facet energies of a state (N·mm, internal order).
+pub type FacetEnergies<'a, H> = &'a (dyn Fn(&State<H>) -> Vec<f64> + Sync);
+
 /// Inputs of one run.
 pub struct RunInputs<'a, L: FacetLaw> {
     /// The setup.
@@ -398,7 +397,7 @@ pub struct RunInputs<'a, L: FacetLaw> {
     pub analysis: &'a (dyn Fn(&State<L::History>) -> serde_json::Value + Sync),
     /// Energy dissipated in every facet so far (N·mm, internal order), for laws that
     /// dissipate: the pre-peak dissipation split.
-    pub dissipation: Option<&'a (dyn Fn(&State<L::History>) -> Vec<f64> + Sync)>,
+    pub dissipation: Option<FacetEnergies<'a, L::History>>,
     /// Parameters taken from defaults and declared assumptions (`summary.json` `assumptions`).
     pub assumptions: serde_json::Value,
     /// User tags (`--tag KEY=VALUE`), written to `summary.json` under `tags`.
@@ -634,7 +633,8 @@ fn linearity(setup: &Setup, r: &RunReport) -> serde_json::Value {
     let load40 = mon.rising[k].0;
     let mut peak = vec![r.peak.displacement];
     peak.extend_from_slice(&r.peak.gauges);
-    let names = std::iter::once("displacement_mm").chain(setup.gauges.iter().map(|g| g.name.as_str()));
+    let names =
+        std::iter::once("displacement_mm").chain(setup.gauges.iter().map(|g| g.name.as_str()));
     let mut out = serde_json::Map::new();
     out.insert("load_at_40pct_N".into(), json!(load40));
     for ((name, &dp), &d40) in names.zip(&peak).zip(at40) {
@@ -705,6 +705,8 @@ fn write_summary<L: FacetLaw>(
             "length_mm": g.length,
             "nodes_at": g.at.iter().map(|a| a.nodes.len()).collect::<Vec<_>>(),
             "nodes_from": g.from.iter().map(|a| a.nodes.len()).collect::<Vec<_>>(),
+            "fit_offset_mm": g.at.iter().chain(&g.from)
+                .map(|a| crate::gauges::fit_offset(a, &setup.model)).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "rollers": setup.config.rollers.iter().zip(&setup.constraints.roller_seating).map(|(ro, sh)| json!({
             "name": ro.name, "radius_mm": ro.radius, "support": ro.support,

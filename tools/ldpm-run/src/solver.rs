@@ -519,7 +519,9 @@ impl Solver {
         s.energy.damping += dmp;
         s.energy.external += ext;
         for (p, def) in s.plates.iter_mut().zip(&cons.plates) {
-            p.velocity = def.motion.velocity_to(def.motion.displacement(s.t), s.t, dt);
+            p.velocity = def
+                .motion
+                .velocity_to(def.motion.displacement(s.t), s.t, dt);
             p.displacement = def.motion.displacement(s.t + dt);
         }
         s.t += dt;

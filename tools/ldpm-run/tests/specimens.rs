@@ -32,6 +32,9 @@ fn run_case(tess: &Tessellation, config: &str) -> (RunReport, serde_json::Value,
         }
     };
     let opts = RunOptions::default();
+    let dissipation =
+        |s: &State<CusatisHistory>| ldpm_run::analysis::facet_dissipation(&model, &law, s);
+    let assumptions = su.config.assumptions(&text);
     let inp = RunInputs {
         setup: &su,
         law: &law,
@@ -41,6 +44,8 @@ fn run_case(tess: &Tessellation, config: &str) -> (RunReport, serde_json::Value,
         options: &opts,
         extra_arrays: &none,
         analysis: &post,
+        dissipation: Some(&dissipation),
+        assumptions,
         tags: serde_json::Value::Null,
     };
     let r = ldpm_run::run::run(&inp, None, &mut ()).unwrap();
@@ -179,6 +184,138 @@ fn three_point_bending_drops_after_the_peak_and_finds_the_crack() {
     assert!(
         dist < 20.0,
         "the crack lies between the supports near mid-span: {dist} mm"
+    );
+    let err = summary["energy_Nmm"]["balance_error_max"].as_f64().unwrap();
+    assert!(err < 0.02, "energy balance error {err}");
+}
+
+const BEAM_ROLLERS: &str = r#"
+[time]
+t_end = 0.02
+
+[output]
+curve_every = 20
+no_vtk = true
+
+[end]
+post_peak_fraction = 0.7
+
+[analysis]
+beam_crack = true
+
+[[roller]]
+name = "left"
+center = [10.0, 10.0, -5.0]
+radius = 5.0
+support = "pinned"
+
+[[roller]]
+name = "right"
+center = [70.0, 10.0, -5.0]
+radius = 5.0
+
+[[roller]]
+name = "head"
+center = [40.0, 10.0, 25.0]
+radius = 5.0
+velocity = -20.0
+ramp = 2e-4
+
+[[gauge]]
+name = "deflection_mm"
+direction = [0.0, 0.0, -1.0]
+at = [[40.0, 0.0, 10.0], [40.0, 20.0, 10.0]]
+from = [[10.0, 0.0, 10.0], [10.0, 20.0, 10.0], [70.0, 0.0, 10.0], [70.0, 20.0, 10.0]]
+radius = 7.0
+
+[[gauge]]
+name = "cmod_mm"
+direction = [1.0, 0.0, 0.0]
+at = [[48.0, 10.0, 0.0]]
+from = [[32.0, 10.0, 0.0]]
+along = "y"
+radius = 7.0
+"#;
+
+#[test]
+fn three_point_bending_on_rollers_reports_lab_measures_and_where_energy_went() {
+    let tess = common::box_tess([80.0, 20.0, 20.0], 4.0, 3);
+    let (r, summary, rows) = run_case(&tess, BEAM_ROLLERS);
+    eprintln!(
+        "beam on rollers: {} steps, stop {}, peak {:.1} N at {:.4} mm, gauges {}, split {}",
+        r.steps,
+        r.stop_reason,
+        r.peak.reaction,
+        r.peak.displacement,
+        summary["peak"]["gauges"],
+        summary["prepeak_dissipation"]
+    );
+    assert_eq!(r.stop_reason, "post_peak");
+    let g = &summary["peak"]["gauges"];
+    let (net, cmod) = (
+        g["deflection_mm"].as_f64().unwrap(),
+        g["cmod_mm"].as_f64().unwrap(),
+    );
+    assert!(
+        net > 0.0 && cmod > 0.0,
+        "the beam bends, its bottom face opens: {g}"
+    );
+    // On the rising branch both measures grow with the load (on this 20 mm deep beam the
+    // yoke's 7 mm patches reach the head's indentation, so net ≈ D; the seed beam's yoke
+    // reads a third of the head travel, docs/VALIDATION.md).
+    let lin = &summary["linearity"];
+    let (d40, n40) = (
+        lin["displacement_mm"]["at_40pct"].as_f64().unwrap(),
+        lin["deflection_mm"]["at_40pct"].as_f64().unwrap(),
+    );
+    assert!(
+        n40 > 0.0 && d40 > 0.0 && n40 < net && d40 < r.peak.displacement,
+        "{lin}"
+    );
+    // curve.csv carries the gauges as columns, equal to the summary's at the peak step.
+    let at_peak = rows.iter().find(|row| row[0] as u64 == r.peak.step);
+    if let Some(row) = at_peak {
+        assert!(
+            (row[11] - net).abs() <= 1e-9 * net.abs().max(1e-12),
+            "{} vs {net}",
+            row[11]
+        );
+    }
+    // The seated rollers and the split of the energy dissipated before the peak.
+    for ro in summary["rollers"].as_array().unwrap() {
+        assert!(ro["seated_by_mm"].as_f64().unwrap().abs() < 5.0, "{ro}");
+        assert!(ro["candidate_nodes"].as_u64().unwrap() > 0);
+    }
+    let split = &summary["prepeak_dissipation"];
+    let regions = split["regions_Nmm"].as_object().unwrap();
+    for k in [
+        "near_left",
+        "near_right",
+        "near_head",
+        "midspan_band",
+        "rest",
+    ] {
+        assert!(regions.contains_key(k), "{k} in {split}");
+    }
+    let total: f64 = regions.values().map(|v| v.as_f64().unwrap()).sum();
+    assert!((total - split["total_Nmm"].as_f64().unwrap()).abs() <= 1e-9 * total.abs());
+    assert!(total > 0.0, "a beam dissipates before its peak");
+    // Linearity of the rising branch, per measure: softening, not stiffening.
+    let lin = &lin["deflection_mm"]["secant_at_peak_over_secant_at_40pct"];
+    let lin = lin.as_f64().unwrap();
+    assert!(lin > 0.05 && lin <= 1.2, "{lin}");
+    // Assumptions: the friction the rollers were not given, the Cusatis defaults not in the
+    // preset (none: the seed preset lists them all) and nothing the config gave.
+    let defaults = summary["assumptions"]["defaults"].as_array().unwrap();
+    let names: Vec<&str> = defaults
+        .iter()
+        .map(|d| d["name"].as_str().unwrap())
+        .collect();
+    assert!(names.contains(&"roller.0.mu_s"), "{names:?}");
+    assert!(!names.contains(&"roller.0.radius"), "{names:?}");
+    assert!(
+        !names.iter().any(|n| n.starts_with("material.E0")),
+        "{names:?}"
     );
     let err = summary["energy_Nmm"]["balance_error_max"].as_f64().unwrap();
     assert!(err < 0.02, "energy balance error {err}");

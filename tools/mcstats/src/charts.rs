@@ -65,7 +65,10 @@ pub fn fig5(a: &Analysis, g: usize) -> Option<Chart> {
             title(a, &grp.tags),
             grp.runs.len()
         ))
-        .x_label(t.d_label())
+        .x_label(&match &a.runs[grp.runs[0]].measure {
+            Some(m) => format!("{m} [{}]", t.d_unit()),
+            None => t.d_label().to_owned(),
+        })
         .y_label(t.f_label())
         .legend(LegendPosition::LowerRight)
         .series(

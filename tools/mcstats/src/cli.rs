@@ -85,6 +85,12 @@ pub struct Cli {
     /// Seed of the subset draws.
     #[arg(long, value_name = "N", default_value_t = 1)]
     seed: u64,
+    /// Take D@P and the curves' D from this gauge of the runs (a `[[gauge]]` name of the run
+    /// config, e.g. `deflection_mm` for the net mid-span deflection of a beam, `gauge_strain`
+    /// for an extensometer); default: the loading displacement of a beam (the seed's D@P)
+    /// and the platen strain of a compression test.
+    #[arg(long, value_name = "NAME")]
+    measure: Option<String>,
     /// Do not read curve.csv (no Figure 5 and no mean-curve CSVs).
     #[arg(long)]
     no_curves: bool,
@@ -223,7 +229,7 @@ pub fn run() -> Result<(), CliError> {
     };
     let dirs = mcstats::input::discover(&cli.runs)?;
     log(&format!("reading {} run directories", dirs.len()));
-    let runs = mcstats::read_runs(&dirs, params.curves)?;
+    let runs = mcstats::read_runs(&dirs, params.curves, cli.measure.as_deref())?;
     let analysis = mcstats::analyze(runs, params)?;
     log(&format!(
         "{} runs in {} groups, {} sweep families",

@@ -445,6 +445,7 @@ mod tests {
             kinetic_ratio: 0.0,
             crack: None,
             curve: None,
+            measure: None,
         }
     }
 

@@ -148,6 +148,9 @@ pub struct Run {
     pub crack: Option<Crack>,
     /// The load–displacement curve (when read).
     pub curve: Option<Curve>,
+    /// The gauge D@P and the curves' D come from (`mcstats --measure`), when not the
+    /// default (loading displacement or platen strain).
+    pub measure: Option<String>,
 }
 
 /// Columns `mcstats` needs from `curve.csv`.
@@ -373,11 +376,30 @@ pub fn parse_summary(text: &str, dir: &Path, file: &Path) -> Result<Run, McError
         kinetic_ratio,
         crack,
         curve: None,
+        measure: None,
     })
 }
 
 /// Parses the text of a `curve.csv` into a curve in the units of `test`.
 pub fn parse_curve(text: &str, test: Test, file: &Path) -> Result<Curve, McError> {
+    parse_curve_measure(text, test, file, None)
+}
+
+/// [`parse_curve`] with D from the column `measure` (a gauge of the run) when given.
+pub fn parse_curve_measure(
+    text: &str,
+    test: Test,
+    file: &Path,
+    measure: Option<&str>,
+) -> Result<Curve, McError> {
+    let mut columns = CURVE_COLUMNS;
+    if let Some(m) = measure {
+        // D is read from the gauge's column in place of the default one.
+        match test {
+            Test::Compression => columns[3] = m,
+            Test::Bending => columns[0] = m,
+        }
+    }
     let mut lines = text.lines().enumerate();
     let header = loop {
         match lines.next() {
@@ -393,7 +415,7 @@ pub fn parse_curve(text: &str, test: Test, file: &Path) -> Result<Curve, McError
     };
     let cols: Vec<&str> = header.split(',').map(str::trim).collect();
     let mut idx = [0usize; 4];
-    for (j, name) in CURVE_COLUMNS.iter().enumerate() {
+    for (j, name) in columns.iter().enumerate() {
         idx[j] = cols.iter().position(|c| c == name).ok_or_else(|| {
             McError::Input(format!(
                 "{}: missing column '{name}' in the header (found: {header}); it must be an ldpm-run curve.csv",
@@ -415,7 +437,7 @@ pub fn parse_curve(text: &str, test: Test, file: &Path) -> Result<Curve, McError
                     file.display(),
                     i + 1,
                     cells.len(),
-                    CURVE_COLUMNS[j]
+                    columns[j]
                 ))
             })?;
             val[j] = cell
@@ -427,7 +449,7 @@ pub fn parse_curve(text: &str, test: Test, file: &Path) -> Result<Curve, McError
                         "{}: line {}: '{cell}' in column '{}' is not a finite number",
                         file.display(),
                         i + 1,
-                        CURVE_COLUMNS[j]
+                        columns[j]
                     ))
                 })?;
         }
@@ -454,6 +476,16 @@ pub fn parse_curve(text: &str, test: Test, file: &Path) -> Result<Curve, McError
 
 /// Reads one run directory: `summary.json`, and `curve.csv` when `with_curve`.
 pub fn read_run(dir: &Path, with_curve: bool) -> Result<Run, McError> {
+    read_run_measure(dir, with_curve, None)
+}
+
+/// [`read_run`] with D@P and the curve's D from the gauge `measure` (`summary.json`
+/// `peak.gauges`, the `curve.csv` column of that name) when given.
+pub fn read_run_measure(
+    dir: &Path,
+    with_curve: bool,
+    measure: Option<&str>,
+) -> Result<Run, McError> {
     let file = dir.join("summary.json");
     let text = std::fs::read_to_string(&file).map_err(|e| {
         McError::Input(format!(
@@ -462,6 +494,25 @@ pub fn read_run(dir: &Path, with_curve: bool) -> Result<Run, McError> {
         ))
     })?;
     let mut run = parse_summary(&text, dir, &file)?;
+    if let Some(m) = measure {
+        let v: Value = serde_json::from_str(&text)
+            .map_err(|e| McError::Input(format!("{}: not JSON ({e})", file.display())))?;
+        let gauges = v.pointer("/peak/gauges").and_then(Value::as_object);
+        let known: Vec<&str> = gauges
+            .map(|g| g.keys().map(String::as_str).collect())
+            .unwrap_or_default();
+        run.dp = gauges
+            .and_then(|g| g.get(m))
+            .and_then(Value::as_f64)
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| {
+                McError::Input(format!(
+                    "{}: --measure {m}: the run has no gauge '{m}' in peak.gauges (it has {known:?}); add a [[gauge]] named {m} to the run config or drop --measure",
+                    file.display()
+                ))
+            })?;
+        run.measure = Some(m.to_owned());
+    }
     if with_curve {
         let cf = dir.join("curve.csv");
         let text = std::fs::read_to_string(&cf).map_err(|e| {
@@ -470,7 +521,7 @@ pub fn read_run(dir: &Path, with_curve: bool) -> Result<Run, McError> {
                 cf.display()
             ))
         })?;
-        run.curve = Some(parse_curve(&text, run.test, &cf)?);
+        run.curve = Some(parse_curve_measure(&text, run.test, &cf, measure)?);
     }
     Ok(run)
 }
@@ -697,5 +748,41 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("no data rows"));
+    }
+
+    #[test]
+    fn measure_takes_d_from_a_gauge() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = summary(
+            r#"{"geometry": "beam"}"#,
+            r#"{"Prism": {"lx": 400.0, "ly": 100.0, "lz": 100.0}}"#,
+            12000.0,
+        )
+        .replace(
+            r#""displacement_mm": 0.5,"#,
+            r#""displacement_mm": 0.5, "gauges": {"deflection_mm": 0.125},"#,
+        );
+        std::fs::write(dir.path().join("summary.json"), text).unwrap();
+        std::fs::write(
+            dir.path().join("curve.csv"),
+            "step,time_s,displacement_mm,reaction_N,stress_MPa,strain,deflection_mm\n0,0,0,0,0,0,0\n10,1e-3,0.5,12000,1.2,1e-3,0.125\n",
+        )
+        .unwrap();
+        let plain = read_run(dir.path(), true).unwrap();
+        assert_eq!(plain.dp, 0.5);
+        assert_eq!(plain.curve.as_ref().unwrap().d, vec![0.0, 0.5]);
+        assert_eq!(plain.measure, None);
+        let r = read_run_measure(dir.path(), true, Some("deflection_mm")).unwrap();
+        assert_eq!(r.dp, 0.125);
+        assert_eq!(r.curve.as_ref().unwrap().d, vec![0.0, 0.125]);
+        assert_eq!(r.curve.as_ref().unwrap().f, vec![0.0, 12.0]);
+        assert_eq!(r.measure.as_deref(), Some("deflection_mm"));
+        let e = read_run_measure(dir.path(), false, Some("cmod_mm"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("summary.json") && e.contains("cmod_mm") && e.contains("deflection_mm"),
+            "{e}"
+        );
     }
 }

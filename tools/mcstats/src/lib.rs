@@ -157,13 +157,18 @@ impl Analysis {
     }
 }
 
-/// Reads the run directories (in parallel; order kept).
+/// Reads the run directories (in parallel; order kept); D@P and the curves' D from the
+/// gauge `measure` when given (`mcstats --measure`).
 ///
 /// # Errors
-/// The first unreadable or malformed run, in input order.
-pub fn read_runs(dirs: &[PathBuf], with_curves: bool) -> Result<Vec<Run>, McError> {
+/// The first unreadable or malformed run, in input order; a run without that gauge.
+pub fn read_runs(
+    dirs: &[PathBuf],
+    with_curves: bool,
+    measure: Option<&str>,
+) -> Result<Vec<Run>, McError> {
     dirs.par_iter()
-        .map(|d| input::read_run(d, with_curves))
+        .map(|d| input::read_run_measure(d, with_curves, measure))
         .collect::<Vec<_>>()
         .into_iter()
         .collect()

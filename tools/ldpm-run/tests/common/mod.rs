@@ -51,3 +51,18 @@ pub fn steel_platens(velocity: f64, ramp: f64) -> String {
             &format!("velocity = {:?}\nramp = {ramp:e}\n", -velocity.abs()),
         )
 }
+
+/// A prism `[lx, ly, lz]` (mm) placed by `place` (IRPP, the seed's mix and Fuller grading
+/// with d0 and da, surface nodes at spacing d0) and tessellated: the meshes the pipeline runs.
+pub fn placed_prism(size: [f64; 3], d0: f64, da: f64, seed: u64) -> Tessellation {
+    let [lx, ly, lz] = size;
+    let text = format!(
+        "[specimen]\nshape = \"prism\"\nlx = {lx}\nly = {ly}\nlz = {lz}\n\n[grading]\nd0 = {d0}\nda = {da}\n\n[placement]\nseed = {seed}\n"
+    );
+    let layer = place::config::parse_layer(&text, "test").unwrap();
+    let cfg = place::config::resolve_layers(&[layer]).unwrap();
+    let out = place::run::generate(&cfg, None, false, &mut |_, _| {}).unwrap();
+    tessellate::tessellate(&out.particles, &tessellate::Params::default(), &[])
+        .unwrap()
+        .tess
+}
