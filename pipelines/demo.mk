@@ -11,6 +11,8 @@ RUN   := $(BIN)/ldpm-run
 SPEC  := pipelines/configs/specimens/demo_cube50.toml
 MAT   := pipelines/configs/materials/seed.toml
 RUNCFG := pipelines/configs/runs/demo_cube_compression.toml
+BEAMSPEC := pipelines/configs/specimens/demo_beam40x40x160.toml
+BEAMCFG  := pipelines/configs/runs/demo_beam_bending.toml
 
 FIELD_N ?= 64
 
@@ -20,7 +22,7 @@ all: fields correlation placement tessellation runs campaign
 
 placement: $(OUT)/cube_irpp.particles $(OUT)/cube_pggf.particles
 tessellation: $(OUT)/cube_irpp.tess $(OUT)/cube_pggf.tess $(OUT)/cube_irpp_ft.tess
-runs: $(OUT)/run_cube_irpp/summary.json
+runs: $(OUT)/run_cube_irpp/summary.json $(OUT)/run_beam_irpp/summary.json
 
 fields: $(OUT)/random_a3.field $(OUT)/gradient_z.field
 correlation: $(OUT)/mmed.json $(OUT)/mmed_sweep.csv
@@ -66,6 +68,16 @@ $(OUT)/cube_irpp_ft.tess: $(OUT)/cube_irpp.particles $(OUT)/random_a3.field
 # rate, docs/ldpm-run.md): curve.csv, summary.json, snapshots at the start, the peak and the end.
 $(OUT)/run_cube_irpp/summary.json: $(OUT)/cube_irpp.tess $(MAT) $(RUNCFG)
 	$(RUN) $< --material $(MAT) --config $(RUNCFG) -o $(OUT)/run_cube_irpp -q --tag geometry=cube --tag scheme=irpp --tag realization=0
+
+# Three-point bending of the 40 × 40 × 160 mm beam on rollers as a lab runs it: curve.png
+# charts the load against the load-point displacement, the net mid-span deflection and the
+# CMOD; prepeak_dissipation.png shows where the energy went before the peak.
+$(OUT)/beam_irpp.particles: $(BEAMSPEC)
+	@mkdir -p $(OUT)
+	$(PLACE) -c $(BEAMSPEC) --scheme irpp --seed 1 -q -o $@
+
+$(OUT)/run_beam_irpp/summary.json: $(OUT)/beam_irpp.tess $(MAT) $(BEAMCFG)
+	$(RUN) $< --material $(MAT) --config $(BEAMCFG) -o $(OUT)/run_beam_irpp -q --tag geometry=beam --tag scheme=irpp --tag realization=0
 
 # A reduced Monte Carlo campaign (pipelines/campaign.mk): beams and cubes at a quarter of the
 # seed's size, IRPP, PGGF-R with a = 1 and 3, PGGF-G in the seed's directions, 3 realizations

@@ -247,3 +247,84 @@ fn write_nodes<H>(path: &Path, model: &Model, s: &State<H>) -> Result<(), ldpm_f
     );
     mesh.write(path, Compression::None)
 }
+
+/// `curve.png`: the load against every displacement measure of the run (the loading
+/// displacement and the gauges in mm), or the nominal stress against every strain measure
+/// (the platen strain and the strain gauges) when the run has strain gauges and no
+/// displacement gauges; read back from the finished `curve.csv`.
+pub fn curve_chart(
+    dir: &Path,
+    gauges: &[crate::gauges::GaugeDef],
+    loading_name: &str,
+) -> Result<(), String> {
+    use ldpm_formats::chart::{Chart, LegendPosition, Series};
+    let text = fs::read_to_string(dir.join("curve.csv")).map_err(|e| e.to_string())?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let col = |name: &str| -> Vec<f64> {
+        let k = header.iter().position(|h| *h == name).unwrap_or(0);
+        rows.iter()
+            .map(|r| r.get(k).copied().unwrap_or(f64::NAN))
+            .collect()
+    };
+    let strains = gauges.iter().any(|g| g.length > 0.0) && gauges.iter().all(|g| g.length > 0.0);
+    let (y, y_label, base, base_label, x_label) = if strains {
+        (
+            col("stress_MPa"),
+            "nominal stress [MPa]",
+            "strain",
+            "platen strain",
+            "strain [-]",
+        )
+    } else {
+        (
+            col("reaction_N").iter().map(|v| v / 1000.0).collect(),
+            "load [kN]",
+            "displacement_mm",
+            "load-point displacement",
+            "displacement [mm]",
+        )
+    };
+    let mut chart = Chart::new(&format!(
+        "{}: load against each measure ({loading_name})",
+        dir.display()
+    ))
+    .x_label(x_label)
+    .y_label(y_label)
+    .legend(LegendPosition::LowerRight)
+    .series(Series::line(base_label, col(base), y.clone()));
+    for g in gauges.iter().filter(|g| (g.length > 0.0) == strains) {
+        chart = chart.series(Series::line(&g.name, col(&g.name), y.clone()));
+    }
+    chart
+        .save_png(dir.join("curve.png"))
+        .map_err(|e| e.to_string())
+}
+
+/// `prepeak_dissipation.png`: the energy dissipated before the peak, one bar per region.
+pub fn dissipation_chart(dir: &Path, split: &crate::run::DissipationSplit) -> Result<(), String> {
+    use ldpm_formats::chart::{Chart, LegendPosition, Series};
+    let total: f64 = split.regions.iter().map(|r| r.1).sum();
+    let mut chart = Chart::new(&format!(
+        "energy dissipated before the peak: {total:.3e} N·mm (step {})",
+        split.step
+    ))
+    .x_label("region")
+    .y_label("share of the pre-peak dissipation [%]")
+    .y_range(0.0, 100.0)
+    .legend(LegendPosition::UpperRight);
+    for (k, (name, v)) in split.regions.iter().enumerate() {
+        let share = if total > 0.0 { 100.0 * v / total } else { 0.0 };
+        chart = chart.series(Series::bars(name, vec![k as f64 + 1.0], vec![share], 0.7));
+    }
+    chart
+        .save_png(dir.join("prepeak_dissipation.png"))
+        .map_err(|e| e.to_string())
+}

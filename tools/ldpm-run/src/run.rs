@@ -617,6 +617,15 @@ pub fn run<L: FacetLaw>(
         monitor: mon,
     };
     write_summary(inp, &s, &report, max_err)?;
+    if !setup.gauges.is_empty() {
+        let name = setup.loading.map_or("no loading body", |k| {
+            setup.constraints.plates[k].name.as_str()
+        });
+        crate::output::curve_chart(dir, &setup.gauges, name).map_err(RunError::Failed)?;
+    }
+    if let Some(d) = &report.monitor.prepeak_dissipation {
+        crate::output::dissipation_chart(dir, d).map_err(RunError::Failed)?;
+    }
     Ok(report)
 }
 
