@@ -62,7 +62,9 @@ MATERIAL   ?= $(CONFIGS)/materials/seed.toml
 SPEC_beam     ?= $(CONFIGS)/specimens/beam100x100x400.toml
 SPEC_cylinder ?= $(CONFIGS)/specimens/cylinder150x300.toml
 SPEC_cube     ?= $(CONFIGS)/specimens/cube150.toml
-RUNCFG_beam     ?= $(CONFIGS)/runs/beam_bending.toml
+# Beams: rollers at full size; bearing strips below it, where a scaled roller bears on one or
+# two surface nodes (runs/beam_bending_strips.toml says why).
+RUNCFG_beam     ?= $(CONFIGS)/runs/$(if $(shell awk 'BEGIN{exit !($(SCALE) < 1)}' && echo small),beam_bending_strips.toml,beam_bending.toml)
 RUNCFG_cylinder ?= $(CONFIGS)/runs/cylinder_compression.toml
 RUNCFG_cube     ?= $(CONFIGS)/runs/cube_compression.toml
 # Extra arguments of each tool.

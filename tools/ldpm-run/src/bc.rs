@@ -29,6 +29,16 @@ pub enum Motion {
 }
 
 impl Motion {
+    /// The motion of a rigid body (plate, roller) given its velocity and ramp: fixed when
+    /// the velocity is 0.
+    pub fn of_body(v: f64, ramp: f64) -> Self {
+        if v == 0.0 {
+            Motion::Fixed
+        } else {
+            Motion::Velocity { v, ramp }
+        }
+    }
+
     /// Velocity at time t.
     pub fn velocity(&self, t: f64) -> f64 {
         match *self {
@@ -269,14 +279,7 @@ fn resolve_roller(
     line[1][d] += side * r.radius;
     line[0][a] = span[0][a];
     line[1][a] = span[1][a];
-    let motion = if r.velocity == 0.0 {
-        Motion::Fixed
-    } else {
-        Motion::Velocity {
-            v: r.velocity,
-            ramp: r.ramp,
-        }
-    };
+    let motion = Motion::of_body(r.velocity, r.ramp);
     let contact = ContactDef {
         plate,
         shape: ContactShape::Roller {
@@ -362,14 +365,7 @@ impl Constraints {
         for (k, p) in cfg.plates.iter().enumerate() {
             let nodes = resolve_set(model, &p.nodes).map_err(|e| format!("plate[{k}]: {e}"))?;
             let axis = axis_index(p.axis);
-            let motion = if p.velocity == 0.0 {
-                Motion::Fixed
-            } else {
-                Motion::Velocity {
-                    v: p.velocity,
-                    ramp: p.ramp,
-                }
-            };
+            let motion = Motion::of_body(p.velocity, p.ramp);
             let owner = Owner::Plate(k);
             if p.mode == PlateMode::Contact {
                 // `side` is the specimen's side of the plate; from a label, the z- face lies
