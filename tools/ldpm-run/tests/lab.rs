@@ -131,10 +131,10 @@ fn extensometer_reads_the_platen_strain_of_frictionless_platens() {
         gauge(&su, &s, "axial"),
         gauge(&su, &s, "axial_y")
     );
-    // Measured +3.0 % here and +2.3 % on the seed cube (docs/VALIDATION.md "Gauges"): the
-    // lattice's end layers at the platens are stiffer than its middle, so the extensometer
-    // reads more strain than the platens. The 2 % of the continuum expectation is not met;
-    // this bound guards the measurement against regressions.
+    // Measured +2.8 % here; −0.7 and +0.3 % on two other seeds, +2.3 % on the seed cube
+    // (docs/VALIDATION.md): the middle third of a heterogeneous cube strains by ±2–3 % apart
+    // from its mean. The continuum's 2 % is not met by every realization; this bound guards
+    // the measurement against regressions.
     assert!(
         rel.abs() < 0.035,
         "gauge {axial:e} vs platen {platen:e}: {rel:+}"
