@@ -20,7 +20,15 @@ fn main() {
     }
     let mut base: std::collections::BTreeMap<String, (f64, f64, serde_json::Value)> =
         Default::default();
-    let (mut labels, mut dfp, mut ddp) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut labels, mut dfp, mut ddp, mut dg) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    // The gauge charted beside the loading displacement: the beam's net deflection, the
+    // compression specimens' extensometer.
+    let charted = |g: &serde_json::Value| {
+        ["deflection_mm", "gauge_strain"]
+            .iter()
+            .find_map(|k| g[*k].as_f64())
+            .unwrap_or(f64::NAN)
+    };
     println!(
         "| specimen | case | F@P | Δ | D@P load point (mm or strain) | Δ | gauges at the peak | Δ |"
     );
@@ -91,24 +99,32 @@ fn main() {
             labels.push(format!("{spec}, {case}"));
             dfp.push(rel(fp, b.0));
             ddp.push(rel(dp, b.1));
+            dg.push(rel(charted(&gauges), charted(&b.2)));
         }
     }
     let x: Vec<f64> = (1..=labels.len()).map(|k| k as f64).collect();
     let mut chart = Chart::new("change against the baseline of each specimen")
         .x_label("case (see the legend order)")
         .y_label("change [%]")
+        .x_range(0.5, labels.len() as f64 + 0.5)
         .legend(LegendPosition::UpperRight)
         .series(Series::bars(
             "F@P",
-            x.iter().map(|v| v - 0.18).collect(),
+            x.iter().map(|v| v - 0.25).collect(),
             dfp,
-            0.34,
+            0.24,
         ))
         .series(Series::bars(
-            "D@P (load point)",
-            x.iter().map(|v| v + 0.18).collect(),
+            "D@P (load point, platen strain)",
+            x.clone(),
             ddp,
-            0.34,
+            0.24,
+        ))
+        .series(Series::bars(
+            "D@P (net deflection, extensometer)",
+            x.iter().map(|v| v + 0.25).collect(),
+            dg,
+            0.24,
         ));
     for (k, l) in labels.iter().enumerate() {
         chart = chart.series(Series::markers(&format!("{}: {l}", k + 1), vec![], vec![]));
