@@ -63,10 +63,8 @@ pub fn beam_crack(
     let mut wx = vec![0.0; nb];
     let mut wmax: f64 = 0.0;
     for f in 0..model.facet_count() {
-        let [i, _] = model.facet_nodes[f];
         let g = &model.facet_geom[f];
-        let x = model.positions[i as usize];
-        let c = [x[0] + g.ci[0], x[1] + g.ci[1], x[2] + g.ci[2]];
+        let c = model.facet_centroid(f);
         if c[2] > 0.1 * height || openings[f] <= 0.0 {
             continue;
         }
@@ -132,9 +130,7 @@ pub fn dissipation_split(
         if e == 0.0 {
             continue;
         }
-        let [i, _] = model.facet_nodes[f];
-        let (x, ci) = (model.positions[i as usize], model.facet_geom[f].ci);
-        let c = [x[0] + ci[0], x[1] + ci[1], x[2] + ci[2]];
+        let c = model.facet_centroid(f);
         let k = bodies
             .iter()
             .position(|b| dist2_to_box(c, &b.footprint) <= z2)

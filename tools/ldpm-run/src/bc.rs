@@ -194,7 +194,8 @@ pub struct Constraints {
     pub roller_seating: Vec<f64>,
 }
 
-fn axis_index(c: char) -> usize {
+/// Index 0..3 of an axis named `x`, `y` or `z` (validated by the config).
+pub(crate) fn axis_index(c: char) -> usize {
     match c {
         'x' => 0,
         'y' => 1,

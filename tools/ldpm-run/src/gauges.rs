@@ -10,7 +10,7 @@
 //! The fit is a fixed weighted sum a = Σ w_i u_i, the weights computed once. A gauge reads
 //! d·(u(at) − u(from)) [/ length].
 
-use crate::bc::resolve_set;
+use crate::bc::{axis_index, resolve_set};
 use crate::config::{Gauge, NodeSet, RunConfig};
 use crate::model::Model;
 
@@ -109,14 +109,6 @@ impl GaugeDef {
     /// The unit: `mm` or `-` (a strain).
     pub fn unit(&self) -> &'static str {
         if self.length > 0.0 { "-" } else { "mm" }
-    }
-}
-
-fn axis_index(c: char) -> usize {
-    match c {
-        'x' => 0,
-        'y' => 1,
-        _ => 2,
     }
 }
 

@@ -254,6 +254,13 @@ impl Model {
     }
 
     /// Number of nodes.
+    /// Centroid of facet `f` in the reference configuration, mm.
+    pub fn facet_centroid(&self, f: usize) -> [f64; 3] {
+        let [i, _] = self.facet_nodes[f];
+        let (x, c) = (self.positions[i as usize], self.facet_geom[f].ci);
+        [x[0] + c[0], x[1] + c[1], x[2] + c[2]]
+    }
+
     pub fn node_count(&self) -> usize {
         self.positions.len()
     }

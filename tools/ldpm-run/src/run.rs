@@ -123,15 +123,14 @@ impl Setup {
         law: &L,
         force_dt: bool,
     ) -> Result<Self, RunError> {
-        let mut s = Self::from_model(
+        Self::from_model(
             Model::new(tess, facet_vertices),
             &tess.specimen,
+            largest_particle(tess),
             config,
             law,
             force_dt,
-        )?;
-        s.largest_particle = largest_particle(tess);
-        Ok(s)
+        )
     }
 
     /// As [`new`](Self::new), with a law made from the model (for laws whose per-facet data
@@ -145,15 +144,23 @@ impl Setup {
     ) -> Result<(Self, L), RunError> {
         let model = Model::new(tess, facet_vertices);
         let law = make_law(&model);
-        let mut setup = Self::from_model(model, &tess.specimen, config, &law, force_dt)?;
-        setup.largest_particle = largest_particle(tess);
+        let setup = Self::from_model(
+            model,
+            &tess.specimen,
+            largest_particle(tess),
+            config,
+            &law,
+            force_dt,
+        )?;
         Ok((setup, law))
     }
 
-    /// Resolves boundary conditions on a built model and chooses the time step.
+    /// Resolves boundary conditions on a built model and chooses the time step
+    /// (`largest_particle`: d_a of the tessellation, mm).
     pub fn from_model<L: FacetLaw>(
         mut model: Model,
         specimen: &Specimen,
+        largest_particle: f64,
         config: RunConfig,
         law: &L,
         force_dt: bool,
@@ -227,7 +234,7 @@ impl Setup {
             specimen: specimen.clone(),
             added_mass,
             gauges,
-            largest_particle: 0.0,
+            largest_particle,
         })
     }
 
@@ -331,13 +338,24 @@ pub struct Checkpoint<H> {
     pub monitor: Monitor,
 }
 
+/// A point of the rising branch.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RisingPoint {
+    /// Load, N.
+    pub reaction: f64,
+    /// E_kin/W_ext.
+    pub kinetic_ratio: f64,
+    /// The loading displacement, then the gauge readings.
+    pub measures: Vec<f64>,
+}
+
 /// Run monitors carried across checkpoints.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Monitor {
     /// Largest E_kin/W_ext on the rising branch from half the peak load to the peak.
     pub kinetic_ratio_prepeak: f64,
-    /// (load, E_kin/W_ext) on the rising branch, one entry per 1 % rise of the load.
-    pub rising: Vec<(f64, f64)>,
+    /// The rising branch, one entry per 1 % rise of the load.
+    pub rising: Vec<RisingPoint>,
     /// The peak has risen since the last peak snapshot.
     pub peak_dirty: bool,
     /// Step of the snapshot taken just past the peak.
@@ -346,8 +364,6 @@ pub struct Monitor {
     pub post_peak_reached: bool,
     /// Wall time from the start of the run to the step of the peak, s (a cost figure).
     pub peak_wall_s: f64,
-    /// The loading displacement and the gauge readings of every `rising` entry.
-    pub rising_measures: Vec<Vec<f64>>,
     /// Energy dissipated before the peak by region (laws that dissipate).
     pub prepeak_dissipation: Option<DissipationSplit>,
 }
@@ -493,13 +509,15 @@ pub fn run<L: FacetLaw>(
                 && mon
                     .rising
                     .last()
-                    .is_none_or(|&(r, _)| row.reaction > 1.01 * r)
+                    .is_none_or(|p| row.reaction > 1.01 * p.reaction)
             {
-                mon.rising
-                    .push((row.reaction, s.energy.kinetic / s.energy.external));
-                let mut m = vec![row.displacement];
-                m.extend_from_slice(&row.gauges);
-                mon.rising_measures.push(m);
+                let mut measures = vec![row.displacement];
+                measures.extend_from_slice(&row.gauges);
+                mon.rising.push(RisingPoint {
+                    reaction: row.reaction,
+                    kinetic_ratio: s.energy.kinetic / s.energy.external,
+                    measures,
+                });
             }
         } else if mon.peak_dirty && row.reaction < (1.0 - 1e-3) * peak.reaction {
             // Just past the peak (0.1 % below it): the peak snapshot and the dissipation split.
@@ -605,8 +623,8 @@ pub fn run<L: FacetLaw>(
     mon.kinetic_ratio_prepeak = mon
         .rising
         .iter()
-        .filter(|e| e.0 >= 0.5 * peak.reaction)
-        .map(|e| e.1)
+        .filter(|p| p.reaction >= 0.5 * peak.reaction)
+        .map(|p| p.kinetic_ratio)
         .fold(0.0, f64::max);
     let report = RunReport {
         steps: s.step,
@@ -635,11 +653,10 @@ pub fn run<L: FacetLaw>(
 fn linearity(setup: &Setup, r: &RunReport) -> serde_json::Value {
     let mon = &r.monitor;
     let target = 0.4 * r.peak.reaction;
-    let Some(k) = mon.rising.iter().position(|e| e.0 >= target) else {
+    let Some(p40) = mon.rising.iter().find(|p| p.reaction >= target) else {
         return serde_json::Value::Null;
     };
-    let at40 = &mon.rising_measures[k];
-    let load40 = mon.rising[k].0;
+    let (at40, load40) = (&p40.measures, p40.reaction);
     let mut peak = vec![r.peak.displacement];
     peak.extend_from_slice(&r.peak.gauges);
     let names =
@@ -717,11 +734,14 @@ fn write_summary<L: FacetLaw>(
             "fit_offset_mm": g.at.iter().chain(&g.from)
                 .map(|a| crate::gauges::fit_offset(a, &setup.model)).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
-        "rollers": setup.config.rollers.iter().zip(&setup.constraints.roller_seating).map(|(ro, sh)| json!({
-            "name": ro.name, "radius_mm": ro.radius, "support": ro.support,
-            "candidate_nodes": setup.constraints.plates[setup.config.body_index(&ro.name).unwrap_or(0)].nodes.len(),
-            "seated_by_mm": sh,
-        })).collect::<Vec<_>>(),
+        // Rollers follow the plates in `constraints.plates` (config order).
+        "rollers": setup.config.rollers.iter()
+            .zip(&setup.constraints.plates[setup.config.plates.len()..])
+            .zip(&setup.constraints.roller_seating)
+            .map(|((ro, def), sh)| json!({
+                "name": ro.name, "radius_mm": ro.radius, "support": ro.support,
+                "candidate_nodes": def.nodes.len(), "seated_by_mm": sh,
+            })).collect::<Vec<_>>(),
         "linearity": linearity(setup, r),
         "prepeak_dissipation": r.monitor.prepeak_dissipation.as_ref().map(|d| json!({
             "step": d.step, "reaction_N": d.reaction,

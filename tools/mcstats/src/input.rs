@@ -216,6 +216,16 @@ fn object<'a>(
 
 /// Parses the text of a `summary.json` (`file` names it in errors).
 pub fn parse_summary(text: &str, dir: &Path, file: &Path) -> Result<Run, McError> {
+    parse_summary_measure(text, dir, file, None)
+}
+
+/// [`parse_summary`] with D@P from the gauge `measure` (`peak.gauges`) when given.
+pub fn parse_summary_measure(
+    text: &str,
+    dir: &Path,
+    file: &Path,
+    measure: Option<&str>,
+) -> Result<Run, McError> {
     let v: Value = serde_json::from_str(text).map_err(|e| {
         McError::Input(format!(
             "{}: not valid JSON ({e}); the run may have been interrupted: rerun it",
@@ -293,6 +303,25 @@ pub fn parse_summary(text: &str, dir: &Path, file: &Path) -> Result<Run, McError
     let (fp, dp) = match test {
         Test::Compression => (peak.stress_mpa, peak.strain),
         Test::Bending => (peak.force_n / 1000.0, peak.displacement_mm),
+    };
+    let dp = match measure {
+        None => dp,
+        Some(m) => {
+            let gauges = v.pointer("/peak/gauges").and_then(Value::as_object);
+            let known: Vec<&str> = gauges
+                .map(|g| g.keys().map(String::as_str).collect())
+                .unwrap_or_default();
+            gauges
+                .and_then(|g| g.get(m))
+                .and_then(Value::as_f64)
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    McError::Input(format!(
+                        "{}: --measure {m}: the run has no gauge '{m}' in peak.gauges (it has {known:?}); add a [[gauge]] named {m} to the run config or drop --measure",
+                        file.display()
+                    ))
+                })?
+        }
     };
     let stop_reason = field(&v, "stop_reason", file)?
         .as_str()
@@ -376,7 +405,7 @@ pub fn parse_summary(text: &str, dir: &Path, file: &Path) -> Result<Run, McError
         kinetic_ratio,
         crack,
         curve: None,
-        measure: None,
+        measure: measure.map(str::to_owned),
     })
 }
 
@@ -493,26 +522,7 @@ pub fn read_run_measure(
             file.display()
         ))
     })?;
-    let mut run = parse_summary(&text, dir, &file)?;
-    if let Some(m) = measure {
-        let v: Value = serde_json::from_str(&text)
-            .map_err(|e| McError::Input(format!("{}: not JSON ({e})", file.display())))?;
-        let gauges = v.pointer("/peak/gauges").and_then(Value::as_object);
-        let known: Vec<&str> = gauges
-            .map(|g| g.keys().map(String::as_str).collect())
-            .unwrap_or_default();
-        run.dp = gauges
-            .and_then(|g| g.get(m))
-            .and_then(Value::as_f64)
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| {
-                McError::Input(format!(
-                    "{}: --measure {m}: the run has no gauge '{m}' in peak.gauges (it has {known:?}); add a [[gauge]] named {m} to the run config or drop --measure",
-                    file.display()
-                ))
-            })?;
-        run.measure = Some(m.to_owned());
-    }
+    let mut run = parse_summary_measure(&text, dir, &file, measure)?;
     if with_curve {
         let cf = dir.join("curve.csv");
         let text = std::fs::read_to_string(&cf).map_err(|e| {
