@@ -126,9 +126,14 @@ pub fn dissipation_split(
     let bodies = &setup.constraints.plates;
     let mut sums = vec![0.0; bodies.len() + 2];
     let z2 = zone * zone;
+    let (mut negative_nmm, mut negative_facets) = (0.0, 0u64);
     for (f, &e) in energy.iter().enumerate() {
         if e == 0.0 {
             continue;
+        }
+        if e < 0.0 {
+            negative_nmm += e;
+            negative_facets += 1;
         }
         let c = model.facet_centroid(f);
         let k = bodies
@@ -156,6 +161,8 @@ pub fn dissipation_split(
         regions,
         contact_zone_mm: zone,
         midspan_band_mm: band,
+        negative_nmm,
+        negative_facets,
     }
 }
 

@@ -313,8 +313,8 @@ pub fn dissipation_chart(dir: &Path, split: &crate::run::DissipationSplit) -> Re
     use ldpm_formats::chart::{Chart, LegendPosition, Series};
     let total: f64 = split.regions.iter().map(|r| r.1).sum();
     let mut chart = Chart::new(&format!(
-        "energy dissipated before the peak: {total:.3e} N·mm (step {})",
-        split.step
+        "energy dissipated before the peak: {total:.3e} N·mm (step {}; facets below zero {:.2e})",
+        split.step, split.negative_nmm
     ))
     .x_label("region")
     .y_label("share of the pre-peak dissipation [%]")

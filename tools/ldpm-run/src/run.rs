@@ -304,6 +304,13 @@ pub struct DissipationSplit {
     pub contact_zone_mm: f64,
     /// Half-width of the mid-span band, mm (0: none).
     pub midspan_band_mm: f64,
+    /// Sum of the facets whose dissipated energy is negative, N·mm (≤ 0; included in the
+    /// regions). The Cusatis law is not exactly conservative when ε_N changes sign
+    /// (docs/VALIDATION.md), so vibrating elastic facets carry small energies of
+    /// either sign; this bounds how far each region's share is from exact.
+    pub negative_nmm: f64,
+    /// How many facets that is.
+    pub negative_facets: u64,
 }
 
 /// A checkpoint: the state and the output bookkeeping, enough to continue bit-identically.
@@ -370,7 +377,7 @@ pub struct Monitor {
 
 impl<H: Serialize + serde::de::DeserializeOwned> Artifact for Checkpoint<H> {
     const KIND: &'static str = "checkpoint";
-    const VERSION: u32 = 2;
+    const VERSION: u32 = 3;
 }
 
 /// What a finished run reports.
@@ -747,6 +754,7 @@ fn write_summary<L: FacetLaw>(
             "step": d.step, "reaction_N": d.reaction,
             "contact_zone_mm": d.contact_zone_mm, "midspan_band_mm": d.midspan_band_mm,
             "total_Nmm": d.regions.iter().map(|x| x.1).sum::<f64>(),
+            "negative_Nmm": d.negative_nmm, "negative_facets": d.negative_facets,
             "regions_Nmm": d.regions.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
         })),
         "assumptions": inp.assumptions,

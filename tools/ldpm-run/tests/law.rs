@@ -317,3 +317,71 @@ fn shear_under_compression_never_exceeds_the_friction_boundary() {
     let s = f.to([-1e-4, 2e-3 - 1e-5, 0.0], 0.0)[1];
     assert!((s - (s1 - p.alpha * p.e0 * 1e-5)).abs() < 1e-9);
 }
+
+/// Drives the facet through `cycles` sinusoids of ε_N about `mean` (with fixed shear strains)
+/// in `n` increments each; returns the dissipated density at the end.
+fn cycle(mean: f64, amp: f64, shear: f64, n: usize, cycles: usize) -> f64 {
+    let mut f = Facet::new(params(), 5.0);
+    for c in 0..cycles {
+        for i in 0..n {
+            let ph = 2.0 * std::f64::consts::PI * (c * n + i) as f64 / n as f64;
+            let e = [mean + amp * ph.sin(), shear, 0.3 * shear];
+            f.to(e, e[0] / 3.0);
+        }
+    }
+    f.law.dissipated_density(0, &f.h, f.sigma)
+}
+
+#[test]
+fn elastic_cycles_on_one_side_of_zero_dissipate_nothing() {
+    // Far below the strengths (σ ≈ 0.1–0.6 MPa), on either side of ε_N = 0, coarse or fine.
+    let e0 = params().e0;
+    for (mean, amp, n) in [
+        (2e-5, 1e-5, 4usize),
+        (2e-5, 1e-5, 40),
+        (-2e-5, 1e-5, 4),
+        (-2e-5, 1e-5, 40),
+    ] {
+        let d = cycle(mean, amp, 3e-6, n, 1000);
+        assert!(
+            d.abs() < 1e-12 * e0 * amp * amp,
+            "mean {mean}, n {n}: dissipated {d:e}"
+        );
+    }
+}
+
+/// The published law (ldpm-reference.md §8.3, as in the reference codes) takes the tensile
+/// branch's effective strain increment from the norm of the stored strains, which still holds
+/// the compressive ε_N of the step before: an elastic facet whose ε_N changes sign
+/// is not exactly conservative. The energy it books per crossing is of either sign and far
+/// below E_0 Δε² (Δε the step's strain increment); summed over a vibrating specimen it is
+/// what `prepeak_dissipation.negative_Nmm` reports. This pins the size of the effect (and
+/// fails if a change of the law removes or enlarges it; update docs/VALIDATION.md then).
+#[test]
+fn elastic_cycles_across_zero_normal_strain_book_a_small_energy_of_either_sign() {
+    let e0 = params().e0;
+    let (amp, cycles) = (1e-5, 1000);
+    let mut signs = (0, 0);
+    for (shear, n) in [(1e-6, 4usize), (0.0, 4), (3e-6, 4), (1e-6, 40)] {
+        let d = cycle(0.1 * amp, amp, shear, n, cycles);
+        let step = 2.0 * std::f64::consts::PI * amp / n as f64;
+        let per_crossing = d / (2 * cycles) as f64;
+        println!(
+            "shear {shear:e}, n {n}: {per_crossing:+.3e} per crossing, E0 Δε² = {:.3e}",
+            e0 * step * step
+        );
+        assert!(
+            per_crossing.abs() < 0.05 * e0 * step * step,
+            "shear {shear}, n {n}: {d:e}"
+        );
+        assert!(
+            d.abs() > 1e-9 * e0 * amp * amp,
+            "shear {shear}, n {n}: the crossing hysteresis is gone ({d:e})"
+        );
+        if d > 0.0 { signs.0 += 1 } else { signs.1 += 1 }
+    }
+    assert!(
+        signs.0 > 0 && signs.1 > 0,
+        "both signs expected, got {signs:?}"
+    );
+}
