@@ -10,7 +10,7 @@ use ldpm_formats::container::write_atomic;
 use mmed::fit::FitMethod;
 use mmed::input::{Axis, Slice, SliceSpec};
 use mmed::label::Connectivity;
-use mmed::measure::{Boundary, Measurement, MmedParams, PooledReport, measure_pooled};
+use mmed::measure::{Boundary, Detector, Measurement, MmedParams, PooledReport, measure_pooled};
 use mmed::sweep::{SliceMode, SweepParams, run_sweep, sweep_chart, sweep_csv, sweep_table};
 use mmed::threshold::Phase;
 use mmed::{MmedError, measure_mmed, overlay};
@@ -54,10 +54,36 @@ struct MethodArgs {
     /// side (16 px at 512²), which removes digitisation specks and scales with resolution.
     #[arg(long, default_value = "auto", value_parser = parse_min_area, value_name = "PX|auto")]
     min_area: MinArea,
-    /// Circle fit: area (centroid + equivalent-area radius), lsq (= taubin, algebraic
-    /// least squares on the outer boundary) or kasa.
+    /// Circle detector: components (one circle per remaining component, --fit) or surf
+    /// (the seed's: SURF's Fast-Hessian blobs on the remaining foreground, radius 2.5σ − ½).
+    #[arg(long, default_value = "components", value_parser = parse::<Detector>)]
+    detector: Detector,
+    /// Circle fit of the components detector: area (centroid + equivalent-area radius), lsq
+    /// (= taubin, algebraic least squares on the outer boundary) or kasa.
     #[arg(long, default_value = "area", value_parser = parse::<FitMethod>)]
     fit: FitMethod,
+    /// SURF octaves; auto = until the largest blob radius reaches a quarter of the image side.
+    #[arg(long, default_value = "auto", value_parser = parse_auto, value_name = "N|auto")]
+    surf_octaves: Auto,
+    /// SURF layers per octave (3..=16; the inner ones are searched).
+    #[arg(long, default_value_t = 4)]
+    surf_scales: usize,
+    /// SURF first filter side [px]: 9, 15, 21, … (3 × an odd lobe); auto = 3(1 + 2 round(n/512)),
+    /// n the longer image side (9 up to 767 px, 15 at 1024), the same fraction of the image at
+    /// every resolution.
+    #[arg(long, default_value = "auto", value_parser = parse_auto, value_name = "PX|auto")]
+    surf_initial: Auto,
+    /// SURF sampling step of the first octave [px]; auto = max(1, round(n/512)).
+    #[arg(long, default_value = "auto", value_parser = parse_auto, value_name = "PX|auto")]
+    surf_sample: Auto,
+    /// SURF response threshold on the area-normalised det of the 0/1 image [-] (resolution
+    /// independent; a disk gives 1/12, a digitised rim's staircase at most 0.0094).
+    #[arg(long, default_value_t = mmed::surf::DEFAULT_THRESHOLD)]
+    surf_threshold: f64,
+    /// SURF magnification of small images before detection [-]; auto = max(1, round(512/n)),
+    /// so the smallest detectable blob is the same fraction of the image at every resolution.
+    #[arg(long, default_value = "auto", value_parser = parse_auto, value_name = "N|auto")]
+    surf_upsample: Auto,
     /// Bins of the Otsu histogram of float values [-] (8-bit PNGs use their 256 levels).
     #[arg(long, default_value_t = 256)]
     bins: usize,
@@ -150,6 +176,19 @@ fn parse<T: std::str::FromStr<Err = String>>(s: &str) -> Result<T, String> {
     s.parse()
 }
 
+/// A count, or `None` for automatic.
+#[derive(Debug, Clone, Copy)]
+struct Auto(Option<usize>);
+
+fn parse_auto(s: &str) -> Result<Auto, String> {
+    if s == "auto" {
+        return Ok(Auto(None));
+    }
+    s.parse::<usize>()
+        .map(|v| Auto(Some(v)))
+        .map_err(|_| format!("'{s}' is not a count; give an integer >= 1 or auto"))
+}
+
 /// `--min-area`: pixels, or `None` for automatic.
 #[derive(Debug, Clone, Copy)]
 struct MinArea(Option<usize>);
@@ -196,6 +235,15 @@ fn method_params(m: &MethodArgs) -> MmedParams {
         connectivity: m.connectivity,
         boundary: m.boundary,
         min_area: m.min_area.0,
+        detector: m.detector,
+        surf: mmed::surf::SurfParams {
+            octaves: m.surf_octaves.0,
+            scales: m.surf_scales,
+            initial: m.surf_initial.0,
+            sample: m.surf_sample.0,
+            threshold: m.surf_threshold,
+            upsample: m.surf_upsample.0,
+        },
         fit: m.fit,
         bins: m.bins,
         size_mm: m.size,
@@ -324,17 +372,20 @@ fn report_json(m: &Measurement) -> Result<String, CliError> {
 }
 
 fn circles_csv(m: &Measurement) -> String {
-    let mut s = String::from("x_px,y_px,r_px,area_px,label,nn,nn_distance_px\n");
+    let mut s = String::from("x_px,y_px,r_px,area_px,label,nn,nn_distance_px,response,scale_px\n");
+    let opt = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
     for c in &m.circles {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{}\n",
             c.circle.center[0],
             c.circle.center[1],
             c.circle.radius,
             c.area,
             c.label,
             c.nn,
-            c.nn_distance
+            c.nn_distance,
+            opt(c.response),
+            opt(c.scale)
         ));
     }
     s
@@ -365,18 +416,44 @@ fn summary(m: &Measurement) -> String {
     } else {
         format!("{} touching the boundary", c.touching_boundary)
     };
-    s += &format!(
-        "components  {} found, {removed} -> {}, {} smaller than {} px -> {}, {} without a circle -> {} circles ({} fit, mean radius {:.2} px)\n",
-        c.total,
-        c.after_boundary,
-        c.small,
-        r.min_area_px,
-        c.after_min_area,
-        c.fit_failed,
-        c.kept,
-        r.fit,
-        r.mean_radius_px
-    );
+    match &r.surf {
+        None => {
+            s += &format!(
+                "components  {} found, {removed} -> {}, {} smaller than {} px -> {}, {} without a circle -> {} circles ({} fit, mean radius {:.2} px)\n",
+                c.total,
+                c.after_boundary,
+                c.small,
+                r.min_area_px,
+                c.after_min_area,
+                c.fit_failed,
+                c.kept,
+                r.fit,
+                r.mean_radius_px
+            );
+        }
+        Some(sr) => {
+            s += &format!(
+                "components  {} found, {removed} -> {}, {} smaller than {} px -> {}\n",
+                c.total, c.after_boundary, c.small, r.min_area_px, c.after_min_area,
+            );
+            let (q, sc) = (&sr.resolved, &sr.counts);
+            s += &format!(
+                "surf        {} octaves × {} scales from a {} px filter, sample {} px, magnified ×{}, threshold {}: {} maxima, {} dark, {} duplicates -> {} blobs (mean radius {:.2} px; {} started from their sample)\n",
+                q.octaves,
+                q.scales,
+                q.initial,
+                q.sample,
+                q.upsample,
+                sr.threshold,
+                sc.maxima,
+                sc.background,
+                sc.duplicates,
+                sc.kept,
+                r.mean_radius_px,
+                sc.unsettled
+            );
+        }
+    }
     let d = &r.nn_px;
     s += &format!(
         "nn distance mean {:.3} px, median {:.3}, std {:.3}, min {:.3}, max {:.3} (n = {})\n",
@@ -391,8 +468,14 @@ fn summary(m: &Measurement) -> String {
     }
     let tm = &r.timings_ms;
     s += &format!(
-        "time        {:.2} ms (threshold {:.2}, label {:.2}, filter {:.2}, fit {:.2}, nn {:.2})\n",
-        tm.total, tm.threshold, tm.label, tm.filter, tm.fit, tm.nn
+        "time        {:.2} ms (threshold {:.2}, label {:.2}, filter {:.2}, {} {:.2}, nn {:.2})\n",
+        tm.total,
+        tm.threshold,
+        tm.label,
+        tm.filter,
+        if r.surf.is_some() { "surf" } else { "fit" },
+        tm.fit,
+        tm.nn
     );
     s
 }

@@ -61,6 +61,7 @@ pub mod label;
 pub mod measure;
 pub mod nn;
 pub mod overlay;
+pub mod surf;
 pub mod sweep;
 pub mod threshold;
 
@@ -100,6 +101,26 @@ pub enum MmedError {
         min_area: usize,
         /// Removed because no circle could be fitted.
         fit_failed: usize,
+        /// Circles needed (2, or 1 with periodic boundaries).
+        needed: usize,
+    },
+    /// Fewer than two SURF blobs: no nearest-neighbour distance.
+    #[error(
+        "{source_desc}: SURF found {kept} blob(s) ({maxima} scale-space maxima above the response threshold {threshold}, {background} of them dark) on the {components} components left after the filters; MMED needs at least {needed}: lower --surf-threshold or --min-area, use the other --phase, --boundary periodic for a periodic field, or a field with more blobs (smaller a or larger n)"
+    )]
+    TooFewSurfBlobs {
+        /// What was measured.
+        source_desc: String,
+        /// Blobs detected.
+        kept: usize,
+        /// Components the detector saw.
+        components: usize,
+        /// Scale-space maxima above the threshold.
+        maxima: usize,
+        /// Of those, dark blobs (dropped).
+        background: usize,
+        /// The response threshold.
+        threshold: f64,
         /// Circles needed (2, or 1 with periodic boundaries).
         needed: usize,
     },

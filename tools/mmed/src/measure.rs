@@ -9,6 +9,7 @@ use crate::fit::{Blob, Circle, FitMethod};
 use crate::input::Slice;
 use crate::label::{Connectivity, Labels, label_components, label_components_periodic};
 use crate::nn::{Neighbour, nearest_neighbours, nearest_neighbours_periodic};
+use crate::surf::{ResolvedSurf, SurfCounts, SurfParams};
 use crate::threshold::{Phase, Threshold, binarize};
 
 /// The automatic `min_area` of a `width × height` image, pixels: the area of a square of
@@ -53,6 +54,40 @@ impl std::str::FromStr for Boundary {
     }
 }
 
+/// How circles are found in the binarised image once the boundary and small components are
+/// removed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Detector {
+    /// One circle per remaining connected component ([`FitMethod`]).
+    #[default]
+    Components,
+    /// The seed's: SURF's Fast-Hessian blob detector on the remaining foreground
+    /// ([`crate::surf`]); a component can hold several blobs.
+    Surf,
+}
+
+impl Detector {
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Detector::Components => "components",
+            Detector::Surf => "surf",
+        }
+    }
+}
+
+impl std::str::FromStr for Detector {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "components" => Ok(Detector::Components),
+            "surf" => Ok(Detector::Surf),
+            _ => Err(format!("unknown detector '{s}': use surf or components")),
+        }
+    }
+}
+
 /// Parameters of a measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MmedParams {
@@ -65,7 +100,11 @@ pub struct MmedParams {
     /// Components smaller than this many pixels are removed; `None` (default) is
     /// [`auto_min_area`] of the image.
     pub min_area: Option<usize>,
-    /// Circle fit. Default `area`.
+    /// Circle detector. Default `components`.
+    pub detector: Detector,
+    /// SURF parameters (`detector = surf`).
+    pub surf: SurfParams,
+    /// Circle fit of the components detector. Default `area`.
     pub fit: FitMethod,
     /// Histogram bins of the float Otsu threshold (8-bit images always use their 256
     /// levels). Default 256.
@@ -81,6 +120,8 @@ impl Default for MmedParams {
             connectivity: Connectivity::Four,
             boundary: Boundary::Remove,
             min_area: None,
+            detector: Detector::Components,
+            surf: SurfParams::default(),
             fit: FitMethod::Area,
             bins: 256,
             size_mm: None,
@@ -103,7 +144,8 @@ pub struct Counts {
     pub small: usize,
     /// Left after the area filter.
     pub after_min_area: usize,
-    /// Removed: no circle could be fitted (least-squares fits on degenerate outlines).
+    /// Removed: no circle could be fitted (least-squares fits on degenerate outlines;
+    /// components detector).
     pub fit_failed: usize,
     /// Circles measured.
     pub kept: usize,
@@ -161,9 +203,10 @@ impl DistanceStats {
 /// One measured circle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CircleRecord {
-    /// Component label in the labelled image.
+    /// Component label in the labelled image (SURF: the component under the centre, 0 if
+    /// the centre falls on background).
     pub label: u32,
-    /// Component area, pixels.
+    /// Component area, pixels (SURF: of that component, 0 on background).
     pub area: usize,
     /// The fitted circle, pixels.
     pub circle: Circle,
@@ -173,6 +216,12 @@ pub struct CircleRecord {
     pub nn_distance: f64,
     /// Period shift of the neighbour's image (`periodic`; `[0, 0]` otherwise).
     pub nn_image: [i32; 2],
+    /// SURF: the det response of the blob.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub response: Option<f64>,
+    /// SURF: the blob's scale σ, pixels (radius = 2.5 σ − ½).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scale: Option<f64>,
 }
 
 /// Wall time of the stages, milliseconds.
@@ -184,7 +233,7 @@ pub struct Timings {
     pub label: f64,
     /// Boundary and area filters.
     pub filter: f64,
-    /// Circle fits.
+    /// Circle fits, or the SURF detection.
     pub fit: f64,
     /// Delaunay nearest neighbours.
     pub nn: f64,
@@ -207,8 +256,13 @@ pub struct MmedReport {
     pub params: MmedParams,
     /// The `min_area` applied, pixels (resolved when automatic).
     pub min_area_px: usize,
-    /// The circle fit used.
+    /// The detector used.
+    pub detector: &'static str,
+    /// The circle fit used (components detector; `"none"` with SURF).
     pub fit: &'static str,
+    /// SURF: the resolved parameters and what the detector did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub surf: Option<SurfReport>,
     /// The threshold.
     pub threshold: Threshold,
     /// Component counts.
@@ -225,6 +279,17 @@ pub struct MmedReport {
     pub mean_radius_px: f64,
     /// Stage timings.
     pub timings_ms: Timings,
+}
+
+/// The SURF part of a report.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SurfReport {
+    /// Parameters with the automatic ones resolved for this image.
+    pub resolved: ResolvedSurf,
+    /// The response threshold.
+    pub threshold: f64,
+    /// What the detector did.
+    pub counts: SurfCounts,
 }
 
 /// A measurement: the report plus the intermediate images for the overlay.
@@ -332,43 +397,103 @@ pub fn measure_mmed(slice: &Slice, params: &MmedParams) -> Result<Measurement, M
     let t3 = Instant::now();
 
     let fitter = params.fit.fitter();
+    let mut surf_report = None;
     let mut circles: Vec<CircleRecord> = Vec::with_capacity(counts.after_min_area);
-    for (c, s) in labels.components.iter().zip(status.iter_mut()) {
-        if *s != ComponentStatus::Kept {
-            continue;
-        }
-        let blob = Blob {
-            labels: &labels,
-            component: c,
-            connectivity: params.connectivity,
-        };
-        match fitter.fit(&blob) {
-            Some(mut circle) => {
-                if periodic {
-                    // a fit on the lift: bring the centre back into the period cell
-                    circle.center = [
-                        wrap(circle.center[0], slice.width as f64),
-                        wrap(circle.center[1], slice.height as f64),
-                    ];
+    match params.detector {
+        Detector::Components => {
+            for (c, s) in labels.components.iter().zip(status.iter_mut()) {
+                if *s != ComponentStatus::Kept {
+                    continue;
                 }
+                let blob = Blob {
+                    labels: &labels,
+                    component: c,
+                    connectivity: params.connectivity,
+                };
+                match fitter.fit(&blob) {
+                    Some(mut circle) => {
+                        if periodic {
+                            // a fit on the lift: bring the centre back into the period cell
+                            circle.center = [
+                                wrap(circle.center[0], slice.width as f64),
+                                wrap(circle.center[1], slice.height as f64),
+                            ];
+                        }
+                        circles.push(CircleRecord {
+                            label: c.label,
+                            area: c.area,
+                            circle,
+                            nn: 0,
+                            nn_distance: 0.0,
+                            nn_image: [0, 0],
+                            response: None,
+                            scale: None,
+                        })
+                    }
+                    None => {
+                        *s = ComponentStatus::FitFailed;
+                        counts.fit_failed += 1;
+                    }
+                }
+            }
+        }
+        Detector::Surf => {
+            // the seed's order: the detector sees only the components the filters kept
+            let kept: Vec<u8> = labels
+                .labels
+                .iter()
+                .map(|&l| (l > 0 && status[l as usize - 1] == ComponentStatus::Kept) as u8)
+                .collect();
+            let (blobs, sc, resolved) =
+                crate::surf::detect(&kept, slice.width, slice.height, periodic, &params.surf)?;
+            for b in &blobs {
+                let (i, j) = (
+                    (b.center[0].floor() as usize).min(slice.width - 1),
+                    (b.center[1].floor() as usize).min(slice.height - 1),
+                );
+                let l = labels.labels[i + slice.width * j];
+                let area = if l > 0 {
+                    labels.components[l as usize - 1].area
+                } else {
+                    0
+                };
                 circles.push(CircleRecord {
-                    label: c.label,
-                    area: c.area,
-                    circle,
+                    label: l,
+                    area,
+                    circle: Circle {
+                        center: b.center,
+                        radius: b.radius,
+                    },
                     nn: 0,
                     nn_distance: 0.0,
                     nn_image: [0, 0],
-                })
+                    response: Some(b.response),
+                    scale: Some(b.scale),
+                });
             }
-            None => {
-                *s = ComponentStatus::FitFailed;
-                counts.fit_failed += 1;
-            }
+            surf_report = Some(SurfReport {
+                resolved,
+                threshold: params.surf.threshold,
+                counts: sc,
+            });
         }
     }
     counts.kept = circles.len();
     let t4 = Instant::now();
     let needed = if periodic { 1 } else { 2 };
+    if circles.len() < needed
+        && let Some(sr) = &surf_report
+    {
+        return Err(MmedError::TooFewSurfBlobs {
+            source_desc: slice.source.clone(),
+            kept: counts.kept,
+            components: counts.after_min_area,
+            maxima: sr.counts.maxima,
+            background: sr.counts.background,
+            threshold: sr.threshold,
+            needed,
+        });
+    }
     if circles.len() < needed {
         return Err(MmedError::TooFewBlobs {
             source_desc: slice.source.clone(),
@@ -406,7 +531,13 @@ pub fn measure_mmed(slice: &Slice, params: &MmedParams) -> Result<Measurement, M
         side_px: slice.side_px,
         params: *params,
         min_area_px: min_area,
-        fit: fitter.name(),
+        detector: params.detector.name(),
+        fit: if params.detector == Detector::Surf {
+            "none"
+        } else {
+            fitter.name()
+        },
+        surf: surf_report,
         threshold,
         components: counts,
         nn_px: stats,
@@ -504,7 +635,11 @@ pub fn measure_pooled(
                     skipped: None,
                 });
             }
-            Err(e @ (MmedError::TooFewBlobs { .. } | MmedError::ConstantField { .. })) => {
+            Err(
+                e @ (MmedError::TooFewBlobs { .. }
+                | MmedError::TooFewSurfBlobs { .. }
+                | MmedError::ConstantField { .. }),
+            ) => {
                 per_slice.push(SliceResult {
                     plane: p,
                     ral: None,

@@ -228,7 +228,9 @@ pub fn run_sweep(
                     mmed_px += px;
                     ok += 1;
                 }
-                Err(MmedError::TooFewBlobs { .. }) => rals.push(None),
+                Err(MmedError::TooFewBlobs { .. } | MmedError::TooFewSurfBlobs { .. }) => {
+                    rals.push(None)
+                }
                 Err(e) => return Err(e),
             }
             done += 1;
