@@ -4,7 +4,12 @@
 //! ```text
 //! cargo run --release -p mmed --example mmed_bench -- [--n 1024] [--a 1.5]
 //!     [--convention amplitude|power] [--seed 1] [--reps 30] [--threads 0] [--npy PATH]
+//!     [--detector components|surf] [--mask-npy PATH] [--circles-csv PATH]
 //! ```
+//!
+//! `--mask-npy` writes the binary image the detector sees (uint8, the components kept by
+//! the boundary and area filters) and `--circles-csv` the circles found (x, y, r in pixels,
+//! x along the second numpy axis), for the SURF peer `bench/mmed_surf_peer.py`.
 //!
 //! The field is generated outside the timed region; `--npy` writes it (float32, shape
 //! (n, n), row j = y index) for the scikit-image peer `bench/mmed_peer.py`. Prints one JSON
@@ -15,7 +20,7 @@ use std::io::Write;
 use std::time::Instant;
 
 use mmed::input::Slice;
-use mmed::measure::{MmedParams, measure_mmed};
+use mmed::measure::{ComponentStatus, Detector, MmedParams, measure_mmed};
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
     args.iter()
@@ -53,6 +58,22 @@ fn write_npy(path: &std::path::Path, h: usize, w: usize, values: &[f32]) {
     .expect("writing the .npy file");
 }
 
+/// Writes a uint8 2D array in NumPy's `.npy` format.
+fn write_npy_u8(path: &std::path::Path, h: usize, w: usize, values: &[u8]) {
+    let mut header = format!("{{'descr': '|u1', 'fortran_order': False, 'shape': ({h}, {w}), }}");
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    ldpm_formats::container::write_atomic(path, |f| {
+        f.write_all(b"\x93NUMPY\x01\x00")?;
+        f.write_all(&(header.len() as u16).to_le_bytes())?;
+        f.write_all(header.as_bytes())?;
+        f.write_all(values)
+    })
+    .expect("writing the .npy file");
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = arg(&args, "--n", 1024);
@@ -81,10 +102,29 @@ fn main() {
         write_npy(std::path::Path::new(&args[i + 1]), n, n, &field.values);
     }
     let slice = Slice::from_field_2d(&field).expect("2D field");
-    let params = MmedParams::default();
+    let params = MmedParams {
+        detector: arg(&args, "--detector", Detector::Components),
+        ..Default::default()
+    };
 
     // warm-up (starts the thread pool, faults the pages in)
     let first = measure_mmed(&slice, &params).expect("measurement");
+    if let Some(i) = args.iter().position(|s| s == "--mask-npy") {
+        let kept: Vec<u8> = first
+            .labels
+            .labels
+            .iter()
+            .map(|&l| (l > 0 && first.status[l as usize - 1] == ComponentStatus::Kept) as u8)
+            .collect();
+        write_npy_u8(std::path::Path::new(&args[i + 1]), n, n, &kept);
+    }
+    if let Some(i) = args.iter().position(|s| s == "--circles-csv") {
+        let mut s = String::from("x,y,r\n");
+        for c in &first.circles {
+            s += &format!("{},{},{}\n", c.circle.center[0], c.circle.center[1], c.circle.radius);
+        }
+        std::fs::write(&args[i + 1], s).expect("writing the circles");
+    }
     let mut total = Vec::with_capacity(reps);
     let mut stages: [Vec<f64>; 5] = Default::default();
     for _ in 0..reps {
@@ -105,11 +145,12 @@ fn main() {
     let [th, la, fi, fit, nn] = stages.map(|mut v| median(&mut v));
     let r = &first.report;
     println!(
-        "{{\"n\": {n}, \"a\": {a}, \"convention\": \"{}\", \"threads\": {}, \"reps\": {reps}, \
+        "{{\"n\": {n}, \"a\": {a}, \"convention\": \"{}\", \"detector\": \"{}\", \"threads\": {}, \"reps\": {reps}, \
          \"median_ms\": {med:.4}, \"min_ms\": {min:.4}, \
          \"stages_median_ms\": {{\"threshold\": {th:.4}, \"label\": {la:.4}, \"filter\": {fi:.4}, \"fit\": {fit:.4}, \"nn\": {nn:.4}}}, \
          \"threshold\": {}, \"min_area_px\": {}, \"components\": {}, \"circles\": {}, \"mmed_px\": {}, \"ral\": {}}}",
         convention.name(),
+        params.detector.name(),
         rayon::current_num_threads(),
         r.threshold.value,
         r.min_area_px,

@@ -288,19 +288,20 @@ struct Plane {
 const TILE: i64 = 8;
 
 impl Plane {
-    fn new(mask: &[u8], w: usize, h: usize, periodic: bool) -> Self {
-        let img = image::GrayImage::from_raw(w as u32, h as u32, mask.to_vec())
-            .expect("mask has w·h pixels");
+    fn new(mask: Vec<u8>, w: usize, h: usize, periodic: bool) -> Self {
+        let img =
+            image::GrayImage::from_raw(w as u32, h as u32, mask).expect("mask has w·h pixels");
         let p = integral_image::<_, u32>(&img).into_raw();
         let (tw, th) = ((w as i64 + TILE - 1) / TILE, (h as i64 + TILE - 1) / TILE);
-        let mut occupied = vec![0u8; (tw * th) as usize];
-        for j in 0..h {
-            for i in 0..w {
-                if mask[i + w * j] != 0 {
-                    occupied[(i as i64 / TILE + tw * (j as i64 / TILE)) as usize] = 1;
-                }
-            }
-        }
+        let s = w as i64 + 1;
+        let at = |x: i64, y: i64| p[(x.min(w as i64) + s * y.min(h as i64)) as usize] as i64;
+        let occupied: Vec<u8> = (0..tw * th)
+            .map(|k| {
+                let (x0, y0) = ((k % tw) * TILE, (k / tw) * TILE);
+                let (x1, y1) = (x0 + TILE, y0 + TILE);
+                (at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0) > 0) as u8
+            })
+            .collect();
         let tiles = integral_image::<_, u32>(
             &image::GrayImage::from_raw(tw as u32, th as u32, occupied).expect("tile grid"),
         )
@@ -557,12 +558,17 @@ struct Octave {
     gh: usize,
     /// Lobe of each layer.
     lobes: Vec<i64>,
-    /// `det[layer][gx + gw·gy]`.
-    det: Vec<Vec<f64>>,
+    /// Samples where a foreground blob can be (see [`Octave::build`]).
+    candidate: Vec<bool>,
+    /// `det[layer][gx + gw·gy]` (f32: half the memory traffic; the maxima and the
+    /// interpolation only compare and difference neighbours).
+    det: Vec<Vec<f32>>,
 }
 
 impl Octave {
-    fn build(plane: &Plane, o: usize, r: &ResolvedSurf) -> Self {
+    /// The octave's responses, in `buffers` (reused from octave to octave: fresh pages cost
+    /// more than the responses on a sparse mask).
+    fn build(plane: &Plane, o: usize, r: &ResolvedSurf, mut buffers: Vec<Vec<f32>>) -> Self {
         let step = (r.sample << o) as i64;
         let gw = (plane.w as usize).div_ceil(step as usize);
         let gh = (plane.h as usize).div_ceil(step as usize);
@@ -570,30 +576,66 @@ impl Octave {
         let lobes: Vec<i64> = (0..r.scales)
             .map(|k| 1 + (l0 - 1) * (1 << o) * (k as i64 + 1))
             .collect();
+        // Candidates: samples whose middle lobes can hold foreground. Where the square
+        // |x − c|, |y − c| ≤ l − 1 (which holds both middle lobes) is empty, D_xx and D_yy
+        // are ≥ 0, so the trace is not negative and no foreground blob can be there; the
+        // largest inner lobe's square holds every smaller one's. Responses are computed at
+        // the candidates and their 8 neighbours only (the 3 × 3 × 3 test reads those),
+        // which on a filtered binary field is a few per cent of the image.
+        let lc = lobes[r.scales - 2];
+        // a tile can hold candidates only if its square grown by lc − 1 holds foreground
+        let tile_may: Vec<bool> = (0..plane.th * plane.tw)
+            .map(|k| {
+                let (tx, ty) = (k % plane.tw, k / plane.tw);
+                plane.may_hold_foreground(
+                    tx * TILE - (lc - 1),
+                    (tx + 1) * TILE + lc,
+                    ty * TILE - (lc - 1),
+                    (ty + 1) * TILE + lc,
+                )
+            })
+            .collect();
+        let candidate: Vec<bool> = (0..gw * gh)
+            .into_par_iter()
+            .map(|k| {
+                let (cx, cy) = ((k % gw) as i64 * step, (k / gw) as i64 * step);
+                if !tile_may[((cx / TILE) + plane.tw * (cy / TILE)) as usize] {
+                    return false;
+                }
+                plane.sum(cx - (lc - 1), cx + lc, cy - (lc - 1), cy + lc) > 0
+            })
+            .collect();
+        let mut evaluate = vec![false; gw * gh];
+        let (gwi, ghi) = (gw as i64, gh as i64);
+        for (k, _) in candidate.iter().enumerate().filter(|c| *c.1) {
+            let (gx, gy) = ((k % gw) as i64, (k / gw) as i64);
+            for dy in -1..=1i64 {
+                for dx in -1..=1i64 {
+                    let (x, y) = (gx + dx, gy + dy);
+                    let (x, y) = if plane.periodic {
+                        (x.rem_euclid(gwi), y.rem_euclid(ghi))
+                    } else if (0..gwi).contains(&x) && (0..ghi).contains(&y) {
+                        (x, y)
+                    } else {
+                        continue;
+                    };
+                    evaluate[(x + gwi * y) as usize] = true;
+                }
+            }
+        }
+        buffers.resize_with(lobes.len(), Vec::new);
         let det = lobes
             .iter()
-            .map(|&l| {
-                let mut d = vec![0.0; gw * gh];
-                // tiles whose filters (half-side `half`) can reach foreground
-                let half = (3 * l - 1) / 2;
-                let active: Vec<bool> = (0..plane.th * plane.tw)
-                    .map(|k| {
-                        let (tx, ty) = (k % plane.tw, k / plane.tw);
-                        plane.may_hold_foreground(
-                            tx * TILE - half,
-                            (tx + 1) * TILE + half,
-                            ty * TILE - half,
-                            (ty + 1) * TILE + half,
-                        )
-                    })
-                    .collect();
+            .zip(buffers)
+            .map(|(&l, mut d)| {
+                d.clear();
+                d.resize(gw * gh, 0.0);
                 d.par_chunks_mut(gw).enumerate().for_each(|(gy, row)| {
                     let cy = gy as i64 * step;
-                    let trow = &active[((cy / TILE) * plane.tw) as usize..][..plane.tw as usize];
+                    let ev = &evaluate[gy * gw..][..gw];
                     for (gx, v) in row.iter_mut().enumerate() {
-                        let cx = gx as i64 * step;
-                        if trow[(cx / TILE) as usize] {
-                            *v = plane.hessian(cx, cy, l).0;
+                        if ev[gx] {
+                            *v = plane.hessian(gx as i64 * step, cy, l).0 as f32;
                         }
                     }
                 });
@@ -606,6 +648,7 @@ impl Octave {
             gh,
             lobes,
             det,
+            candidate,
         }
     }
 
@@ -621,7 +664,7 @@ impl Octave {
         } else {
             return None;
         };
-        Some(self.det[layer][(x + gw * y) as usize])
+        Some(self.det[layer][(x + gw * y) as usize] as f64)
     }
 }
 
@@ -686,19 +729,20 @@ pub fn detect(
     let r = p.resolve(width, height)?;
     let u = r.upsample;
     let plane = if u == 1 {
-        Plane::new(mask, width, height, periodic)
+        Plane::new(mask.to_vec(), width, height, periodic)
     } else {
         let (wu, hu) = (width * u, height * u);
         let big: Vec<u8> = (0..wu * hu)
             .map(|k| mask[(k % wu) / u + width * ((k / wu) / u)])
             .collect();
-        Plane::new(&big, wu, hu, periodic)
+        Plane::new(big, wu, hu, periodic)
     };
     let uf = u as f64;
     let mut counts = SurfCounts::default();
     let mut found: Vec<SurfBlob> = Vec::new();
+    let mut buffers = Vec::new();
     for o in 0..r.octaves {
-        let oct = Octave::build(&plane, o, &r);
+        let oct = Octave::build(&plane, o, &r, std::mem::take(&mut buffers));
         // maxima of the inner layers (rows in parallel, collected in grid order)
         let maxima: Vec<(usize, i64, i64)> = (1..r.scales - 1)
             .flat_map(|layer| {
@@ -707,7 +751,11 @@ pub fn detect(
                     .into_par_iter()
                     .flat_map_iter(move |gy| {
                         (0..oct.gw as i64).filter_map(move |gx| {
-                            let v = oct.det[layer][gx as usize + oct.gw * gy as usize];
+                            let k = gx as usize + oct.gw * gy as usize;
+                            if !oct.candidate[k] {
+                                return None;
+                            }
+                            let v = oct.det[layer][k] as f64;
                             if v <= p.threshold {
                                 return None;
                             }
@@ -819,6 +867,7 @@ pub fn detect(
                 octave: o,
             });
         }
+        buffers = oct.det;
     }
     // duplicates across octaves: strongest first, deterministic ties
     let mut order: Vec<usize> = (0..found.len()).collect();
@@ -866,7 +915,7 @@ mod tests {
     fn periodic_box_sums_wrap() {
         let (w, h) = (7, 5);
         let m: Vec<u8> = (0..w * h).map(|k| ((k * 7 + 3) % 5 == 0) as u8).collect();
-        let pl = Plane::new(&m, w, h, true);
+        let pl = Plane::new(m.clone(), w, h, true);
         let brute = |x0: i64, x1: i64, y0: i64, y1: i64| {
             let mut s = 0i64;
             for y in y0..y1 {
@@ -885,7 +934,7 @@ mod tests {
         ] {
             assert_eq!(pl.sum(x0, x1, y0, y1), brute(x0, x1, y0, y1));
         }
-        let pz = Plane::new(&m, w, h, false);
+        let pz = Plane::new(m.clone(), w, h, false);
         let clipped = |x0: i64, x1: i64, y0: i64, y1: i64| {
             let mut s = 0i64;
             for y in y0.max(0)..y1.min(h as i64) {
