@@ -121,7 +121,10 @@ fn main() {
     if let Some(i) = args.iter().position(|s| s == "--circles-csv") {
         let mut s = String::from("x,y,r\n");
         for c in &first.circles {
-            s += &format!("{},{},{}\n", c.circle.center[0], c.circle.center[1], c.circle.radius);
+            s += &format!(
+                "{},{},{}\n",
+                c.circle.center[0], c.circle.center[1], c.circle.radius
+            );
         }
         std::fs::write(&args[i + 1], s).expect("writing the circles");
     }

@@ -80,8 +80,8 @@ struct MethodArgs {
     /// independent; a disk gives 1/12, a digitised rim's staircase at most 0.0094).
     #[arg(long, default_value_t = mmed::surf::DEFAULT_THRESHOLD)]
     surf_threshold: f64,
-    /// SURF magnification of small images before detection [-]; auto = max(1, round(512/n)),
-    /// so the smallest detectable blob is the same fraction of the image at every resolution.
+    /// SURF magnification of small images before detection [-]; auto = round(512/n) clamped
+    /// to 1..=2, so the smallest detectable blob is the same fraction of the image from 256 px up.
     #[arg(long, default_value = "auto", value_parser = parse_auto, value_name = "N|auto")]
     surf_upsample: Auto,
     /// Bins of the Otsu histogram of float values [-] (8-bit PNGs use their 256 levels).

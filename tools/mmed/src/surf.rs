@@ -68,6 +68,9 @@ pub const RADIUS_PER_SIGMA: f64 = 2.5;
 pub fn radius_of_scale(sigma: f64) -> f64 {
     (RADIUS_PER_SIGMA * sigma - 0.5).max(0.0)
 }
+/// Largest automatic magnification (see [`SurfParams::upsample`]).
+pub const MAX_AUTO_UPSAMPLE: usize = 2;
+
 /// Bracket (px) to which the refinement's golden-section searches run.
 const REFINE_TOL: f64 = 0.01;
 /// Interpolation moves of a maximum before the refinement takes it from where it is.
@@ -95,11 +98,14 @@ pub struct SurfParams {
     /// independent). Default [`DEFAULT_THRESHOLD`].
     pub threshold: f64,
     /// Integer magnification of the mask before detection (each pixel becomes u × u);
-    /// `None` (auto): `max(1, round(512/n))`. Why: the smallest filter (9 px) sees blobs of
-    /// radius 4.5 px and more, which is 1/114 of a 512 px image but 1/57 of a 256 px one;
-    /// magnifying small images (as SIFT doubles its input, Lowe 2004) keeps the smallest
-    /// detectable blob the same fraction of the image. Replicating pixels of a 0/1 image
-    /// is exact: its box sums are the continuous ones.
+    /// `None` (auto): `round(512/n)` clamped to 1..=[`MAX_AUTO_UPSAMPLE`]. Why: the
+    /// smallest inner filter sees blobs of radius 4.5 px and more, 1/114 of a 512 px image
+    /// but 1/57 of a 256 px one; doubling a 256 px image (as SIFT doubles its input, Lowe
+    /// 2004) keeps the smallest detectable blob the same fraction of the image.
+    /// Replicating pixels of a 0/1 image is exact (its box sums are the continuous ones),
+    /// but it cannot add detail: beyond ×2 the filters find the corners of the magnified
+    /// pixels (on a 64 px disk image ×8 found 24 such "blobs" of radius 0.6 px), so the
+    /// automatic value stops at 2 and images under 256 px lose their smallest blobs.
     pub upsample: Option<usize>,
 }
 
@@ -156,7 +162,7 @@ impl SurfParams {
                 });
             }
             Some(u) => u,
-            None => ((512.0 / n0 as f64).round() as usize).clamp(1, (16384 / n0).max(1)),
+            None => ((512.0 / n0 as f64).round() as usize).clamp(1, MAX_AUTO_UPSAMPLE),
         };
         // the rules below are for the magnified image
         let n = n0 * upsample;

@@ -400,6 +400,70 @@ mod cli {
     }
 
     #[test]
+    fn surf_measure_lists_blobs_with_response_and_scale() {
+        let d = tempfile::tempdir().unwrap();
+        let f = save_field(d.path(), "cc.field", &cos_cos(256, 32.0));
+        let csv = d.path().join("c.csv");
+        let js = d.path().join("r.json");
+        let ov = d.path().join("ov.png");
+        let (code, out, err) = mmed(&[
+            "measure",
+            &f,
+            "--detector",
+            "surf",
+            "--circles",
+            csv.to_str().unwrap(),
+            "--overlay",
+            ov.to_str().unwrap(),
+            "-o",
+            js.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("surf ") && out.contains("blobs"), "{out}");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
+        assert_eq!(v["detector"], "surf");
+        assert_eq!(v["surf"]["resolved"]["upsample"], 2); // 256 px → ×2
+        let circles = v["circles"].as_array().unwrap();
+        assert!(!circles.is_empty());
+        for c in circles {
+            let (r, s) = (
+                c["circle"]["radius"].as_f64().unwrap(),
+                c["scale"].as_f64().unwrap(),
+            );
+            // radius = (2.5 σ_u − ½)/u on the ×2 grid
+            assert!((r - (2.5 * 2.0 * s - 0.5) / 2.0).abs() < 1e-9, "{c}");
+            assert!(c["response"].as_f64().unwrap() > mmed::surf::DEFAULT_THRESHOLD);
+        }
+        let ral = v["ral"].as_f64().unwrap();
+        let want = 32.0 / SQRT_2 / 256.0;
+        assert!((ral - want).abs() < 0.01 * want, "{ral}");
+        let text = std::fs::read_to_string(&csv).unwrap();
+        assert!(
+            text.starts_with("x_px,y_px,r_px,area_px,label,nn,nn_distance_px,response,scale_px")
+        );
+        assert_eq!(text.lines().count(), circles.len() + 1);
+        assert!(image::open(&ov).is_ok());
+        // the sweep takes the detector too
+        let (code, out, err) = mmed(&[
+            "sweep",
+            "--detector",
+            "surf",
+            "--n",
+            "128",
+            "-R",
+            "2",
+            "--a",
+            "1.5",
+            "--convention",
+            "power",
+            "-q",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("1.50"), "{out}");
+    }
+
+    #[test]
     fn failures_are_one_line_errors_with_exit_status_2() {
         let d = tempfile::tempdir().unwrap();
         let constant = save_field(
@@ -437,6 +501,55 @@ mod cli {
                 "surf",
             ),
             (vec![one_blob.clone(), "--size=-3".into()], "--size"),
+            (
+                vec![one_blob.clone(), "--detector".into(), "sift".into()],
+                "surf or components",
+            ),
+            (
+                vec![one_blob.clone(), "--detector".into(), "surf".into()],
+                "SURF found",
+            ),
+            (
+                vec![
+                    one_blob.clone(),
+                    "--detector=surf".into(),
+                    "--surf-initial".into(),
+                    "12".into(),
+                ],
+                "--surf-initial",
+            ),
+            (
+                vec![
+                    one_blob.clone(),
+                    "--detector=surf".into(),
+                    "--surf-scales=2".into(),
+                ],
+                "--surf-scales",
+            ),
+            (
+                vec![
+                    one_blob.clone(),
+                    "--detector=surf".into(),
+                    "--surf-threshold=-1".into(),
+                ],
+                "--surf-threshold",
+            ),
+            (
+                vec![
+                    one_blob.clone(),
+                    "--detector=surf".into(),
+                    "--surf-upsample=999".into(),
+                ],
+                "--surf-upsample",
+            ),
+            (
+                vec![
+                    one_blob.clone(),
+                    "--detector=surf".into(),
+                    "--surf-octaves=x".into(),
+                ],
+                "--surf-octaves",
+            ),
             (
                 vec![constant.clone(), "--slice".into(), "z:0.5".into()],
                 "2D",

@@ -82,6 +82,47 @@ fn disks_are_found_once_with_their_centres_and_radii() {
 }
 
 #[test]
+fn disks_on_small_images_are_found_once_after_magnification() {
+    // 256² images are magnified ×2 (auto) and 64² ones ×2 too (the cap): the corners of the
+    // magnified pixels must not become blobs
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    for n in [256usize, 64] {
+        let (mut worst, mut worst_r): (f64, f64) = (0.0, 0.0);
+        for _ in 0..30 {
+            let r = 3.0 * (n as f64 / 64.0).min(8.0).powf(uniform(&mut state));
+            let c = [
+                0.4 * n as f64 + 0.2 * n as f64 * uniform(&mut state),
+                0.4 * n as f64 + 0.2 * n as f64 * uniform(&mut state),
+            ];
+            let mut m = vec![0u8; n * n];
+            paint_disk(&mut m, n, c, r);
+            let (blobs, counts, res) = detect(&m, n, n, false, &SurfParams::default()).unwrap();
+            assert_eq!(res.upsample, 2);
+            assert_eq!(
+                blobs.len(),
+                1,
+                "n {n}, disk r = {r:.2} at {c:?}: {blobs:?} ({counts:?})"
+            );
+            let d = (blobs[0].center[0] - c[0]).hypot(blobs[0].center[1] - c[1]);
+            worst = worst.max(d);
+            assert!(d <= 0.5, "n {n}, r = {r:.2}: centre off by {d:.3} px");
+            // the disk is digitised on the original pixels: its radius is known to about
+            // half a pixel, whatever the magnification
+            let e = blobs[0].radius - r;
+            worst_r = worst_r.max(e.abs());
+            assert!(
+                e.abs() <= 0.6,
+                "n {n}, r = {r:.2}: radius {}",
+                blobs[0].radius
+            );
+        }
+        println!(
+            "n = {n} (×2): 30 disks r ≥ 3 px, worst centre error {worst:.3} px, worst radius error {worst_r:.3} px"
+        );
+    }
+}
+
+#[test]
 fn blank_and_constant_images_give_no_blobs() {
     let blank = vec![0u8; 300 * 200];
     let (b, c, _) = detect(&blank, 300, 200, false, &SurfParams::default()).unwrap();
