@@ -36,3 +36,29 @@ echo
 echo "Median of $REPS runs after a warm-up; the field is in memory (no file reading) for both."
 echo "Stage medians of the last mmed run (1 thread, ms): $(python3 -c "import json; print(json.load(open('$tmp/one.json'))['stages_median_ms'])")."
 echo "Peer: $(python3 -c "import json; print(json.load(open('$tmp/peer.json'))['versions'])")."
+
+# SURF detector (issue 15): mmed --detector surf against the components detector on the
+# same field, and scikit-image's blob_doh on the binary image mmed's detector sees.
+echo
+echo "### mmed measure --detector surf (2D, ${N}², power a = 3 and 2), against the components detector and scikit-image blob_doh"
+echo
+echo "| field | components: circles, ms (1 thread) | surf: blobs, ms (1 thread) | surf all threads (ms) | surf / components | blob_doh: blobs, ms | blob_doh / surf | mmed blobs matched by blob_doh (< r/2), median centre distance |"
+echo "|---|---|---|---|---|---|---|---|"
+for a in 3.0 2.0; do
+  "$EX" --n "$N" --a "$a" --convention power --reps "$REPS" --threads 1 > "$tmp/c1.json"
+  "$EX" --n "$N" --a "$a" --convention power --reps "$REPS" --threads 1 --detector surf \
+    --mask-npy "$tmp/mask.npy" --circles-csv "$tmp/circles.csv" > "$tmp/s1.json"
+  "$EX" --n "$N" --a "$a" --convention power --reps "$REPS" --threads 0 --detector surf > "$tmp/sa.json"
+  "$PY" bench/mmed_surf_peer.py "$tmp/mask.npy" "$tmp/circles.csv" --reps 5 > "$tmp/doh.json"
+  python3 - "$a" "$tmp/c1.json" "$tmp/s1.json" "$tmp/sa.json" "$tmp/doh.json" <<'PYEOF'
+import json, sys
+a = sys.argv[1]
+c1, s1, sa, doh = (json.load(open(p)) for p in sys.argv[2:6])
+print(f"| a = {a} (power) | {c1['circles']}, {c1['median_ms']:.2f} | {s1['circles']}, {s1['median_ms']:.2f} "
+      f"| {sa['median_ms']:.2f} | {s1['median_ms'] / c1['median_ms']:.1f}× "
+      f"| {doh['peer_blobs']}, {doh['median_ms']:.1f} | {doh['median_ms'] / s1['median_ms']:.1f}× "
+      f"| {doh['matched_within_half_radius']} of {doh['mmed_blobs']}, {doh['median_centre_distance_px']:.2f} px |")
+PYEOF
+done
+echo
+echo "blob_doh: min_sigma 2, max_sigma 60, num_sigma 20, threshold 0.01 (its default), on the same 0/1 image; $(python3 -c "import json; print(json.load(open('$tmp/doh.json'))['versions'])")."

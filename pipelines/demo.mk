@@ -25,7 +25,7 @@ tessellation: $(OUT)/cube_irpp.tess $(OUT)/cube_pggf.tess $(OUT)/cube_irpp_ft.te
 runs: $(OUT)/run_cube_irpp/summary.json $(OUT)/run_beam_irpp/summary.json
 
 fields: $(OUT)/random_a3.field $(OUT)/gradient_z.field
-correlation: $(OUT)/mmed.json $(OUT)/mmed_sweep.csv
+correlation: $(OUT)/mmed.json $(OUT)/mmed_surf.json $(OUT)/mmed_sweep.csv
 
 $(OUT)/random_a3.field:
 	@mkdir -p $(OUT)
@@ -42,6 +42,10 @@ $(OUT)/random2d_power_a3.field:
 
 $(OUT)/mmed.json: $(OUT)/random2d_power_a3.field
 	$(MMED) measure $< --size 150 --overlay $(OUT)/mmed_overlay.png --circles $(OUT)/mmed_circles.csv -o $@ -q
+
+# The same field with the seed's detector (SURF blobs on the filtered binary image).
+$(OUT)/mmed_surf.json: $(OUT)/random2d_power_a3.field
+	$(MMED) measure $< --detector surf --size 150 --overlay $(OUT)/mmed_surf_overlay.png --circles $(OUT)/mmed_surf_circles.csv -o $@ -q
 
 # RAL against the spectral exponent a (the analogue of the seed's Table 1), with a chart.
 $(OUT)/mmed_sweep.csv:

@@ -306,3 +306,33 @@ fn the_mean_ral_does_not_depend_on_the_resolution() {
         assert!((m / mean - 1.0).abs() < 0.10, "mean RALs {means:?}");
     }
 }
+
+#[test]
+fn blobs_do_not_depend_on_the_thread_count() {
+    let mut g = rfgen::random::FieldGenerator::new(
+        [512, 512, 1],
+        rfgen::random::RandomParams {
+            a: 2.0,
+            convention: rfgen::spectrum::Convention::Power,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let f = g.generate(rfgen::random::realization_seed(3, 0), 0);
+    let s = Slice::from_field_2d(&f).unwrap();
+    let p = MmedParams {
+        detector: Detector::Surf,
+        ..Default::default()
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| measure_mmed(&s, &p).unwrap())
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.circles.len() > 50);
+    assert_eq!(a.circles, b.circles);
+    assert_eq!(a.report.surf, b.report.surf);
+}
