@@ -566,15 +566,15 @@ struct Octave {
     lobes: Vec<i64>,
     /// Samples where a foreground blob can be (see [`Octave::build`]).
     candidate: Vec<bool>,
-    /// `det[layer][gx + gw·gy]` (f32: half the memory traffic; the maxima and the
+    /// `det[(gx + gw·gy)·layers + layer]` (f32: half the memory traffic; the maxima and the
     /// interpolation only compare and difference neighbours).
-    det: Vec<Vec<f32>>,
+    det: Vec<f32>,
 }
 
 impl Octave {
     /// The octave's responses, in `buffers` (reused from octave to octave: fresh pages cost
     /// more than the responses on a sparse mask).
-    fn build(plane: &Plane, o: usize, r: &ResolvedSurf, mut buffers: Vec<Vec<f32>>) -> Self {
+    fn build(plane: &Plane, o: usize, r: &ResolvedSurf, buffers: Vec<f32>) -> Self {
         let step = (r.sample << o) as i64;
         let gw = (plane.w as usize).div_ceil(step as usize);
         let gh = (plane.h as usize).div_ceil(step as usize);
@@ -601,16 +601,17 @@ impl Octave {
                 )
             })
             .collect();
-        let candidate: Vec<bool> = (0..gw * gh)
-            .into_par_iter()
-            .map(|k| {
-                let (cx, cy) = ((k % gw) as i64 * step, (k / gw) as i64 * step);
-                if !tile_may[((cx / TILE) + plane.tw * (cy / TILE)) as usize] {
-                    return false;
+        let mut candidate = vec![false; gw * gh];
+        candidate.par_chunks_mut(gw).enumerate().for_each(|(gy, row)| {
+            let cy = gy as i64 * step;
+            let trow = &tile_may[((cy / TILE) * plane.tw) as usize..][..plane.tw as usize];
+            for (gx, c) in row.iter_mut().enumerate() {
+                let cx = gx as i64 * step;
+                if trow[(cx / TILE) as usize] {
+                    *c = plane.sum(cx - (lc - 1), cx + lc, cy - (lc - 1), cy + lc) > 0;
                 }
-                plane.sum(cx - (lc - 1), cx + lc, cy - (lc - 1), cy + lc) > 0
-            })
-            .collect();
+            }
+        });
         let mut evaluate = vec![false; gw * gh];
         let (gwi, ghi) = (gw as i64, gh as i64);
         for (k, _) in candidate.iter().enumerate().filter(|c| *c.1) {
@@ -629,25 +630,23 @@ impl Octave {
                 }
             }
         }
-        buffers.resize_with(lobes.len(), Vec::new);
-        let det = lobes
-            .iter()
-            .zip(buffers)
-            .map(|(&l, mut d)| {
-                d.clear();
-                d.resize(gw * gh, 0.0);
-                d.par_chunks_mut(gw).enumerate().for_each(|(gy, row)| {
-                    let cy = gy as i64 * step;
-                    let ev = &evaluate[gy * gw..][..gw];
-                    for (gx, v) in row.iter_mut().enumerate() {
-                        if ev[gx] {
-                            *v = plane.hessian(gx as i64 * step, cy, l).0 as f32;
-                        }
+        // all layers of a sample together: the filters of one sample read the same rows of
+        // the integral image, which a layer-by-layer pass over a sparse set would fetch anew
+        let nl = lobes.len();
+        let mut det = buffers;
+        det.clear();
+        det.resize(gw * gh * nl, 0.0);
+        det.par_chunks_mut(gw * nl).enumerate().for_each(|(gy, row)| {
+            let cy = gy as i64 * step;
+            let ev = &evaluate[gy * gw..][..gw];
+            for (gx, v) in row.chunks_exact_mut(nl).enumerate() {
+                if ev[gx] {
+                    for (d, &l) in v.iter_mut().zip(&lobes) {
+                        *d = plane.hessian(gx as i64 * step, cy, l).0 as f32;
                     }
-                });
-                d
-            })
-            .collect();
+                }
+            }
+        });
         Self {
             step,
             gw,
@@ -670,7 +669,7 @@ impl Octave {
         } else {
             return None;
         };
-        Some(self.det[layer][(x + gw * y) as usize] as f64)
+        Some(self.det[(x + gw * y) as usize * self.lobes.len() + layer] as f64)
     }
 }
 
@@ -761,7 +760,7 @@ pub fn detect(
                             if !oct.candidate[k] {
                                 return None;
                             }
-                            let v = oct.det[layer][k] as f64;
+                            let v = oct.det[k * oct.lobes.len() + layer] as f64;
                             if v <= p.threshold {
                                 return None;
                             }
