@@ -295,9 +295,19 @@ const TILE: i64 = 8;
 
 impl Plane {
     fn new(mask: Vec<u8>, w: usize, h: usize, periodic: bool) -> Self {
-        let img =
-            image::GrayImage::from_raw(w as u32, h as u32, mask).expect("mask has w·h pixels");
-        let p = integral_image::<_, u32>(&img).into_raw();
+        // the prefix sums by hand rather than imageproc's `integral_image`: no copy into an
+        // ImageBuffer, one pass (equal values: `tests::prefix_sums_equal_imageproc`)
+        let s = w + 1;
+        let mut p = vec![0u32; s * (h + 1)];
+        for j in 0..h {
+            let mut row = 0u32;
+            let (prev, cur) = p.split_at_mut((j + 1) * s);
+            let prev = &prev[j * s..];
+            for i in 0..w {
+                row += mask[i + w * j] as u32;
+                cur[i + 1] = prev[i + 1] + row;
+            }
+        }
         let (tw, th) = ((w as i64 + TILE - 1) / TILE, (h as i64 + TILE - 1) / TILE);
         let s = w as i64 + 1;
         let at = |x: i64, y: i64| p[(x.min(w as i64) + s * y.min(h as i64)) as usize] as i64;
@@ -749,48 +759,34 @@ pub fn detect(
     for o in 0..r.octaves {
         let oct = Octave::build(&plane, o, &r, std::mem::take(&mut buffers));
         // maxima of the inner layers (rows in parallel, collected in grid order)
-        let maxima: Vec<(usize, i64, i64)> = (1..r.scales - 1)
-            .flat_map(|layer| {
-                let oct = &oct;
-                (0..oct.gh as i64)
-                    .into_par_iter()
-                    .flat_map_iter(move |gy| {
-                        (0..oct.gw as i64).filter_map(move |gx| {
-                            let k = gx as usize + oct.gw * gy as usize;
-                            if !oct.candidate[k] {
-                                return None;
+        let cands: Vec<usize> = (0..oct.gw * oct.gh).filter(|&k| oct.candidate[k]).collect();
+        let mut maxima: Vec<(usize, i64, i64)> = Vec::new();
+        for layer in 1..r.scales - 1 {
+            'sample: for &k in &cands {
+                let v = oct.det[k * oct.lobes.len() + layer] as f64;
+                if v <= p.threshold {
+                    continue;
+                }
+                let (gx, gy) = ((k % oct.gw) as i64, (k / oct.gw) as i64);
+                for ds in -1..=1i64 {
+                    for dy in -1..=1 {
+                        for dx in -1..=1 {
+                            if (ds, dy, dx) == (0, 0, 0) {
+                                continue;
                             }
-                            let v = oct.det[k * oct.lobes.len() + layer] as f64;
-                            if v <= p.threshold {
-                                return None;
+                            let n = oct.get((layer as i64 + ds) as usize, gx + dx, gy + dy, periodic);
+                            // ties (a blob centred between samples) go to the first sample
+                            // in scale-row-column order
+                            let before = (ds, dy, dx) < (0, 0, 0);
+                            if n.is_some_and(|n| n > v || (before && n == v)) {
+                                continue 'sample;
                             }
-                            for ds in -1..=1i64 {
-                                for dy in -1..=1 {
-                                    for dx in -1..=1 {
-                                        if (ds, dy, dx) == (0, 0, 0) {
-                                            continue;
-                                        }
-                                        let n = oct.get(
-                                            (layer as i64 + ds) as usize,
-                                            gx + dx,
-                                            gy + dy,
-                                            periodic,
-                                        );
-                                        // ties (a blob centred between samples) go to
-                                        // the first sample in scale-row-column order
-                                        let before = (ds, dy, dx) < (0, 0, 0);
-                                        if n.is_some_and(|n| n > v || (before && n == v)) {
-                                            return None;
-                                        }
-                                    }
-                                }
-                            }
-                            Some((layer, gx, gy))
-                        })
-                    })
-                    .collect::<Vec<_>>()
-            })
-            .collect();
+                        }
+                    }
+                }
+                maxima.push((layer, gx, gy));
+            }
+        }
         counts.maxima += maxima.len();
         for (layer0, gx0, gy0) in maxima {
             let (layer, mut gx, mut gy) = (layer0, gx0, gy0);
@@ -915,6 +911,15 @@ pub fn detect(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn prefix_sums_equal_imageproc() {
+        let (w, h) = (37, 23);
+        let m: Vec<u8> = (0..w * h).map(|k| ((k * 31 + 7) % 3 == 0) as u8).collect();
+        let img = image::GrayImage::from_raw(w as u32, h as u32, m.clone()).unwrap();
+        let want = integral_image::<_, u32>(&img).into_raw();
+        assert_eq!(Plane::new(m, w, h, false).p, want);
+    }
 
     #[test]
     fn periodic_box_sums_wrap() {
