@@ -4,7 +4,8 @@
 //!
 //! ## The detector
 //!
-//! * **Box filters on an integral image** (imageproc's `integral_image`): the Gaussian second
+//! * **Box filters on an integral image** (u32 prefix sums, equal to imageproc's
+//!   `integral_image`; also an 8 × 8 tile occupancy table to skip empty image): the Gaussian second
 //!   derivatives at scale σ are approximated by box filters of side `L = 3l` (l the lobe,
 //!   odd): `D_yy` three lobes `l × (2l − 1)` weighted +1, −2, +1 (computed as the whole
 //!   `3l × (2l − 1)` box minus three times the middle lobe), `D_xx` its transpose, `D_xy`
@@ -21,7 +22,9 @@
 //!   9, 15, 21, 27 | 15, 27, 39, 51 | 27, 51, 75, 99 | …
 //! * **Maxima**: a sample of an inner layer whose response exceeds `threshold` and all 26
 //!   neighbours in its 3 × 3 × 3 scale-space neighbourhood (of equal samples, the first in
-//!   layer–row–column order: a disk centred on a pixel corner has four).
+//!   layer–row–column order: a disk centred on a pixel corner has four). Only samples whose
+//!   middle lobes can hold foreground are searched (elsewhere D_xx, D_yy ≥ 0: no
+//!   foreground blob), and responses are computed there and at their 8 neighbours only.
 //! * **Interpolation** (Brown & Lowe 2002, as SURF): a quadratic fitted to the 3 × 3 × 3
 //!   responses by central differences; the offset −H⁻¹∇ gives the sub-sample position and
 //!   the sub-layer scale. A maximum whose offset exceeds half a sample is moved to the
@@ -31,10 +34,13 @@
 //!   the drop rule lost 18 of 120 test disks; the refinement below finds the maximum
 //!   within that reach. A singular fit, or one still moving after [`MAX_MOVES`], starts the
 //!   refinement from its sample (`unsettled` in the counts).
-//! * **Refinement** at the finest sampling: the position is fitted once more on the
-//!   3 × 3 responses one pixel apart at the nearest odd lobe of the interpolated scale. The
-//!   coarse octaves sample every 2^o pixels; without this step a 40 px disk's centre moves
-//!   by up to a pixel with its sub-pixel position.
+//! * **Refinement** at pixel resolution with continuous lobes (the integral image of a
+//!   piecewise constant image is bilinear in each pixel, so box sums at real corners are
+//!   exact): the lobe by a golden-section search of the det maximum within one layer (the
+//!   middle of the top where it is flat), then the position by the vertex of the parabola
+//!   through the responses one pixel apart, each axis in turn; three rounds. The coarse
+//!   octaves sample every 2^o pixels and their quadratic is a poor model of a kinked peak:
+//!   without this step the test disks' radii scattered by ±12 % and centres by up to 0.9 px.
 //! * **Duplicates**: a blob whose response lies between the scales of two octaves can be
 //!   a maximum in both. Of two detections closer than half the smaller radius the weaker is
 //!   dropped.
@@ -68,6 +74,7 @@ pub const RADIUS_PER_SIGMA: f64 = 2.5;
 pub fn radius_of_scale(sigma: f64) -> f64 {
     (RADIUS_PER_SIGMA * sigma - 0.5).max(0.0)
 }
+
 /// Largest automatic magnification (see [`SurfParams::upsample`]).
 pub const MAX_AUTO_UPSAMPLE: usize = 2;
 
