@@ -24,7 +24,8 @@
 //!   neighbours in its 3 × 3 × 3 scale-space neighbourhood (of equal samples, the first in
 //!   layer–row–column order: a disk centred on a pixel corner has four). Only samples whose
 //!   middle lobes can hold foreground are searched (elsewhere D_xx, D_yy ≥ 0: no
-//!   foreground blob), and responses are computed there and at their 8 neighbours only.
+//!   foreground blob); their inner layers are computed up front, every other response when
+//!   the search first reads it.
 //! * **Interpolation** (Brown & Lowe 2002, as SURF): a quadratic fitted to the 3 × 3 × 3
 //!   responses by central differences; the offset −H⁻¹∇ gives the sub-sample position and
 //!   the sub-layer scale. A maximum whose offset exceeds half a sample is moved to the
@@ -629,36 +630,19 @@ impl Octave {
                 }
             }
         });
-        let mut evaluate = vec![false; gw * gh];
-        let (gwi, ghi) = (gw as i64, gh as i64);
-        for (k, _) in candidate.iter().enumerate().filter(|c| *c.1) {
-            let (gx, gy) = ((k % gw) as i64, (k / gw) as i64);
-            for dy in -1..=1i64 {
-                for dx in -1..=1i64 {
-                    let (x, y) = (gx + dx, gy + dy);
-                    let (x, y) = if plane.periodic {
-                        (x.rem_euclid(gwi), y.rem_euclid(ghi))
-                    } else if (0..gwi).contains(&x) && (0..ghi).contains(&y) {
-                        (x, y)
-                    } else {
-                        continue;
-                    };
-                    evaluate[(x + gwi * y) as usize] = true;
-                }
-            }
-        }
-        // all layers of a sample together: the filters of one sample read the same rows of
-        // the integral image, which a layer-by-layer pass over a sparse set would fetch anew
+        // The inner layers at the candidates, in parallel; every other response is computed
+        // when the search first reads it (`Octave::ensure`): most candidates are below the
+        // threshold and never need their neighbours.
         let nl = lobes.len();
         let mut det = buffers;
         det.clear();
-        det.resize(gw * gh * nl, 0.0);
+        det.resize(gw * gh * nl, f32::NAN);
         det.par_chunks_mut(gw * nl).enumerate().for_each(|(gy, row)| {
             let cy = gy as i64 * step;
-            let ev = &evaluate[gy * gw..][..gw];
+            let cand = &candidate[gy * gw..][..gw];
             for (gx, v) in row.chunks_exact_mut(nl).enumerate() {
-                if ev[gx] {
-                    for (d, &l) in v.iter_mut().zip(&lobes) {
+                if cand[gx] {
+                    for (d, &l) in v.iter_mut().zip(&lobes).take(nl - 1).skip(1) {
                         *d = plane.hessian(gx as i64 * step, cy, l).0 as f32;
                     }
                 }
@@ -674,10 +658,9 @@ impl Octave {
         }
     }
 
-    /// Response at grid `(gx, gy)` of `layer`; off-grid samples wrap (periodic) or are
-    /// `None`.
+    /// Index of grid `(gx, gy)` of `layer`; off-grid samples wrap (periodic) or are `None`.
     #[inline]
-    fn get(&self, layer: usize, gx: i64, gy: i64, periodic: bool) -> Option<f64> {
+    fn index(&self, layer: usize, gx: i64, gy: i64, periodic: bool) -> Option<usize> {
         let (gw, gh) = (self.gw as i64, self.gh as i64);
         let (x, y) = if periodic {
             (gx.rem_euclid(gw), gy.rem_euclid(gh))
@@ -686,7 +669,33 @@ impl Octave {
         } else {
             return None;
         };
-        Some(self.det[(x + gw * y) as usize * self.lobes.len() + layer] as f64)
+        Some((x + gw * y) as usize * self.lobes.len() + layer)
+    }
+
+    /// Response at grid `(gx, gy)` of `layer` (computed by [`Octave::ensure`] first).
+    #[inline]
+    fn get(&self, layer: usize, gx: i64, gy: i64, periodic: bool) -> Option<f64> {
+        self.index(layer, gx, gy, periodic).map(|k| self.det[k] as f64)
+    }
+
+    /// Computes the responses of the 3 × 3 × 3 block around `(layer, gx, gy)` not yet known.
+    fn ensure(&mut self, plane: &Plane, layer: usize, gx: i64, gy: i64) {
+        for ds in -1..=1i64 {
+            let l = (layer as i64 + ds) as usize;
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if let Some(k) = self.index(l, gx + dx, gy + dy, plane.periodic)
+                        && self.det[k].is_nan()
+                    {
+                        let (x, y) = (
+                            (gx + dx).rem_euclid(self.gw as i64) * self.step,
+                            (gy + dy).rem_euclid(self.gh as i64) * self.step,
+                        );
+                        self.det[k] = plane.hessian(x, y, self.lobes[l]).0 as f32;
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -764,7 +773,7 @@ pub fn detect(
     let mut found: Vec<SurfBlob> = Vec::new();
     let mut buffers = Vec::new();
     for o in 0..r.octaves {
-        let oct = Octave::build(&plane, o, &r, std::mem::take(&mut buffers));
+        let mut oct = Octave::build(&plane, o, &r, std::mem::take(&mut buffers));
         // maxima of the inner layers (rows in parallel, collected in grid order)
         let cands: Vec<usize> = (0..oct.gw * oct.gh).filter(|&k| oct.candidate[k]).collect();
         let mut maxima: Vec<(usize, i64, i64)> = Vec::new();
@@ -775,6 +784,7 @@ pub fn detect(
                     continue;
                 }
                 let (gx, gy) = ((k % oct.gw) as i64, (k / oct.gw) as i64);
+                oct.ensure(&plane, layer, gx, gy);
                 for ds in -1..=1i64 {
                     for dy in -1..=1 {
                         for dx in -1..=1 {
@@ -799,6 +809,7 @@ pub fn detect(
             let (layer, mut gx, mut gy) = (layer0, gx0, gy0);
             let mut settled = None;
             for _ in 0..=MAX_MOVES {
+                oct.ensure(&plane, layer, gx, gy);
                 let read = |dx: i64, dy: i64, ds: i64| {
                     oct.get((layer as i64 + ds) as usize, gx + dx, gy + dy, periodic)
                         .unwrap_or(0.0)
