@@ -12,6 +12,9 @@
 
 use serde_json::Value;
 
+/// One row of a sweep: a, mean RAL, its standard error, realizations measured, realizations.
+type Row = (f64, f64, f64, usize, usize);
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.len() < 2 {
@@ -19,7 +22,7 @@ fn main() {
         std::process::exit(2);
     }
     let out = &args[0];
-    let mut sets: Vec<(String, Vec<(f64, f64, f64, usize, usize)>)> = Vec::new();
+    let mut sets: Vec<(String, Vec<Row>)> = Vec::new();
     for spec in &args[1..] {
         let Some((label, path)) = spec.split_once('=') else {
             eprintln!("{spec}: give LABEL=REPORT.json");
