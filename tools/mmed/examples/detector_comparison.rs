@@ -45,7 +45,11 @@ fn main() {
                         let ok = row["ok"].as_u64().unwrap_or(0) as usize;
                         let mean = row["ral_mean"].as_f64().unwrap_or(f64::NAN);
                         let std = row["ral_std"].as_f64().unwrap_or(f64::NAN);
-                        let se = if ok > 0 { std / (ok as f64).sqrt() } else { f64::NAN };
+                        let se = if ok > 0 {
+                            std / (ok as f64).sqrt()
+                        } else {
+                            f64::NAN
+                        };
                         (row["a"].as_f64().unwrap_or(f64::NAN), mean, se, ok, r)
                     })
                     .collect()

@@ -38,9 +38,11 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
-/// Writes a float32 2D array in NumPy's `.npy` format (version 1.0, C order).
-fn write_npy(path: &std::path::Path, h: usize, w: usize, values: &[f32]) {
-    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({h}, {w}), }}");
+/// Writes a 2D array in NumPy's `.npy` format (version 1.0, C order): `descr` is the numpy
+/// type (`<f4`, `|u1`), `data` the values' little-endian bytes.
+fn write_npy(path: &std::path::Path, h: usize, w: usize, descr: &str, data: &[u8]) {
+    let mut header =
+        format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': ({h}, {w}), }}");
     // magic (6) + version (2) + header length (2) + header + '\n' must be a multiple of 64
     while (10 + header.len() + 1) % 64 != 0 {
         header.push(' ');
@@ -50,26 +52,7 @@ fn write_npy(path: &std::path::Path, h: usize, w: usize, values: &[f32]) {
         f.write_all(b"\x93NUMPY\x01\x00")?;
         f.write_all(&(header.len() as u16).to_le_bytes())?;
         f.write_all(header.as_bytes())?;
-        for v in values {
-            f.write_all(&v.to_le_bytes())?;
-        }
-        Ok(())
-    })
-    .expect("writing the .npy file");
-}
-
-/// Writes a uint8 2D array in NumPy's `.npy` format.
-fn write_npy_u8(path: &std::path::Path, h: usize, w: usize, values: &[u8]) {
-    let mut header = format!("{{'descr': '|u1', 'fortran_order': False, 'shape': ({h}, {w}), }}");
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    ldpm_formats::container::write_atomic(path, |f| {
-        f.write_all(b"\x93NUMPY\x01\x00")?;
-        f.write_all(&(header.len() as u16).to_le_bytes())?;
-        f.write_all(header.as_bytes())?;
-        f.write_all(values)
+        f.write_all(data)
     })
     .expect("writing the .npy file");
 }
@@ -99,7 +82,8 @@ fn main() {
     .expect("field generator");
     let field = g.generate(rfgen::random::realization_seed(seed, 0), 0);
     if let Some(i) = args.iter().position(|s| s == "--npy") {
-        write_npy(std::path::Path::new(&args[i + 1]), n, n, &field.values);
+        let bytes: Vec<u8> = field.values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        write_npy(std::path::Path::new(&args[i + 1]), n, n, "<f4", &bytes);
     }
     let slice = Slice::from_field_2d(&field).expect("2D field");
     let params = MmedParams {
@@ -116,7 +100,7 @@ fn main() {
             .iter()
             .map(|&l| (l > 0 && first.status[l as usize - 1] == ComponentStatus::Kept) as u8)
             .collect();
-        write_npy_u8(std::path::Path::new(&args[i + 1]), n, n, &kept);
+        write_npy(std::path::Path::new(&args[i + 1]), n, n, "|u1", &kept);
     }
     if let Some(i) = args.iter().position(|s| s == "--circles-csv") {
         let mut s = String::from("x,y,r\n");

@@ -52,8 +52,8 @@ struct MethodArgs {
     boundary: Boundary,
     /// Remove blobs smaller than this [pixels]; auto = the area of a square of 1/128 of the
     /// side (16 px at 512²), which removes digitisation specks and scales with resolution.
-    #[arg(long, default_value = "auto", value_parser = parse_min_area, value_name = "PX|auto")]
-    min_area: MinArea,
+    #[arg(long, default_value = "auto", value_parser = parse_auto, value_name = "PX|auto")]
+    min_area: Auto,
     /// Circle detector: components (one circle per remaining component, --fit) or surf
     /// (the seed's: SURF's Fast-Hessian blobs on the remaining foreground, radius 2.5σ − ½).
     #[arg(long, default_value = "components", value_parser = parse::<Detector>)]
@@ -176,7 +176,7 @@ fn parse<T: std::str::FromStr<Err = String>>(s: &str) -> Result<T, String> {
     s.parse()
 }
 
-/// A count, or `None` for automatic.
+/// A count, or `None` for automatic (`auto`): `--min-area` and the `--surf-*` counts.
 #[derive(Debug, Clone, Copy)]
 struct Auto(Option<usize>);
 
@@ -186,20 +186,7 @@ fn parse_auto(s: &str) -> Result<Auto, String> {
     }
     s.parse::<usize>()
         .map(|v| Auto(Some(v)))
-        .map_err(|_| format!("'{s}' is not a count; give an integer >= 1 or auto"))
-}
-
-/// `--min-area`: pixels, or `None` for automatic.
-#[derive(Debug, Clone, Copy)]
-struct MinArea(Option<usize>);
-
-fn parse_min_area(s: &str) -> Result<MinArea, String> {
-    if s == "auto" {
-        return Ok(MinArea(None));
-    }
-    s.parse::<usize>()
-        .map(|v| MinArea(Some(v)))
-        .map_err(|_| format!("'{s}' is not a pixel count; give an integer >= 0 or auto"))
+        .map_err(|_| format!("'{s}' is not a count; give an integer >= 0 or auto"))
 }
 
 /// Parses argv and runs.

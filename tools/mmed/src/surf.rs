@@ -620,16 +620,19 @@ impl Octave {
             })
             .collect();
         let mut candidate = vec![false; gw * gh];
-        candidate.par_chunks_mut(gw).enumerate().for_each(|(gy, row)| {
-            let cy = gy as i64 * step;
-            let trow = &tile_may[((cy / TILE) * plane.tw) as usize..][..plane.tw as usize];
-            for (gx, c) in row.iter_mut().enumerate() {
-                let cx = gx as i64 * step;
-                if trow[(cx / TILE) as usize] {
-                    *c = plane.sum(cx - (lc - 1), cx + lc, cy - (lc - 1), cy + lc) > 0;
+        candidate
+            .par_chunks_mut(gw)
+            .enumerate()
+            .for_each(|(gy, row)| {
+                let cy = gy as i64 * step;
+                let trow = &tile_may[((cy / TILE) * plane.tw) as usize..][..plane.tw as usize];
+                for (gx, c) in row.iter_mut().enumerate() {
+                    let cx = gx as i64 * step;
+                    if trow[(cx / TILE) as usize] {
+                        *c = plane.sum(cx - (lc - 1), cx + lc, cy - (lc - 1), cy + lc) > 0;
+                    }
                 }
-            }
-        });
+            });
         // The inner layers at the candidates, in parallel; every other response is computed
         // when the search first reads it (`Octave::ensure`): most candidates are below the
         // threshold and never need their neighbours.
@@ -637,17 +640,19 @@ impl Octave {
         let mut det = buffers;
         det.clear();
         det.resize(gw * gh * nl, f32::NAN);
-        det.par_chunks_mut(gw * nl).enumerate().for_each(|(gy, row)| {
-            let cy = gy as i64 * step;
-            let cand = &candidate[gy * gw..][..gw];
-            for (gx, v) in row.chunks_exact_mut(nl).enumerate() {
-                if cand[gx] {
-                    for (d, &l) in v.iter_mut().zip(&lobes).take(nl - 1).skip(1) {
-                        *d = plane.hessian(gx as i64 * step, cy, l).0 as f32;
+        det.par_chunks_mut(gw * nl)
+            .enumerate()
+            .for_each(|(gy, row)| {
+                let cy = gy as i64 * step;
+                let cand = &candidate[gy * gw..][..gw];
+                for (gx, v) in row.chunks_exact_mut(nl).enumerate() {
+                    if cand[gx] {
+                        for (d, &l) in v.iter_mut().zip(&lobes).take(nl - 1).skip(1) {
+                            *d = plane.hessian(gx as i64 * step, cy, l).0 as f32;
+                        }
                     }
                 }
-            }
-        });
+            });
         Self {
             step,
             gw,
@@ -675,7 +680,8 @@ impl Octave {
     /// Response at grid `(gx, gy)` of `layer` (computed by [`Octave::ensure`] first).
     #[inline]
     fn get(&self, layer: usize, gx: i64, gy: i64, periodic: bool) -> Option<f64> {
-        self.index(layer, gx, gy, periodic).map(|k| self.det[k] as f64)
+        self.index(layer, gx, gy, periodic)
+            .map(|k| self.det[k] as f64)
     }
 
     /// Computes the responses of the 3 × 3 × 3 block around `(layer, gx, gy)` not yet known.
@@ -791,7 +797,8 @@ pub fn detect(
                             if (ds, dy, dx) == (0, 0, 0) {
                                 continue;
                             }
-                            let n = oct.get((layer as i64 + ds) as usize, gx + dx, gy + dy, periodic);
+                            let n =
+                                oct.get((layer as i64 + ds) as usize, gx + dx, gy + dy, periodic);
                             // ties (a blob centred between samples) go to the first sample
                             // in scale-row-column order
                             let before = (ds, dy, dx) < (0, 0, 0);

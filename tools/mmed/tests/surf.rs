@@ -141,6 +141,19 @@ fn blank_and_constant_images_give_no_blobs() {
     assert!(measure_mmed(&s, &p).is_err());
 }
 
+/// rfgen's generator of n × n fields with the power convention and exponent a.
+fn power_field_generator(n: usize, a: f64) -> rfgen::random::FieldGenerator {
+    rfgen::random::FieldGenerator::new(
+        [n, n, 1],
+        rfgen::random::RandomParams {
+            a,
+            convention: rfgen::spectrum::Convention::Power,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
 fn cos_cos(n: usize, lambda: f64) -> Field {
     Field::from_fn([n, n, 1], |i, j, _| {
         let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
@@ -250,15 +263,7 @@ fn rotating_the_image_by_90_degrees_rotates_the_circles() {
 /// the mean, which is what this checks.
 #[test]
 fn the_mean_ral_does_not_depend_on_the_resolution() {
-    let mut g = rfgen::random::FieldGenerator::new(
-        [1024, 1024, 1],
-        rfgen::random::RandomParams {
-            a: 3.0,
-            convention: rfgen::spectrum::Convention::Power,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut g = power_field_generator(1024, 3.0);
     let down = |f: &Field, k: usize| {
         let n = f.shape[0] / k;
         Field::from_fn([n, n, 1], |i, j, _| {
@@ -309,16 +314,7 @@ fn the_mean_ral_does_not_depend_on_the_resolution() {
 
 #[test]
 fn blobs_do_not_depend_on_the_thread_count() {
-    let mut g = rfgen::random::FieldGenerator::new(
-        [512, 512, 1],
-        rfgen::random::RandomParams {
-            a: 2.0,
-            convention: rfgen::spectrum::Convention::Power,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let f = g.generate(rfgen::random::realization_seed(3, 0), 0);
+    let f = power_field_generator(512, 2.0).generate(rfgen::random::realization_seed(3, 0), 0);
     let s = Slice::from_field_2d(&f).unwrap();
     let p = MmedParams {
         detector: Detector::Surf,
