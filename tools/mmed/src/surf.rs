@@ -302,18 +302,18 @@ struct Plane {
 const TILE: i64 = 8;
 
 impl Plane {
-    fn new(mask: Vec<u8>, w: usize, h: usize, periodic: bool) -> Self {
+    fn new(mask: &[u8], w: usize, h: usize, periodic: bool) -> Self {
         // the prefix sums by hand rather than imageproc's `integral_image`: no copy into an
-        // ImageBuffer, one pass (equal values: `tests::prefix_sums_equal_imageproc`)
+        // ImageBuffer, one pass over rows without index arithmetic (equal values:
+        // `tests::prefix_sums_equal_imageproc`)
         let s = w + 1;
         let mut p = vec![0u32; s * (h + 1)];
-        for j in 0..h {
+        for (j, mrow) in mask.chunks_exact(w).enumerate() {
+            let (prev, cur) = p[j * s..(j + 2) * s].split_at_mut(s);
             let mut row = 0u32;
-            let (prev, cur) = p.split_at_mut((j + 1) * s);
-            let prev = &prev[j * s..];
-            for i in 0..w {
-                row += mask[i + w * j] as u32;
-                cur[i + 1] = prev[i + 1] + row;
+            for ((c, &up), &m) in cur[1..].iter_mut().zip(&prev[1..]).zip(mrow) {
+                row += m as u32;
+                *c = up + row;
             }
         }
         let (tw, th) = ((w as i64 + TILE - 1) / TILE, (h as i64 + TILE - 1) / TILE);
@@ -766,13 +766,13 @@ pub fn detect(
     let r = p.resolve(width, height)?;
     let u = r.upsample;
     let plane = if u == 1 {
-        Plane::new(mask.to_vec(), width, height, periodic)
+        Plane::new(mask, width, height, periodic)
     } else {
         let (wu, hu) = (width * u, height * u);
         let big: Vec<u8> = (0..wu * hu)
             .map(|k| mask[(k % wu) / u + width * ((k / wu) / u)])
             .collect();
-        Plane::new(big, wu, hu, periodic)
+        Plane::new(&big, wu, hu, periodic)
     };
     let uf = u as f64;
     let mut counts = SurfCounts::default();
@@ -943,14 +943,14 @@ mod tests {
         let m: Vec<u8> = (0..w * h).map(|k| ((k * 31 + 7) % 3 == 0) as u8).collect();
         let img = image::GrayImage::from_raw(w as u32, h as u32, m.clone()).unwrap();
         let want = integral_image::<_, u32>(&img).into_raw();
-        assert_eq!(Plane::new(m, w, h, false).p, want);
+        assert_eq!(Plane::new(&m, w, h, false).p, want);
     }
 
     #[test]
     fn periodic_box_sums_wrap() {
         let (w, h) = (7, 5);
         let m: Vec<u8> = (0..w * h).map(|k| ((k * 7 + 3) % 5 == 0) as u8).collect();
-        let pl = Plane::new(m.clone(), w, h, true);
+        let pl = Plane::new(&m, w, h, true);
         let brute = |x0: i64, x1: i64, y0: i64, y1: i64| {
             let mut s = 0i64;
             for y in y0..y1 {
@@ -969,7 +969,7 @@ mod tests {
         ] {
             assert_eq!(pl.sum(x0, x1, y0, y1), brute(x0, x1, y0, y1));
         }
-        let pz = Plane::new(m.clone(), w, h, false);
+        let pz = Plane::new(&m, w, h, false);
         let clipped = |x0: i64, x1: i64, y0: i64, y1: i64| {
             let mut s = 0i64;
             for y in y0.max(0)..y1.min(h as i64) {
