@@ -812,6 +812,8 @@ pub fn detect(
             }
         }
         counts.maxima += maxima.len();
+        // interpolation on the octave's samples (serial: it completes the responses it reads)
+        let mut seeds: Vec<(f64, f64, f64, f64)> = Vec::with_capacity(maxima.len());
         for (layer0, gx0, gy0) in maxima {
             let (layer, mut gx, mut gy) = (layer0, gx0, gy0);
             let mut settled = None;
@@ -855,24 +857,32 @@ pub fn detect(
             let lobe = oct.lobes[layer] as f64 + off[2] * dl;
             let x = (gx as f64 + off[0]) * oct.step as f64;
             let y = (gy as f64 + off[1]) * oct.step as f64;
-            // refinement at pixel resolution with continuous lobes: the scale by a
-            // bracketing search (the peak in scale is a kink), the position by the quadratic
-            // fit on samples one pixel apart; twice.
-            let (mut px, mut py) = (x + 0.5, y + 0.5);
-            let mut pl = lobe;
-            let mut reach = [oct.step as f64, dl];
-            for _ in 0..3 {
-                pl = peak_of(
-                    &|v| plane.hessian_f(px, py, v).0,
-                    (pl - reach[1]).max(1.0),
-                    pl + reach[1],
-                );
-                [px, py] = fit_position(&plane, [px, py], pl, reach[0]);
-                reach = [reach[0].min(1.0), reach[1].min(1.0)];
-            }
-            let (response, trace) = plane.hessian_f(px, py, pl);
-            let lobe = pl;
-            let pos = [px - 0.5, py - 0.5];
+            seeds.push((x, y, lobe, dl));
+        }
+        // refinement at pixel resolution with continuous lobes (in parallel, in order): the
+        // scale by a bracketing search (the peak in scale is a kink), the position by the
+        // parabola through samples one pixel apart; three rounds
+        let step = oct.step as f64;
+        let refined: Vec<(f64, f64, f64, f64, f64)> = seeds
+            .par_iter()
+            .map(|&(x, y, lobe, dl)| {
+                let (mut px, mut py) = (x + 0.5, y + 0.5);
+                let mut pl = lobe;
+                let mut reach = [step, dl];
+                for _ in 0..3 {
+                    pl = peak_of(
+                        &|v| plane.hessian_f(px, py, v).0,
+                        (pl - reach[1]).max(1.0),
+                        pl + reach[1],
+                    );
+                    [px, py] = fit_position(&plane, [px, py], pl, reach[0]);
+                    reach = [reach[0].min(1.0), reach[1].min(1.0)];
+                }
+                let (response, trace) = plane.hessian_f(px, py, pl);
+                (px - 0.5, py - 0.5, pl, response, trace)
+            })
+            .collect();
+        for (x, y, lobe, response, trace) in refined {
             if trace >= 0.0 {
                 counts.background += 1;
                 continue;
@@ -884,10 +894,9 @@ pub fn detect(
                     v + 0.5
                 }
             };
-            let scale = sigma_of_lobe(lobe) / uf;
             found.push(SurfBlob {
-                center: [wrap(pos[0], plane.w) / uf, wrap(pos[1], plane.h) / uf],
-                scale,
+                center: [wrap(x, plane.w) / uf, wrap(y, plane.h) / uf],
+                scale: sigma_of_lobe(lobe) / uf,
                 radius: radius_of_scale(sigma_of_lobe(lobe)) / uf,
                 response,
                 octave: o,
