@@ -38,6 +38,7 @@ pub mod particles;
 pub mod provenance;
 pub mod seed;
 pub mod tessellation;
+pub mod vec3;
 pub mod vtk;
 
 pub use container::{Artifact, Error, ErrorKind, Loaded, checksum_file, load, peek_header, save};

@@ -24,6 +24,7 @@ use crate::bc::{Constraints, ContactDef, ContactShape, Owner};
 use crate::law::{FacetInput, FacetLaw};
 use crate::model::Model;
 use ldpm_formats::tessellation::FACETS_PER_TET;
+use ldpm_formats::vec3::{cross, dot};
 
 /// Tets handed to one rayon task (fixed: reductions run over these blocks in order).
 pub const TET_BLOCK: usize = 192;
@@ -178,20 +179,6 @@ pub struct Solver {
     pub dt: f64,
     /// Stable estimate used in messages.
     pub dt_stable: f64,
-}
-
-#[inline]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// Facet strains (ε_N, ε_M, ε_L) from the node DOFs: the rigid-body displacement jump at

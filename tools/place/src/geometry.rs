@@ -459,7 +459,7 @@ mod tests {
                     *dir.entry((t[k], t[(k + 1) % 3])).or_insert(0) += 1;
                 }
                 let [a, b, c] = t.map(|i| s.positions[i as usize]);
-                vol6 += crate::surface::dot(a, crate::surface::cross(b, c));
+                vol6 += ldpm_formats::vec3::dot(a, ldpm_formats::vec3::cross(b, c));
             }
         }
         for (&(a, b), &c) in &dir {
@@ -502,8 +502,8 @@ mod tests {
                 .collect();
             for (i, a) in pts.iter().enumerate() {
                 for b in &pts[i + 1..] {
-                    let d = crate::surface::sub(*a, *b);
-                    assert!(crate::surface::dot(d, d).sqrt() >= 4.0 - 1e-9);
+                    let d = ldpm_formats::vec3::sub(*a, *b);
+                    assert!(ldpm_formats::vec3::dot(d, d).sqrt() >= 4.0 - 1e-9);
                 }
             }
         }

@@ -7,6 +7,7 @@ use std::time::Instant;
 use ldpm_formats::Provenance;
 use ldpm_formats::field::Field;
 use ldpm_formats::particles::{Grading, NodeKind, Particles};
+use ldpm_formats::vec3;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
@@ -504,8 +505,8 @@ fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
                 .iter()
                 .map(|t| {
                     let [p, q, r] = t.map(|i| a.surface.positions[i as usize]);
-                    let n = surface::cross(surface::sub(q, p), surface::sub(r, p));
-                    0.5 * surface::dot(n, n).sqrt()
+                    let n = vec3::cross(vec3::sub(q, p), vec3::sub(r, p));
+                    0.5 * vec3::dot(n, n).sqrt()
                 })
                 .sum();
             FaceSummary {

@@ -31,6 +31,7 @@
 //! `S = m Σp_k / 4`, `Q = m/20 (Σ p_k p_kᵀ + (Σp_k)(Σp_k)ᵀ)`; summed per node in tet order
 //! (deterministic for any thread count); inertia `I = tr(Q)𝟙 − Q` about the node.
 
+use ldpm_formats::vec3::{add, cross, dot, norm, scale, sub};
 use std::sync::OnceLock;
 
 use rayon::prelude::*;
@@ -100,54 +101,25 @@ fn pull_inside<const N: usize>(p: &[f64; 3], lam: &[f64; N], c: &[f64; 3]) -> Op
             s = s.max(si.min(1.0));
         }
     }
-    (s > 0.0).then(|| add(p, &scale(&sub(c, p), s)))
-}
-
-#[inline]
-fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-#[inline]
-fn add(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-#[inline]
-fn scale(a: &[f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-#[inline]
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline]
-fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-#[inline]
-fn norm(a: &[f64; 3]) -> f64 {
-    dot(a, a).sqrt()
+    (s > 0.0).then(|| add(*p, scale(sub(*c, *p), s)))
 }
 
 /// Edge point between nodes `i` and `j` (the formula of §5.2, evaluated with `i < j`).
 #[inline]
 pub fn edge_point(xi: &[f64; 3], ri: f64, xj: &[f64; 3], rj: f64) -> [f64; 3] {
-    let d = sub(xi, xj);
-    let l = norm(&d);
+    let d = sub(*xi, *xj);
+    let l = norm(d);
     let g = l - ri - rj;
-    add(xj, &scale(&d, (rj + 0.5 * g) / l))
+    add(*xj, scale(d, (rj + 0.5 * g) / l))
 }
 
 /// The point halfway between `from` and the surface of the particle `(x, r)`, on the line
 /// from `from` to `x`.
 #[inline]
 fn halfway_to_surface(from: &[f64; 3], x: &[f64; 3], r: f64) -> [f64; 3] {
-    let d = sub(x, from);
-    let l = norm(&d);
-    add(from, &scale(&d, 0.5 * (l - r) / l))
+    let d = sub(*x, *from);
+    let l = norm(d);
+    add(*from, scale(d, 0.5 * (l - r) / l))
 }
 
 /// Construction points of the tet with global vertex ids `v`, positions `x` and radii `r`.
@@ -182,18 +154,18 @@ pub fn tet_points(v: [u32; 4], x: [[f64; 3]; 4], r: [f64; 4]) -> TetPoints {
                 _ => (face[0], face[1]),
             };
             let p = halfway_to_surface(&e[EDGE_INDEX[o1][o2]], &x[vv], r[vv]);
-            acc = add(&acc, &p);
+            acc = add(acc, p);
         }
-        *fk = scale(&acc, 1.0 / 3.0);
+        *fk = scale(acc, 1.0 / 3.0);
         let (a, b, c) = (&x[face[0]], &x[face[1]], &x[face[2]]);
-        let nn = cross(&sub(b, a), &sub(c, a));
-        let n2 = dot(&nn, &nn);
+        let nn = cross(sub(*b, *a), sub(*c, *a));
+        let n2 = dot(nn, nn);
         let lam = [
-            dot(&cross(&sub(c, b), &sub(fk, b)), &nn) / n2,
-            dot(&cross(&sub(a, c), &sub(fk, c)), &nn) / n2,
-            dot(&cross(&sub(b, a), &sub(fk, a)), &nn) / n2,
+            dot(cross(sub(*c, *b), sub(*fk, *b)), nn) / n2,
+            dot(cross(sub(*a, *c), sub(*fk, *c)), nn) / n2,
+            dot(cross(sub(*b, *a), sub(*fk, *a)), nn) / n2,
         ];
-        let centroid = scale(&add(&add(a, b), c), 1.0 / 3.0);
+        let centroid = scale(add(add(*a, *b), *c), 1.0 / 3.0);
         if let Some(p) = pull_inside(fk, &lam, &centroid) {
             *fk = p;
             repaired |= 1 << k;
@@ -201,9 +173,9 @@ pub fn tet_points(v: [u32; 4], x: [[f64; 3]; 4], r: [f64; 4]) -> TetPoints {
     }
     let mut acc = [0.0; 3];
     for q in 0..4 {
-        acc = add(&acc, &halfway_to_surface(&f[q], &x[q], r[q]));
+        acc = add(acc, halfway_to_surface(&f[q], &x[q], r[q]));
     }
-    let mut t = scale(&acc, 0.25);
+    let mut t = scale(acc, 0.25);
     // barycentric coordinates of t: volume of the tet with vertex q replaced by t
     let det = |p: [&[f64; 3]; 4]| crate::predicates::det6(p[0], p[1], p[2], p[3]);
     let vol = det([&x[0], &x[1], &x[2], &x[3]]);
@@ -212,7 +184,7 @@ pub fn tet_points(v: [u32; 4], x: [[f64; 3]; 4], r: [f64; 4]) -> TetPoints {
         p[q] = &t;
         det(p) / vol
     });
-    let centroid = scale(&add(&add(&x[0], &x[1]), &add(&x[2], &x[3])), 0.25);
+    let centroid = scale(add(add(x[0], x[1]), add(x[2], x[3])), 0.25);
     if let Some(p) = pull_inside(&t, &lam, &centroid) {
         t = p;
         repaired |= 1 << 4;
@@ -238,22 +210,19 @@ fn signs() -> &'static Signs {
             [0.0, 1.0, 0.0],
             [0.0, 0.0, 1.0],
         ];
-        let mid = |a: usize, b: usize| scale(&add(&x[a], &x[b]), 0.5);
+        let mid = |a: usize, b: usize| scale(add(x[a], x[b]), 0.5);
         let t = [0.25; 3];
         let mut normal = [0.0; 12];
         let mut subs = [[0.0; 2]; 12];
         for (fi, &(ei, k)) in FACETS.iter().enumerate() {
             let (a, b) = EDGES[ei];
             let face: Vec<usize> = (0..4).filter(|&q| q != k).collect();
-            let fc = scale(&add(&add(&x[face[0]], &x[face[1]]), &x[face[2]]), 1.0 / 3.0);
+            let fc = scale(add(add(x[face[0]], x[face[1]]), x[face[2]]), 1.0 / 3.0);
             let e = mid(a, b);
-            let nr = cross(&sub(&fc, &t), &sub(&e, &t));
-            normal[fi] = dot(&nr, &sub(&x[b], &x[a])).signum();
+            let nr = cross(sub(fc, t), sub(e, t));
+            normal[fi] = dot(nr, sub(x[b], x[a])).signum();
             for (s, &apex) in [a, b].iter().enumerate() {
-                let d = dot(
-                    &sub(&t, &x[apex]),
-                    &cross(&sub(&fc, &x[apex]), &sub(&e, &x[apex])),
-                );
+                let d = dot(sub(t, x[apex]), cross(sub(fc, x[apex]), sub(e, x[apex])));
                 subs[fi][s] = d.signum();
             }
         }
@@ -309,8 +278,8 @@ pub fn tangent(n: &[f64; 3]) -> [f64; 3] {
     };
     let mut e = [0.0; 3];
     e[k] = 1.0;
-    let p = sub(&e, &scale(n, n[k]));
-    scale(&p, 1.0 / norm(&p))
+    let p = sub(e, scale(*n, n[k]));
+    scale(p, 1.0 / norm(p))
 }
 
 /// The 12 facets of a tet.
@@ -324,20 +293,20 @@ pub fn tet_facets(v: [u32; 4], x: [[f64; 3]; 4], pts: &TetPoints) -> [FacetGeom;
         let flip_global = v[a] > v[b];
         let sigma = sg.normal[fi] * if flip_global { -1.0 } else { 1.0 };
         let (ia, ib) = if flip_global { (b, a) } else { (a, b) };
-        let nr = scale(&cross(&sub(&fp, &tp), &sub(&ep, &tp)), sigma);
-        let nlen = norm(&nr);
+        let nr = scale(cross(sub(fp, tp), sub(ep, tp)), sigma);
+        let nlen = norm(nr);
         let true_area = 0.5 * nlen;
-        let true_normal = scale(&nr, 1.0 / nlen);
-        let d = sub(&x[ib], &x[ia]);
-        let length = norm(&d);
-        let n = scale(&d, 1.0 / length);
-        let area = dot(&true_normal, &n).abs() * true_area;
+        let true_normal = scale(nr, 1.0 / nlen);
+        let d = sub(x[ib], x[ia]);
+        let length = norm(d);
+        let n = scale(d, 1.0 / length);
+        let area = dot(true_normal, n).abs() * true_area;
         let m = tangent(&n);
-        let l = cross(&n, &m);
-        let centroid = scale(&add(&add(&tp, &fp), &ep), 1.0 / 3.0);
+        let l = cross(n, m);
+        let centroid = scale(add(add(tp, fp), ep), 1.0 / 3.0);
         let vol = |apex: usize, s: usize| {
             let xa = &x[apex];
-            sg.sub[fi][s] * dot(&sub(&tp, xa), &cross(&sub(&fp, xa), &sub(&ep, xa))) / 6.0
+            sg.sub[fi][s] * dot(sub(tp, *xa), cross(sub(fp, *xa), sub(ep, *xa))) / 6.0
         };
         let (va, vb) = (vol(a, 0), vol(b, 1));
         let sub_volumes = if flip_global { [vb, va] } else { [va, vb] };
@@ -366,9 +335,9 @@ pub fn tet_facets(v: [u32; 4], x: [[f64; 3]; 4], pts: &TetPoints) -> [FacetGeom;
 /// xy, yz, zx]`; `V` is the signed volume given.
 #[inline]
 fn sub_tet_moments(apex: &[f64; 3], tri: &[[f64; 3]; 3], vol: f64) -> ([f64; 3], [f64; 6]) {
-    let p = [sub(&tri[0], apex), sub(&tri[1], apex), sub(&tri[2], apex)];
-    let s = add(&add(&p[0], &p[1]), &p[2]);
-    let first = scale(&s, vol / 4.0);
+    let p = [sub(tri[0], *apex), sub(tri[1], *apex), sub(tri[2], *apex)];
+    let s = add(add(p[0], p[1]), p[2]);
+    let first = scale(s, vol / 4.0);
     let mut q = [0.0; 6];
     let pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0)];
     for (c, &(i, j)) in pairs.iter().enumerate() {
@@ -461,7 +430,7 @@ pub fn build(positions: &[[f64; 3]], radii: &[f64], tets: &[[u32; 4]], density: 
                 facets.tangent_l.push(g.l);
                 facets.length.push(g.length);
                 facets.sub_volumes.push(g.sub_volumes);
-                if dot(&g.true_normal, &g.n) <= 0.0 {
+                if dot(g.true_normal, g.n) <= 0.0 {
                     quality.inverted += 1;
                 }
                 quality.negative_sub_volumes += g.sub_volumes.iter().filter(|&&v| v < 0.0).count();
@@ -514,14 +483,11 @@ pub fn build(positions: &[[f64; 3]], radii: &[f64], tets: &[[u32; 4]], density: 
                     let tri = [pts.t, pts.f[k], pts.e[ei]];
                     let xa = &x[local as usize];
                     let v = sg.sub[fi][side]
-                        * dot(
-                            &sub(&tri[0], xa),
-                            &cross(&sub(&tri[1], xa), &sub(&tri[2], xa)),
-                        )
+                        * dot(sub(tri[0], *xa), cross(sub(tri[1], *xa), sub(tri[2], *xa)))
                         / 6.0;
                     let (fs, fq) = sub_tet_moments(&apex, &tri, v);
                     vol += v;
-                    s = add(&s, &fs);
+                    s = add(s, fs);
                     for c in 0..6 {
                         q[c] += fq[c];
                     }
@@ -541,7 +507,7 @@ pub fn build(positions: &[[f64; 3]], radii: &[f64], tets: &[[u32; 4]], density: 
         cells.volume.push(vol);
         cells.mass.push(mass);
         cells.centroid_offset.push(if vol != 0.0 {
-            scale(&s, 1.0 / vol)
+            scale(s, 1.0 / vol)
         } else {
             [0.0; 3]
         });
@@ -606,10 +572,10 @@ mod tests {
                 assert_eq!(facet_is_tfe(v, fi), g.triangle == tfe, "{v:?} {fi}");
                 // the oriented normal points from I to J
                 let nr = cross(
-                    &sub(&g.triangle[1], &g.triangle[0]),
-                    &sub(&g.triangle[2], &g.triangle[0]),
+                    sub(g.triangle[1], g.triangle[0]),
+                    sub(g.triangle[2], g.triangle[0]),
                 );
-                assert!(dot(&nr, &g.n) > 0.0);
+                assert!(dot(nr, g.n) > 0.0);
                 assert!(g.sub_volumes[0] > 0.0 && g.sub_volumes[1] > 0.0);
             }
         }
@@ -624,9 +590,9 @@ mod tests {
             [0.0, 0.0, -1.0],
         ] {
             let m = tangent(&n);
-            let l = cross(&n, &m);
-            assert!(dot(&n, &m).abs() < 1e-15);
-            assert!((norm(&m) - 1.0).abs() < 1e-15 && (norm(&l) - 1.0).abs() < 1e-15);
+            let l = cross(n, m);
+            assert!(dot(n, m).abs() < 1e-15);
+            assert!((norm(m) - 1.0).abs() < 1e-15 && (norm(l) - 1.0).abs() < 1e-15);
         }
     }
 }

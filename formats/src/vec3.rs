@@ -1,0 +1,59 @@
+//! Small operations on `[f64; 3]`, the plain-array vectors the artifacts store: one home for
+//! the helpers `place`, `tessellate` and `ldpm-run` need in their inner loops (nalgebra's
+//! types would need a conversion at every artifact boundary). Each is written in the one
+//! operation order every caller relies on for byte-identical outputs.
+
+/// a − b.
+#[inline]
+pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// a + b.
+#[inline]
+pub fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// s a.
+#[inline]
+pub fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+/// a · b.
+#[inline]
+pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// a × b.
+#[inline]
+pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// |a|.
+#[inline]
+pub fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn identities() {
+        let (a, b) = ([1.0, 2.0, 3.0], [-4.0, 0.5, 2.0]);
+        assert_eq!(sub(add(a, b), b), a);
+        assert_eq!(dot(cross(a, b), a), 0.0);
+        assert_eq!(dot(cross(a, b), b), 0.0);
+        assert_eq!(cross([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]), [0.0, 0.0, 1.0]);
+        assert_eq!(norm(scale([3.0, 0.0, 4.0], 2.0)), 10.0);
+    }
+}
