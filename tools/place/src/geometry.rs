@@ -8,7 +8,109 @@
 
 use ldpm_formats::particles::Specimen;
 
-use crate::surface::{Domain2, EdgeNodes, FaceLayout, SurfaceLayout};
+// The layout types a geometry returns live beside the trait, so `surface` (which builds
+// the nodes from a layout) depends on `geometry` and not the other way round.
+
+/// A 2D parameter domain of a face.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Domain2 {
+    /// `[0, a] × [0, b]`.
+    Rect {
+        /// Extent along u, mm.
+        a: f64,
+        /// Extent along v, mm.
+        b: f64,
+    },
+    /// Disc of radius `r` centred at `(cx, cy)`.
+    Disc {
+        /// Centre u, mm.
+        cx: f64,
+        /// Centre v, mm.
+        cy: f64,
+        /// Radius, mm.
+        r: f64,
+    },
+    /// Strip `[0, period) × [0, height]`, periodic in u (the unrolled cylinder mantle).
+    Strip {
+        /// Period along u (the circumference), mm.
+        period: f64,
+        /// Extent along v (the height), mm.
+        height: f64,
+    },
+}
+
+impl Domain2 {
+    /// Bounding box `(lo, hi)` of the domain.
+    pub fn bounds(&self) -> ([f64; 2], [f64; 2]) {
+        match *self {
+            Domain2::Rect { a, b } => ([0.0, 0.0], [a, b]),
+            Domain2::Disc { cx, cy, r } => ([cx - r, cy - r], [cx + r, cy + r]),
+            Domain2::Strip { period, height } => ([0.0, 0.0], [period, height]),
+        }
+    }
+
+    /// The period along u, if any.
+    pub fn period(&self) -> Option<f64> {
+        match *self {
+            Domain2::Strip { period, .. } => Some(period),
+            _ => None,
+        }
+    }
+
+    /// True when `p` lies inside the domain at least `margin` away from its border.
+    pub fn accepts(&self, p: [f64; 2], margin: f64) -> bool {
+        match *self {
+            Domain2::Rect { a, b } => {
+                p[0] >= margin && p[0] <= a - margin && p[1] >= margin && p[1] <= b - margin
+            }
+            Domain2::Disc { cx, cy, r } => {
+                let rr = r - margin;
+                rr > 0.0 && (p[0] - cx).powi(2) + (p[1] - cy).powi(2) <= rr * rr
+            }
+            Domain2::Strip { height, .. } => p[1] >= margin && p[1] <= height - margin,
+        }
+    }
+
+    /// Area of the domain, mm².
+    pub fn area(&self) -> f64 {
+        match *self {
+            Domain2::Rect { a, b } => a * b,
+            Domain2::Disc { r, .. } => std::f64::consts::PI * r * r,
+            Domain2::Strip { period, height } => period * height,
+        }
+    }
+}
+
+/// The nodes of one specimen edge (interior division points; end vertices are separate).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EdgeNodes {
+    /// Positions of the edge's nodes, mm (its end vertices excluded).
+    pub points: Vec<[f64; 3]>,
+}
+
+/// One face of the layout: label, parameter domain, and the vertices and edges bounding it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaceLayout {
+    /// Face label (`x-` … `z+`, `side`).
+    pub label: &'static str,
+    /// Parameter domain of the face.
+    pub domain: Domain2,
+    /// Indices of the layout's vertices on this face.
+    pub vertices: Vec<usize>,
+    /// Indices of the layout's edges on this face.
+    pub edges: Vec<usize>,
+}
+
+/// What a geometry provides for its surface: vertices, edge nodes and faces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceLayout {
+    /// Vertex positions, mm.
+    pub vertices: Vec<[f64; 3]>,
+    /// Edges with their nodes.
+    pub edges: Vec<EdgeNodes>,
+    /// Faces.
+    pub faces: Vec<FaceLayout>,
+}
 
 /// A specimen shape.
 pub trait Geometry: std::fmt::Debug + Send + Sync {
