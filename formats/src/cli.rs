@@ -76,3 +76,54 @@ pub fn set_threads(n: usize) -> Result<(), CliError> {
     }
     Ok(())
 }
+
+/// Most worker threads `--threads` accepts: beyond this a thread pool only costs memory
+/// and start-up time (a 2-core machine took 18 s to start 1,196 threads and never finished).
+pub const MAX_THREADS: usize = 1024;
+
+/// The flags every tool takes, declared once (`#[command(flatten)]` in each CLI).
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct Shared {
+    /// Print the report as JSON on stdout instead of the text summary.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar and no log lines on stderr.
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// Worker threads (0 = all cores); outputs do not depend on it.
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = parse_threads)]
+    pub threads: usize,
+}
+
+impl Shared {
+    /// Configures the thread pool from `--threads` ([`set_threads`]).
+    pub fn start_threads(&self) -> Result<(), CliError> {
+        set_threads(self.threads)
+    }
+}
+
+fn parse_threads(s: &str) -> Result<usize, String> {
+    let n: usize = s.parse().map_err(|_| {
+        format!("'{s}' is not a thread count; give an integer 0..={MAX_THREADS} (0 = all cores)")
+    })?;
+    if n > MAX_THREADS {
+        return Err(format!(
+            "{n} threads is too many; give at most {MAX_THREADS} (0 = all cores)"
+        ));
+    }
+    Ok(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thread_counts_are_bounded() {
+        assert_eq!(parse_threads("0"), Ok(0));
+        assert_eq!(parse_threads("1024"), Ok(1024));
+        assert!(parse_threads("1025").unwrap_err().contains("at most 1024"));
+        assert!(parse_threads("100000").unwrap_err().contains("at most 1024"));
+        assert!(parse_threads("-1").unwrap_err().contains("not a thread count"));
+    }
+}

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use ldpm_formats::cli::{CliError, input, set_threads};
+use ldpm_formats::cli::{CliError, Shared, input};
 use ldpm_run::config::{LawKind, RunConfig};
 use ldpm_run::law::FacetLaw;
 use ldpm_run::law::cusatis::{Cusatis, CusatisHistory};
@@ -56,15 +56,8 @@ struct Cli {
     /// --tag scheme=pggf-r --tag a=3.0 --tag realization=7); recorded in summary.json.
     #[arg(long, value_name = "KEY=VALUE")]
     tag: Vec<String>,
-    /// Print the summary JSON on stdout.
-    #[arg(long)]
-    json: bool,
-    /// No progress bar.
-    #[arg(short, long)]
-    quiet: bool,
-    /// Worker threads (0 = all cores). Results do not depend on it.
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
+    #[command(flatten)]
+    shared: Shared,
 }
 
 struct Bar(ProgressBar);
@@ -107,7 +100,7 @@ fn map_err(e: RunError) -> CliError {
 /// Parses and runs.
 pub fn run() -> Result<(), CliError> {
     let cli = Cli::parse();
-    set_threads(cli.threads)?;
+    cli.shared.start_threads()?;
     let (checkpoint_steps, checkpoint_wall) = match &cli.checkpoint_every {
         Some(s) => parse_every(s)?,
         None => (None, None),
@@ -117,7 +110,7 @@ pub fn run() -> Result<(), CliError> {
         checkpoint_steps,
         checkpoint_wall,
         abort_after: cli.abort_after,
-        progress: !cli.quiet && std::io::stderr().is_terminal(),
+        progress: !cli.shared.quiet && std::io::stderr().is_terminal(),
     };
     let (dir, tess_path, config_text, restart) = match &cli.restart {
         Some(dir) => {
@@ -366,7 +359,7 @@ fn drive<L: FacetLaw>(
             100.0 * ke_error
         )));
     }
-    if ke > setup.config.end.kinetic_warning && !ctx.cli.quiet {
+    if ke > setup.config.end.kinetic_warning && !ctx.cli.shared.quiet {
         eprintln!(
             "ldpm-run: warning: kinetic energy reached {:.1} % of the external work before the peak (limit {:.1} %); lower the loading rate or check the result",
             100.0 * ke,
@@ -374,7 +367,7 @@ fn drive<L: FacetLaw>(
         );
     }
     let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
-    if ctx.cli.json {
+    if ctx.cli.shared.json {
         println!("{summary}");
     } else {
         println!(

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use ldpm_formats::cli::{CliError, set_threads};
+use ldpm_formats::cli::{CliError, Shared};
 
 use mcstats::group::GroupParams;
 use mcstats::subsample::SubsampleParams;
@@ -105,15 +105,8 @@ pub struct Cli {
         default_value = "png,svg"
     )]
     formats: Vec<String>,
-    /// Print stats.json on stdout instead of the table.
-    #[arg(long)]
-    json: bool,
-    /// No log lines on stderr.
-    #[arg(short, long)]
-    quiet: bool,
-    /// Worker threads (0 = all cores); outputs do not depend on it.
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    threads: usize,
+    #[command(flatten)]
+    shared: Shared,
 }
 
 fn keys(v: &[String], opt: &str) -> Result<Vec<String>, CliError> {
@@ -220,10 +213,10 @@ impl Cli {
 /// Parses the command line and runs the tool.
 pub fn run() -> Result<(), CliError> {
     let cli = Cli::parse();
-    set_threads(cli.threads)?;
+    cli.shared.start_threads()?;
     let params = cli.params()?;
     let log = |s: &str| {
-        if !cli.quiet {
+        if !cli.shared.quiet {
             eprintln!("mcstats: {s}");
         }
     };
@@ -251,7 +244,7 @@ pub fn run() -> Result<(), CliError> {
         files.len(),
         cli.output.display()
     ));
-    if cli.json {
+    if cli.shared.json {
         let text = std::fs::read_to_string(cli.output.join("stats.json")).map_err(|e| {
             CliError::Run(format!("{}: {e}", cli.output.join("stats.json").display()))
         })?;

@@ -4,7 +4,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Parser, Subcommand};
-use ldpm_formats::cli::{CliError, input, set_threads};
+use ldpm_formats::cli::{CliError, Shared, input};
 use ldpm_formats::container::write_atomic;
 
 use mmed::fit::FitMethod;
@@ -90,15 +90,8 @@ struct MethodArgs {
     /// Specimen side d [mm]: also report the absolute length RAL × d.
     #[arg(long, value_name = "MM")]
     size: Option<f64>,
-    /// Worker threads (0 = all cores); results do not depend on it.
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Print the report as JSON on stdout instead of the text summary.
-    #[arg(long)]
-    json: bool,
-    /// No progress or log output on stderr.
-    #[arg(short, long)]
-    quiet: bool,
+    #[command(flatten)]
+    shared: Shared,
 }
 
 #[derive(Debug, Args, Clone)]
@@ -266,7 +259,7 @@ fn run_measure(a: MeasureArgs) -> Result<(), CliError> {
         ));
     };
     let m = &a.method;
-    set_threads(m.threads)?;
+    m.shared.start_threads()?;
     let params = method_params(m);
     mmed::measure::check_params(&params)?;
     let name = path.display().to_string();
@@ -288,7 +281,7 @@ fn run_measure(a: MeasureArgs) -> Result<(), CliError> {
         }
         let slices = Slice::all_planes(&field, axis, &name)?;
         log(
-            m.quiet,
+            m.shared.quiet,
             &format!(
                 "measuring {} slices normal to {}",
                 slices.len(),
@@ -300,7 +293,7 @@ fn run_measure(a: MeasureArgs) -> Result<(), CliError> {
         if let Some(o) = &a.output {
             write_text(o, &(json.clone() + "\n"))?;
         }
-        if m.json {
+        if m.shared.json {
             println!("{json}");
         } else {
             print!("{}", pooled_summary(&rep));
@@ -327,7 +320,10 @@ fn finish_single(a: &MeasureArgs, params: &MmedParams, slice: &Slice) -> Result<
             a.overlay_scale
         };
         overlay::write_overlay(p, slice, &meas, scale)?;
-        log(m.quiet, &format!("overlay written to {}", p.display()));
+        log(
+            m.shared.quiet,
+            &format!("overlay written to {}", p.display()),
+        );
     }
     if let Some(p) = &a.circles {
         write_text(p, &circles_csv(&meas))?;
@@ -336,7 +332,7 @@ fn finish_single(a: &MeasureArgs, params: &MmedParams, slice: &Slice) -> Result<
     if let Some(o) = &a.output {
         write_text(o, &(json.clone() + "\n"))?;
     }
-    if m.json {
+    if m.shared.json {
         println!("{json}");
     } else {
         print!("{}", summary(&meas));
@@ -496,7 +492,7 @@ fn pooled_summary(r: &PooledReport) -> String {
 
 fn run_sweep_cmd(a: SweepArgs) -> Result<(), CliError> {
     let m = &a.method;
-    set_threads(m.threads)?;
+    m.shared.start_threads()?;
     for c in &a.chart {
         let ext = c
             .extension()
@@ -523,7 +519,7 @@ fn run_sweep_cmd(a: SweepArgs) -> Result<(), CliError> {
         mmed: method_params(m),
     };
     mmed::sweep::check_sweep(&params)?;
-    let bar = if m.quiet {
+    let bar = if m.shared.quiet {
         indicatif::ProgressBar::hidden()
     } else {
         let b = indicatif::ProgressBar::new((params.exponents.len() * params.realizations) as u64);
@@ -547,12 +543,12 @@ fn run_sweep_cmd(a: SweepArgs) -> Result<(), CliError> {
     if let Some(o) = &a.output {
         write_text(o, &(json.clone() + "\n"))?;
     }
-    if m.json {
+    if m.shared.json {
         println!("{json}");
     } else {
         print!("{}", sweep_table(&rep));
         log(
-            m.quiet,
+            m.shared.quiet,
             &format!(
                 "generating {:.2} s, measuring {:.2} s",
                 rep.generate_s, rep.measure_s
@@ -566,7 +562,7 @@ fn run_sweep_cmd(a: SweepArgs) -> Result<(), CliError> {
     }
     for c in &a.chart {
         sweep_chart(&rep).save(c)?;
-        log(m.quiet, &format!("chart written to {}", c.display()));
+        log(m.shared.quiet, &format!("chart written to {}", c.display()));
     }
     Ok(())
 }

@@ -502,6 +502,10 @@ mod cli {
             ),
             (vec![one_blob.clone(), "--size=-3".into()], "--size"),
             (
+                vec![one_blob.clone(), "--threads".into(), "100000".into()],
+                "at most 1024",
+            ),
+            (
                 vec![one_blob.clone(), "--detector".into(), "sift".into()],
                 "surf or components",
             ),

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use ldpm_formats::cli::CliError;
+use ldpm_formats::cli::Shared;
 use ldpm_formats::field::Field;
 use ldpm_formats::particles::{NodeKind, Particles};
 
@@ -106,15 +107,8 @@ struct CommonArgs {
     /// at the nodes. Its unit box maps onto [0, d]^3, d the specimen's largest dimension.
     #[arg(long, value_name = "FILE.field")]
     field: Option<PathBuf>,
-    /// Print the report as JSON on stdout instead of the text summary.
-    #[arg(long)]
-    json: bool,
-    /// No progress bar and no log lines on stderr.
-    #[arg(short, long)]
-    quiet: bool,
-    /// Worker threads for the parallel parts (0 = all cores); outputs do not depend on it.
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    threads: usize,
+    #[command(flatten)]
+    shared: Shared,
     /// Run seed [default: 1, or placement.seed].
     #[arg(long, value_name = "N")]
     seed: Option<u64>,
@@ -319,7 +313,7 @@ fn write_outputs(
     for w in &o.report.warnings {
         log.line(&format!("warning: {w}"));
     }
-    if c.json {
+    if c.shared.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&o.report).map_err(|e| CliError::Run(e.to_string()))?
@@ -374,8 +368,10 @@ fn check_outputs(c: &CommonArgs) -> Result<(), CliError> {
 
 fn generate(a: GenerateArgs) -> Result<(), CliError> {
     let c = &a.common;
-    ldpm_formats::cli::set_threads(c.threads)?;
-    let log = Log { quiet: c.quiet };
+    c.shared.start_threads()?;
+    let log = Log {
+        quiet: c.shared.quiet,
+    };
     let mut layers = c.file_layers()?;
     let mut cli = c.layer();
     cli.placement.scheme = a.scheme.map(|s| match s {
@@ -391,7 +387,7 @@ fn generate(a: GenerateArgs) -> Result<(), CliError> {
     let cfg = config::resolve_layers(&layers).map_err(lib_err)?;
     if a.dry_run {
         let plan = run::plan(&cfg).map_err(lib_err)?;
-        let text = if c.json {
+        let text = if c.shared.json {
             serde_json::to_string_pretty(&plan).map_err(|e| CliError::Run(e.to_string()))?
         } else {
             format!(
@@ -414,7 +410,7 @@ fn generate(a: GenerateArgs) -> Result<(), CliError> {
     }
     check_outputs(c)?;
     let field = c.load_field()?;
-    let bar = if c.quiet {
+    let bar = if c.shared.quiet {
         ProgressBar::hidden()
     } else {
         let b = ProgressBar::new(0);
@@ -436,8 +432,10 @@ fn generate(a: GenerateArgs) -> Result<(), CliError> {
 
 fn import(a: ImportArgs) -> Result<(), CliError> {
     let c = &a.common;
-    ldpm_formats::cli::set_threads(c.threads)?;
-    let log = Log { quiet: c.quiet };
+    c.shared.start_threads()?;
+    let log = Log {
+        quiet: c.shared.quiet,
+    };
     check_outputs(c)?;
     let csv_name = a.csv.display().to_string();
     let text = std::fs::read_to_string(&a.csv).map_err(|e| {

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use ldpm_formats::cli::{CliError, input, set_threads};
+use ldpm_formats::cli::{CliError, Shared, input};
 use ldpm_formats::field::{Field, Generator};
 use ldpm_formats::{Provenance, load, save, vtk};
 use rfgen::gradient::{GradientParams, Profile, gradient_field};
@@ -82,15 +82,8 @@ struct Common {
     /// Also write the field as VTK ImageData (`.vti`), same naming rule as --output.
     #[arg(long)]
     vtk: Option<PathBuf>,
-    /// Print the summary as JSON on stdout.
-    #[arg(long)]
-    json: bool,
-    /// No progress bar or log on stderr.
-    #[arg(short, long)]
-    quiet: bool,
-    /// Worker threads (0 = all cores). Outputs do not depend on it.
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
+    #[command(flatten)]
+    shared: Shared,
 }
 
 #[derive(Args, Debug)]
@@ -277,7 +270,7 @@ fn progress(count: u64, quiet: bool) -> ProgressBar {
 }
 
 fn run_random(a: RandomArgs) -> Result<(), CliError> {
-    set_threads(a.common.threads)?;
+    a.common.shared.start_threads()?;
     let shape = a.lattice.shape()?;
     let map = MarginalMap::parse(&a.map).map_err(input)?;
     if a.realizations == 0 {
@@ -294,7 +287,7 @@ fn run_random(a: RandomArgs) -> Result<(), CliError> {
         "command": "random", "shape": shape, "a": a.a, "convention": a.convention.name(),
         "map": map.describe(), "seed": a.seed, "realizations": a.realizations,
     });
-    let pb = progress(a.realizations, a.common.quiet);
+    let pb = progress(a.realizations, a.common.shared.quiet);
     let mut files = Vec::new();
     let t0 = Instant::now();
     let mut values = Vec::new();
@@ -323,7 +316,7 @@ fn run_random(a: RandomArgs) -> Result<(), CliError> {
     }
     pb.finish_and_clear();
     print_summary(
-        a.common.json,
+        a.common.shared.json,
         json!({ "command": "random", "params": params_json, "files": files,
                 "wall_s": t0.elapsed().as_secs_f64() }),
     );
@@ -331,7 +324,7 @@ fn run_random(a: RandomArgs) -> Result<(), CliError> {
 }
 
 fn run_gradient(g: GradientArgs) -> Result<(), CliError> {
-    set_threads(g.common.threads)?;
+    g.common.shared.start_threads()?;
     let shape = g.lattice.shape()?;
     let profile = Profile::parse(&g.profile).map_err(input)?;
     let axis = g.axis as usize;
@@ -354,14 +347,14 @@ fn run_gradient(g: GradientArgs) -> Result<(), CliError> {
     let prov = Provenance::new("rfgen", VERSION, &params_json.to_string(), None);
     let entry = write_outputs(&g.common, 0, 1, &prov, &field)?;
     print_summary(
-        g.common.json,
+        g.common.shared.json,
         json!({ "command": "gradient", "params": params_json, "files": [entry] }),
     );
     Ok(())
 }
 
 fn run_combine(c: CombineArgs) -> Result<(), CliError> {
-    set_threads(c.common.threads)?;
+    c.common.shared.start_threads()?;
     let loaded = c
         .inputs
         .iter()
@@ -392,7 +385,7 @@ fn run_combine(c: CombineArgs) -> Result<(), CliError> {
     }
     let entry = write_outputs(&c.common, 0, 1, &prov, &field)?;
     print_summary(
-        c.common.json,
+        c.common.shared.json,
         json!({ "command": "combine", "params": params_json, "files": [entry] }),
     );
     Ok(())

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::{Parser, ValueEnum};
-use ldpm_formats::cli::{CliError, input, set_threads};
+use ldpm_formats::cli::{CliError, Shared, input};
 use ldpm_formats::container::write_atomic;
 use ldpm_formats::field::Field;
 use ldpm_formats::particles::Particles;
@@ -72,15 +72,8 @@ struct Cli {
     /// mantle's triangulation and the convex hull, up to the height long). Removed by default.
     #[arg(long)]
     keep_face_tets: bool,
-    /// Worker threads (0 = all cores). Outputs do not depend on it.
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Print the report as JSON on stdout.
-    #[arg(long)]
-    json: bool,
-    /// No log on stderr.
-    #[arg(short, long)]
-    quiet: bool,
+    #[command(flatten)]
+    shared: Shared,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -204,7 +197,7 @@ fn summary_text(r: &Report, out: &Path) -> String {
 pub fn run() -> Result<(), CliError> {
     let cli = Cli::parse();
     let t0 = Instant::now();
-    set_threads(cli.threads)?;
+    cli.shared.start_threads()?;
     let specs = material_specs(&cli)?;
     let params = Params {
         density: cli.density,
@@ -238,7 +231,7 @@ pub fn run() -> Result<(), CliError> {
     })
     .to_string();
     log(
-        cli.quiet,
+        cli.shared.quiet,
         &format!(
             "{}: {} nodes ({} surface)",
             cli.input.display(),
@@ -281,7 +274,7 @@ pub fn run() -> Result<(), CliError> {
             w.write_all(b"\n")
         })?;
     }
-    if cli.json {
+    if cli.shared.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(|e| CliError::Run(e.to_string()))?
@@ -290,7 +283,7 @@ pub fn run() -> Result<(), CliError> {
         println!("{}", summary_text(&report, &cli.output));
     }
     log(
-        cli.quiet,
+        cli.shared.quiet,
         &format!(
             "wrote {} in {:.3} s (write {:.3} s, vtk {:.3} s)",
             cli.output.display(),
