@@ -123,7 +123,15 @@ mod tests {
         assert_eq!(parse_threads("0"), Ok(0));
         assert_eq!(parse_threads("1024"), Ok(1024));
         assert!(parse_threads("1025").unwrap_err().contains("at most 1024"));
-        assert!(parse_threads("100000").unwrap_err().contains("at most 1024"));
-        assert!(parse_threads("-1").unwrap_err().contains("not a thread count"));
+        assert!(
+            parse_threads("100000")
+                .unwrap_err()
+                .contains("at most 1024")
+        );
+        assert!(
+            parse_threads("-1")
+                .unwrap_err()
+                .contains("not a thread count")
+        );
     }
 }
