@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 
 use crate::config::{ConstraintKind, NodeSet, PlateMode, Roller, RollerSupport, RunConfig};
 use crate::model::Model;
+use ldpm_formats::vec3::{cross, dot};
 
 /// A motion law of a constrained DOF.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -491,6 +492,265 @@ impl Constraints {
             overridden,
             roller_seating,
         })
+    }
+}
+
+/// One step of every contact body (`ldpm-reference.md` §13.3), after the free update of the
+/// velocities: each node whose predicted gap to a plate or roller closes within the step lands
+/// on it at t + Δt (no adhesion), and its tangential velocity is stopped where the friction
+/// cone allows. Sets each body's reaction and contact count, adds the bodies' work to `ext`
+/// and the energy lost at the contacts to `s.energy.friction` (in node order, so the sums are
+/// those of the step's own loop they came from).
+pub(crate) fn contact_step<H>(
+    model: &Model,
+    cons: &Constraints,
+    s: &mut crate::solver::State<H>,
+    v_old: &[[f64; 6]],
+    dt: f64,
+    ext: &mut f64,
+) {
+    if s.slip.len() != cons.contacts.len() {
+        s.slip = cons
+            .contacts
+            .iter()
+            .map(|c| vec![0.0; cons.plates[c.plate].nodes.len()])
+            .collect();
+        s.in_contact = vec![0; cons.contacts.len()];
+    }
+    for (ci, c) in cons.contacts.iter().enumerate() {
+        let def = &cons.plates[c.plate];
+        let a = def.axis;
+        let d_n = def.motion.displacement(s.t);
+        let vp = def.motion.velocity_to(d_n, s.t, dt);
+        let xp = c.x0 + d_n;
+        let (reaction, count) = match c.shape {
+            ContactShape::Roller {
+                center,
+                axis,
+                radius,
+                pinned,
+            } => {
+                let mut cen = center;
+                cen[a] = xp;
+                let roller = RollerStep {
+                    center: cen,
+                    axis,
+                    radius,
+                    pinned,
+                    dir: a,
+                    vp,
+                    dt,
+                };
+                let (reaction, count, ext_c, fric) =
+                    roller.apply(model, c, &s.u, v_old, &mut s.v, &mut s.slip[ci], &def.nodes);
+                *ext += ext_c;
+                s.energy.friction += fric;
+                (reaction, count)
+            }
+            ContactShape::Plane => PlaneStep {
+                axis: a,
+                x: xp,
+                vp,
+                dt,
+            }
+            .apply(
+                model,
+                c,
+                &s.u,
+                v_old,
+                &mut s.v,
+                &mut s.slip[ci],
+                &def.nodes,
+                ext,
+                &mut s.energy.friction,
+            ),
+        };
+        s.plates[c.plate].reaction = reaction;
+        s.in_contact[ci] = count;
+    }
+}
+
+/// One step of a rigid plate's contact: the plane normal to `axis` at `x`, moving at `vp`.
+struct PlaneStep {
+    axis: usize,
+    x: f64,
+    vp: f64,
+    dt: f64,
+}
+
+impl PlaneStep {
+    /// Updates the velocities of the nodes in contact; returns the force on the specimen
+    /// and the nodes in contact, adding the plate's work to `ext` and the energy dissipated
+    /// at the contact to `friction`, node by node.
+    #[allow(clippy::too_many_arguments)]
+    fn apply(
+        &self,
+        model: &Model,
+        c: &ContactDef,
+        u: &[[f64; 6]],
+        v_old: &[[f64; 6]],
+        v: &mut [[f64; 6]],
+        slip: &mut [f64],
+        nodes: &[u32],
+        ext: &mut f64,
+        friction: &mut f64,
+    ) -> ([f64; 3], u32) {
+        let (a, xp, vp, dt) = (self.axis, self.x, self.vp, self.dt);
+        let mut reaction = [0.0; 3];
+        let mut count = 0u32;
+        for (k, &node) in nodes.iter().enumerate() {
+            let i = node as usize;
+            let m = model.mass[i][0];
+            let vo = [v_old[i][0], v_old[i][1], v_old[i][2]];
+            let vs = [v[i][0], v[i][1], v[i][2]];
+            let gap = c.side * (model.positions[i][a] + u[i][a] - xp);
+            let rel = c.side * (vs[a] - vp);
+            if gap + dt * rel >= 0.0 {
+                continue;
+            }
+            count += 1;
+            // Normal: land on the plate at t + Δt; no adhesion (λ ≥ 0 by construction).
+            // (target − rel = −(gap + Δt·rel)/Δt > 0, so λ > 0.)
+            let target = -gap / dt;
+            let lambda = m * (target - rel) / dt;
+            let mut vn = vs;
+            vn[a] = vp + c.side * target;
+            // Tangential: stick if the needed force is inside the friction cone.
+            let t1 = (a + 1) % 3;
+            let t2 = (a + 2) % 3;
+            let fs = [-m * vs[t1] / dt, -m * vs[t2] / dt];
+            let fs_norm = (fs[0] * fs[0] + fs[1] * fs[1]).sqrt();
+            let cap = c.mu(slip[k]) * lambda;
+            let ft = if fs_norm <= cap {
+                fs
+            } else {
+                [cap * fs[0] / fs_norm, cap * fs[1] / fs_norm]
+            };
+            vn[t1] = vs[t1] + dt * ft[0] / m;
+            vn[t2] = vs[t2] + dt * ft[1] / m;
+            slip[k] += dt * (vn[t1] * vn[t1] + vn[t2] * vn[t2]).sqrt();
+            let mut f = [0.0; 3];
+            f[a] = c.side * lambda;
+            f[t1] = ft[0];
+            f[t2] = ft[1];
+            // Work of the plate (moving along its axis) and work done on the specimen;
+            // their difference is dissipated at the contact.
+            let w_plate = f[a] * vp * dt;
+            let w_spec: f64 = (0..3).map(|d| f[d] * 0.5 * (vo[d] + vn[d]) * dt).sum();
+            *ext += w_plate;
+            *friction += w_plate - w_spec;
+            v[i][..3].copy_from_slice(&vn);
+            for d in 0..3 {
+                reaction[d] += f[d];
+            }
+        }
+        (reaction, count)
+    }
+}
+
+/// One step of a rigid roller's contact (the roller analogue of the plate loop in
+/// [`Solver::step`], `ldpm-reference.md` §13.3 with a curved surface): each candidate node
+/// whose predicted gap to the cylinder closes within the step lands on it at t + Δt along
+/// the radial normal n (no adhesion); the tangential velocity relative to the roller is
+/// stopped when the friction cone allows (or always across the axis for a pinned roller).
+struct RollerStep {
+    /// Axis point at t_n, mm.
+    center: [f64; 3],
+    /// The roller's axis 0..3.
+    axis: usize,
+    radius: f64,
+    pinned: bool,
+    /// Axis of motion 0..3 and velocity along it over the step.
+    dir: usize,
+    vp: f64,
+    dt: f64,
+}
+
+impl RollerStep {
+    /// Updates the velocities of the nodes in contact; returns the force on the specimen,
+    /// the nodes in contact, the roller's work and the energy dissipated at the contact.
+    #[allow(clippy::too_many_arguments)]
+    fn apply(
+        &self,
+        model: &Model,
+        c: &ContactDef,
+        u: &[[f64; 6]],
+        v_old: &[[f64; 6]],
+        v: &mut [[f64; 6]],
+        slip: &mut [f64],
+        nodes: &[u32],
+    ) -> ([f64; 3], u32, f64, f64) {
+        let dt = self.dt;
+        let mut vr = [0.0; 3];
+        vr[self.dir] = self.vp;
+        let mut ea = [0.0; 3];
+        ea[self.axis] = 1.0;
+        let (mut reaction, mut count, mut ext, mut fric) = ([0.0; 3], 0u32, 0.0, 0.0);
+        for (k, &node) in nodes.iter().enumerate() {
+            let i = node as usize;
+            let m = model.mass[i][0];
+            let mut r = [0.0; 3];
+            for d in 0..3 {
+                r[d] = model.positions[i][d] + u[i][d] - self.center[d];
+            }
+            r[self.axis] = 0.0;
+            let dist = dot(r, r).sqrt();
+            if dist == 0.0 {
+                continue;
+            }
+            let n = [r[0] / dist, r[1] / dist, r[2] / dist];
+            let gap = dist - self.radius;
+            let vs = [v[i][0], v[i][1], v[i][2]];
+            let rel = dot(n, [vs[0] - vr[0], vs[1] - vr[1], vs[2] - vr[2]]);
+            if gap + dt * rel >= 0.0 {
+                continue;
+            }
+            count += 1;
+            let target = -gap / dt;
+            let lambda = m * (target - rel) / dt;
+            let mut vn = [0.0; 3];
+            for d in 0..3 {
+                vn[d] = vs[d] + (target - rel) * n[d];
+            }
+            // Tangential velocity relative to the roller, in the frame (t1 = e_a × n, e_a).
+            let t1 = cross(ea, n);
+            let vrel = [vn[0] - vr[0], vn[1] - vr[1], vn[2] - vr[2]];
+            let fs = [-m * dot(vrel, t1) / dt, -m * dot(vrel, ea) / dt];
+            let cap = c.mu(slip[k]) * lambda;
+            let ft = if self.pinned {
+                [fs[0], fs[1].clamp(-cap, cap)]
+            } else {
+                let norm = fs[0].hypot(fs[1]);
+                if norm <= cap {
+                    fs
+                } else {
+                    [cap * fs[0] / norm, cap * fs[1] / norm]
+                }
+            };
+            for d in 0..3 {
+                vn[d] += dt * (ft[0] * t1[d] + ft[1] * ea[d]) / m;
+            }
+            let vt = [
+                dot([vn[0] - vr[0], vn[1] - vr[1], vn[2] - vr[2]], t1),
+                vn[self.axis] - vr[self.axis],
+            ];
+            slip[k] += dt * vt[0].hypot(vt[1]);
+            let mut f = [0.0; 3];
+            for d in 0..3 {
+                f[d] = lambda * n[d] + ft[0] * t1[d] + ft[1] * ea[d];
+            }
+            let w_body = f[self.dir] * self.vp * dt;
+            let w_spec: f64 = (0..3)
+                .map(|d| f[d] * 0.5 * (v_old[i][d] + vn[d]) * dt)
+                .sum();
+            ext += w_body;
+            fric += w_body - w_spec;
+            v[i][..3].copy_from_slice(&vn);
+            for d in 0..3 {
+                reaction[d] += f[d];
+            }
+        }
+        (reaction, count, ext, fric)
     }
 }
 
