@@ -510,12 +510,7 @@ pub(crate) fn contact_step<H>(
     ext: &mut f64,
 ) {
     if s.slip.len() != cons.contacts.len() {
-        s.slip = cons
-            .contacts
-            .iter()
-            .map(|c| vec![0.0; cons.plates[c.plate].nodes.len()])
-            .collect();
-        s.in_contact = vec![0; cons.contacts.len()];
+        s.size_contacts(cons);
     }
     for (ci, c) in cons.contacts.iter().enumerate() {
         let def = &cons.plates[c.plate];
@@ -523,6 +518,17 @@ pub(crate) fn contact_step<H>(
         let d_n = def.motion.displacement(s.t);
         let vp = def.motion.velocity_to(d_n, s.t, dt);
         let xp = c.x0 + d_n;
+        let io = ContactIo {
+            model,
+            c,
+            nodes: &def.nodes,
+            u: &s.u,
+            v_old,
+            v: &mut s.v,
+            slip: &mut s.slip[ci],
+            ext: &mut *ext,
+            friction: &mut s.energy.friction,
+        };
         let (reaction, count) = match c.shape {
             ContactShape::Roller {
                 center,
@@ -532,7 +538,7 @@ pub(crate) fn contact_step<H>(
             } => {
                 let mut cen = center;
                 cen[a] = xp;
-                let roller = RollerStep {
+                RollerStep {
                     center: cen,
                     axis,
                     radius,
@@ -540,12 +546,8 @@ pub(crate) fn contact_step<H>(
                     dir: a,
                     vp,
                     dt,
-                };
-                let (reaction, count, ext_c, fric) =
-                    roller.apply(model, c, &s.u, v_old, &mut s.v, &mut s.slip[ci], &def.nodes);
-                *ext += ext_c;
-                s.energy.friction += fric;
-                (reaction, count)
+                }
+                .apply(io)
             }
             ContactShape::Plane => PlaneStep {
                 axis: a,
@@ -553,21 +555,26 @@ pub(crate) fn contact_step<H>(
                 vp,
                 dt,
             }
-            .apply(
-                model,
-                c,
-                &s.u,
-                v_old,
-                &mut s.v,
-                &mut s.slip[ci],
-                &def.nodes,
-                ext,
-                &mut s.energy.friction,
-            ),
+            .apply(io),
         };
         s.plates[c.plate].reaction = reaction;
         s.in_contact[ci] = count;
     }
+}
+
+/// What one contact body's step reads and updates: the nodes it may touch with their
+/// displacements and velocities (before and after the free update), their cumulative slips,
+/// and the run's external work and contact dissipation, to which it adds.
+struct ContactIo<'a> {
+    model: &'a Model,
+    c: &'a ContactDef,
+    nodes: &'a [u32],
+    u: &'a [[f64; 6]],
+    v_old: &'a [[f64; 6]],
+    v: &'a mut [[f64; 6]],
+    slip: &'a mut [f64],
+    ext: &'a mut f64,
+    friction: &'a mut f64,
 }
 
 /// One step of a rigid plate's contact: the plane normal to `axis` at `x`, moving at `vp`.
@@ -580,21 +587,20 @@ struct PlaneStep {
 
 impl PlaneStep {
     /// Updates the velocities of the nodes in contact; returns the force on the specimen
-    /// and the nodes in contact, adding the plate's work to `ext` and the energy dissipated
-    /// at the contact to `friction`, node by node.
-    #[allow(clippy::too_many_arguments)]
-    fn apply(
-        &self,
-        model: &Model,
-        c: &ContactDef,
-        u: &[[f64; 6]],
-        v_old: &[[f64; 6]],
-        v: &mut [[f64; 6]],
-        slip: &mut [f64],
-        nodes: &[u32],
-        ext: &mut f64,
-        friction: &mut f64,
-    ) -> ([f64; 3], u32) {
+    /// and the nodes in contact, adding the plate's work and the energy dissipated at the
+    /// contact node by node.
+    fn apply(&self, io: ContactIo) -> ([f64; 3], u32) {
+        let ContactIo {
+            model,
+            c,
+            nodes,
+            u,
+            v_old,
+            v,
+            slip,
+            ext,
+            friction,
+        } = io;
         let (a, xp, vp, dt) = (self.axis, self.x, self.vp, self.dt);
         let mut reaction = [0.0; 3];
         let mut count = 0u32;
@@ -667,19 +673,21 @@ struct RollerStep {
 }
 
 impl RollerStep {
-    /// Updates the velocities of the nodes in contact; returns the force on the specimen,
-    /// the nodes in contact, the roller's work and the energy dissipated at the contact.
-    #[allow(clippy::too_many_arguments)]
-    fn apply(
-        &self,
-        model: &Model,
-        c: &ContactDef,
-        u: &[[f64; 6]],
-        v_old: &[[f64; 6]],
-        v: &mut [[f64; 6]],
-        slip: &mut [f64],
-        nodes: &[u32],
-    ) -> ([f64; 3], u32, f64, f64) {
+    /// Updates the velocities of the nodes in contact; returns the force on the specimen
+    /// and the nodes in contact, adding the roller's work and the energy dissipated at the
+    /// contact (each summed over the nodes first).
+    fn apply(&self, io: ContactIo) -> ([f64; 3], u32) {
+        let ContactIo {
+            model,
+            c,
+            nodes,
+            u,
+            v_old,
+            v,
+            slip,
+            ext: ext_total,
+            friction: friction_total,
+        } = io;
         let dt = self.dt;
         let mut vr = [0.0; 3];
         vr[self.dir] = self.vp;
@@ -750,7 +758,9 @@ impl RollerStep {
                 reaction[d] += f[d];
             }
         }
-        (reaction, count, ext, fric)
+        *ext_total += ext;
+        *friction_total += fric;
+        (reaction, count)
     }
 }
 

@@ -125,13 +125,20 @@ impl<H: Copy + Default> State<H> {
     /// A state at rest sized for the constraints (contact slip arrays included).
     pub fn for_constraints(model: &Model, cons: &Constraints) -> Self {
         let mut s = Self::new(model, cons.plates.len());
-        s.slip = cons
+        s.size_contacts(cons);
+        s
+    }
+}
+
+impl<H> State<H> {
+    /// Zero slip and contact counts, one per contact body and node it may touch.
+    pub fn size_contacts(&mut self, cons: &Constraints) {
+        self.slip = cons
             .contacts
             .iter()
             .map(|c| vec![0.0; cons.plates[c.plate].nodes.len()])
             .collect();
-        s.in_contact = vec![0; cons.contacts.len()];
-        s
+        self.in_contact = vec![0; cons.contacts.len()];
     }
 }
 
