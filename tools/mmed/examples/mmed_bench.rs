@@ -20,7 +20,7 @@ use std::io::Write;
 use std::time::Instant;
 
 use mmed::input::Slice;
-use mmed::measure::{ComponentStatus, Detector, MmedParams, measure_mmed};
+use mmed::measure::{Detector, MmedParams, kept_mask, measure_mmed};
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
     args.iter()
@@ -94,12 +94,7 @@ fn main() {
     // warm-up (starts the thread pool, faults the pages in)
     let first = measure_mmed(&slice, &params).expect("measurement");
     if let Some(i) = args.iter().position(|s| s == "--mask-npy") {
-        let kept: Vec<u8> = first
-            .labels
-            .labels
-            .iter()
-            .map(|&l| (l > 0 && first.status[l as usize - 1] == ComponentStatus::Kept) as u8)
-            .collect();
+        let kept = kept_mask(&first.labels, &first.status);
         write_npy(std::path::Path::new(&args[i + 1]), n, n, "|u1", &kept);
     }
     if let Some(i) = args.iter().position(|s| s == "--circles-csv") {

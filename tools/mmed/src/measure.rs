@@ -322,6 +322,15 @@ pub enum ComponentStatus {
     FitFailed,
 }
 
+/// The 0/1 image of the components the filters kept (what `--detector surf` sees).
+pub fn kept_mask(labels: &Labels, status: &[ComponentStatus]) -> Vec<u8> {
+    labels
+        .labels
+        .iter()
+        .map(|&l| (l > 0 && status[l as usize - 1] == ComponentStatus::Kept) as u8)
+        .collect()
+}
+
 /// `x` reduced into `[0, p)`.
 fn wrap(x: f64, p: f64) -> f64 {
     let r = x.rem_euclid(p);
@@ -439,11 +448,7 @@ pub fn measure_mmed(slice: &Slice, params: &MmedParams) -> Result<Measurement, M
         }
         Detector::Surf => {
             // the seed's order: the detector sees only the components the filters kept
-            let kept: Vec<u8> = labels
-                .labels
-                .iter()
-                .map(|&l| (l > 0 && status[l as usize - 1] == ComponentStatus::Kept) as u8)
-                .collect();
+            let kept = kept_mask(&labels, &status);
             let (blobs, sc, resolved) =
                 crate::surf::detect(&kept, slice.width, slice.height, periodic, &params.surf)?;
             for b in &blobs {

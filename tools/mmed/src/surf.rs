@@ -399,11 +399,9 @@ impl Plane {
     /// (det, trace) of the box-filter Hessian with lobe `l` (odd) at pixel `(cx, cy)`.
     #[inline]
     fn hessian(&self, cx: i64, cy: i64, l: i64) -> (f64, f64) {
+        // (where the filter can reach no foreground the octave computes no response at all:
+        // `Octave::build` keeps to the candidates and their neighbours)
         let half = (3 * l - 1) / 2; // filter side 3l, centred on the pixel
-        // every lobe lies in the filter's square: an empty square responds 0
-        if !self.may_hold_foreground(cx - half, cx + half + 1, cy - half, cy + half + 1) {
-            return (0.0, 0.0);
-        }
         let inside = cx - half >= 0 && cy - half >= 0 && cx + half < self.w && cy + half < self.h;
         if inside {
             Self::hessian_with(|a, b, c, d| self.sum_inside(a, b, c, d), cx, cy, l)
@@ -554,7 +552,7 @@ fn fit_position(plane: &Plane, p: [f64; 2], l: f64, reach: f64) -> [f64; 2] {
             }
         }
         if !done {
-            c[axis] = start;
+            // the search sets this axis itself: where the parabola left it does not matter
             c[axis] = peak_of(
                 &|v| {
                     let mut q = c;
