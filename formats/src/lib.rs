@@ -36,6 +36,7 @@ pub mod container;
 pub mod field;
 pub mod particles;
 pub mod provenance;
+pub mod report;
 pub mod seed;
 pub mod tessellation;
 pub mod vec3;

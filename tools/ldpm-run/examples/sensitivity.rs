@@ -11,6 +11,7 @@
 //! change against the baseline) and charts the changes of F@P and D@P (load point) in percent.
 
 use ldpm_formats::chart::{Chart, LegendPosition, Series};
+use ldpm_formats::report::{RunSummary, read_json};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -18,15 +19,15 @@ fn main() {
         eprintln!("usage: sensitivity OUT.png 'SPECIMEN, CASE=DIR' ...");
         std::process::exit(2);
     }
-    let mut base: std::collections::BTreeMap<String, (f64, f64, serde_json::Value)> =
-        Default::default();
+    type Gauges = std::collections::BTreeMap<String, f64>;
+    let mut base: std::collections::BTreeMap<String, (f64, f64, Gauges)> = Default::default();
     let (mut labels, mut dfp, mut ddp, mut dg) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     // The gauge charted beside the loading displacement: the beam's net deflection, the
     // compression specimens' extensometer.
-    let charted = |g: &serde_json::Value| {
+    let charted = |g: &Gauges| {
         ["deflection_mm", "gauge_strain"]
             .iter()
-            .find_map(|k| g[*k].as_f64())
+            .find_map(|k| g.get(*k).copied())
             .unwrap_or(f64::NAN)
     };
     println!(
@@ -41,52 +42,35 @@ fn main() {
         let (spec, case) = label
             .split_once(',')
             .map_or((label, ""), |(s, c)| (s, c.trim()));
-        let text = match std::fs::read_to_string(format!("{dir}/summary.json")) {
-            Ok(t) => t,
+        let path = std::path::Path::new(dir).join("summary.json");
+        let v: RunSummary = match read_json(&path) {
+            Ok(v) => v,
             Err(e) => {
-                eprintln!("sensitivity: {dir}/summary.json: {e}");
+                eprintln!("sensitivity: {e}");
                 std::process::exit(2);
             }
         };
-        let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-        let p = &v["peak"];
-        let bending = v["analysis"]["beam_crack"].is_object();
+        let p = &v.peak;
+        let bending = v.analysis.as_ref().is_some_and(|a| a.beam_crack.is_some());
         let (fp, dp) = if bending {
-            (
-                p["force_N"].as_f64().unwrap_or(f64::NAN) / 1000.0,
-                p["displacement_mm"].as_f64().unwrap_or(f64::NAN),
-            )
+            (p.force_n / 1000.0, p.displacement_mm)
         } else {
-            (
-                p["stress_MPa"].as_f64().unwrap_or(f64::NAN),
-                p["strain"].as_f64().unwrap_or(f64::NAN),
-            )
+            (p.stress_mpa, p.strain)
         };
-        let gauges = p["gauges"].clone();
+        let gauges = p.gauges.clone();
         let b = base
             .entry(spec.to_string())
             .or_insert((fp, dp, gauges.clone()))
             .clone();
         let rel = |x: f64, x0: f64| 100.0 * (x - x0) / x0;
-        let g: Vec<String> = gauges
-            .as_object()
-            .map(|m| {
-                m.iter()
-                    .map(|(k, x)| format!("{k} {:.4e}", x.as_f64().unwrap_or(f64::NAN)))
-                    .collect()
-            })
-            .unwrap_or_default();
+        let g: Vec<String> = gauges.iter().map(|(k, x)| format!("{k} {x:.4e}")).collect();
         let gd: Vec<String> = gauges
-            .as_object()
-            .map(|m| {
-                m.iter()
-                    .map(|(k, x)| {
-                        let x0 = b.2[k].as_f64().unwrap_or(f64::NAN);
-                        format!("{:+.1} %", rel(x.as_f64().unwrap_or(f64::NAN), x0))
-                    })
-                    .collect()
+            .iter()
+            .map(|(k, &x)| {
+                let x0 = b.2.get(k).copied().unwrap_or(f64::NAN);
+                format!("{:+.1} %", rel(x, x0))
             })
-            .unwrap_or_default();
+            .collect();
         println!(
             "| {spec} | {case} | {fp:.4} {} | {:+.1} % | {dp:.4e} | {:+.1} % | {} | {} |",
             if bending { "kN" } else { "MPa" },

@@ -1,7 +1,7 @@
 //! Post-processing of a run: crack openings, dissipated energy (and where it was dissipated
 //! before the peak), the main crack of a beam.
 
-use serde_json::json;
+use ldpm_formats::report::BeamCrack;
 
 use crate::law::cusatis::{Cusatis, CusatisHistory};
 use crate::model::Model;
@@ -57,7 +57,7 @@ pub fn beam_crack(
     height: f64,
     length: f64,
     bin: f64,
-) -> serde_json::Value {
+) -> BeamCrack {
     let nb = ((length / bin).ceil() as usize).max(1);
     let mut sum = vec![0.0; nb];
     let mut wx = vec![0.0; nb];
@@ -73,11 +73,18 @@ pub fn beam_crack(
         wx[b] += openings[f] * g.area * c[0];
         wmax = wmax.max(openings[f]);
     }
-    let Some((best, _)) = sum.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else {
-        return json!(null);
-    };
+    let best = sum
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map_or(0, |(i, _)| i);
     if sum[best] <= 0.0 {
-        return json!({ "found": false });
+        return BeamCrack {
+            found: false,
+            x_mm: None,
+            distance_from_midspan_mm: None,
+            max_bottom_opening_mm: None,
+        };
     }
     let lo = best.saturating_sub(1);
     let hi = (best + 1).min(nb - 1);
@@ -85,12 +92,12 @@ pub fn beam_crack(
         .map(|b| (sum[b], wx[b]))
         .fold((0.0, 0.0), |a, v| (a.0 + v.0, a.1 + v.1));
     let x = w / s;
-    json!({
-        "found": true,
-        "x_mm": x,
-        "distance_from_midspan_mm": (x - 0.5 * length).abs(),
-        "max_bottom_opening_mm": wmax,
-    })
+    BeamCrack {
+        found: true,
+        x_mm: Some(x),
+        distance_from_midspan_mm: Some((x - 0.5 * length).abs()),
+        max_bottom_opening_mm: Some(wmax),
+    }
 }
 
 /// Squared distance from a point to a box `[min, max]` (a degenerate box is a segment).

@@ -7,6 +7,7 @@ use std::time::Duration;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use ldpm_formats::cli::{CliError, Shared, input};
+use ldpm_formats::report::Analysis;
 use ldpm_run::config::{LawKind, RunConfig};
 use ldpm_run::law::FacetLaw;
 use ldpm_run::law::cusatis::{Cusatis, CusatisHistory};
@@ -94,6 +95,9 @@ fn map_err(e: RunError) -> CliError {
     match e {
         RunError::Input(m) => CliError::Input(m),
         RunError::Failed(m) => CliError::Run(m),
+        RunError::Aborted(step) => CliError::Run(format!(
+            "stopped at step {step} by --abort-after (a testing aid: the run directory is left as a killed run leaves it)"
+        )),
     }
 }
 
@@ -173,19 +177,32 @@ pub fn run() -> Result<(), CliError> {
     let config =
         RunConfig::from_toml(&config_text).map_err(|e| input(format!("{cfg_name}: {e}")))?;
     let (mut tess, checksum) = run::load_tessellation(&tess_path).map_err(map_err)?;
-    let mut tags = serde_json::Map::new();
+    let mut tags = std::collections::BTreeMap::new();
     for t in &cli.tag {
         let (k, v) = t
             .split_once('=')
             .filter(|(k, _)| !k.is_empty())
             .ok_or_else(|| input(format!("--tag {t}: give KEY=VALUE")))?;
-        tags.insert(k.to_string(), serde_json::Value::String(v.to_string()));
+        tags.insert(k.to_string(), v.to_string());
     }
-    if restart
-        && let Ok(text) = std::fs::read_to_string(dir.join("tags.json"))
-        && let Ok(serde_json::Value::Object(m)) = serde_json::from_str(&text)
-    {
-        tags = m;
+    // A restart keeps the tags recorded at the start of the run (run directories written
+    // before tags.json existed take them from --tag).
+    let tags_file = dir.join("tags.json");
+    if restart && tags_file.exists() {
+        if !cli.tag.is_empty() {
+            return Err(input(format!(
+                "--tag with --restart: a restart keeps the tags recorded in {}",
+                tags_file.display()
+            )));
+        }
+        let text = std::fs::read_to_string(&tags_file)
+            .map_err(|e| input(format!("{}: {e}", tags_file.display())))?;
+        tags = serde_json::from_str(&text).map_err(|e| {
+            input(format!(
+                "{}: {e}; it holds the run's tags as {{\"KEY\": \"VALUE\"}}",
+                tags_file.display()
+            ))
+        })?;
     }
 
     let ctx = Ctx {
@@ -204,7 +221,7 @@ pub fn run() -> Result<(), CliError> {
             let law = Elastic::new(config.material.e0, config.material.alpha);
             let (setup, law) = build(&ctx, tess, config, |_| law)?;
             let none = |_: &State<()>| Vec::new();
-            let null = |_: &State<()>| serde_json::Value::Null;
+            let null = |_: &State<()>| None;
             drive(&ctx, &setup, &law, &none, &null, None)
         }
         LawKind::Cusatis => {
@@ -228,16 +245,14 @@ pub fn run() -> Result<(), CliError> {
             let post = |s: &State<CusatisHistory>| {
                 let w = ldpm_run::analysis::crack_openings(model, &law, s);
                 let wmax = w.iter().copied().fold(0.0, f64::max);
-                let mut v = serde_json::json!({
-                    "dissipated_energy_Nmm": ldpm_run::analysis::dissipated_energy(model, &law, s),
-                    "max_crack_opening_mm": wmax,
-                    "unused_material_fields": unused,
-                });
-                if beam {
-                    v["beam_crack"] =
-                        ldpm_run::analysis::beam_crack(model, &w, bbox[2], bbox[0], d0.max(1.0));
-                }
-                v
+                Some(Analysis {
+                    dissipated_energy_nmm: ldpm_run::analysis::dissipated_energy(model, &law, s),
+                    max_crack_opening_mm: wmax,
+                    unused_material_fields: unused.clone(),
+                    beam_crack: beam.then(|| {
+                        ldpm_run::analysis::beam_crack(model, &w, bbox[2], bbox[0], d0.max(1.0))
+                    }),
+                })
             };
             let dissipation =
                 |s: &State<CusatisHistory>| ldpm_run::analysis::facet_dissipation(model, &law, s);
@@ -272,7 +287,7 @@ fn build<L: FacetLaw>(
 }
 
 struct Ctx<'a> {
-    tags: serde_json::Map<String, serde_json::Value>,
+    tags: std::collections::BTreeMap<String, String>,
     cli: &'a Cli,
     options: &'a RunOptions,
     dir: &'a Path,
@@ -284,7 +299,7 @@ struct Ctx<'a> {
 }
 
 type Arrays<'a, H> = &'a (dyn Fn(&State<H>) -> ldpm_run::output::ExtraFacetArrays + Sync);
-type Post<'a, H> = &'a (dyn Fn(&State<H>) -> serde_json::Value + Sync);
+type Post<'a, H> = &'a (dyn Fn(&State<H>) -> Option<Analysis> + Sync);
 type Dissipation<'a, H> = Option<ldpm_run::run::FacetEnergies<'a, H>>;
 
 fn drive<L: FacetLaw>(
@@ -317,6 +332,9 @@ fn drive<L: FacetLaw>(
             })
         };
         write("config.toml", ctx.config_text)?;
+        let tags =
+            serde_json::to_string_pretty(&ctx.tags).map_err(|e| CliError::Run(e.to_string()))?;
+        write("tags.json", &tags)?;
         write(
             "tessellation.path",
             &format!("{}\n", ctx.tess_path.display()),
@@ -334,7 +352,7 @@ fn drive<L: FacetLaw>(
         analysis: post,
         dissipation,
         assumptions: setup.config.assumptions(ctx.config_text),
-        tags: serde_json::Value::Object(ctx.tags.clone()),
+        tags: ctx.tags.clone(),
     };
     let report = if ctx.options.progress {
         let pb = ProgressBar::new(1000);
@@ -366,9 +384,12 @@ fn drive<L: FacetLaw>(
             100.0 * setup.config.end.kinetic_warning
         );
     }
-    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
-    if ctx.cli.shared.json {
-        println!("{summary}");
+    if ctx.cli.shared.json
+        && let Some(summary) = &report.summary
+    {
+        let text = ldpm_formats::report::to_json_text(&**summary)
+            .map_err(|e| CliError::Run(e.to_string()))?;
+        println!("{text}");
     } else {
         println!(
             "{}: {} steps to t = {:.4e} s ({}), dt {:.3e} s, peak {:.4e} N ({:.4} MPa) at {:.4e} mm, {:.1} s wall",

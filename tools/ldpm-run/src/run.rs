@@ -4,12 +4,15 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use ldpm_formats::container::{Artifact, write_atomic};
+use ldpm_formats::container::Artifact;
 use ldpm_formats::particles::Specimen;
+use ldpm_formats::report::{
+    Analysis, Energy, GaugeInfo, KineticCheck, Knobs, Linearity, MeasureLinearity, ModelSize,
+    Nominal, PrepeakDissipation, RollerInfo, RunPeak, RunSummary, TessRef, TimeStep, Timings,
+};
 use ldpm_formats::tessellation::Tessellation;
 use ldpm_formats::{Provenance, load, save};
 use serde::{Deserialize, Serialize};
-use serde_json::json;
 
 use crate::bc::Constraints;
 use crate::config::{Dt, RunConfig};
@@ -28,6 +31,10 @@ pub enum RunError {
     /// The run failed (unstable step, I/O).
     #[error("{0}")]
     Failed(String),
+    /// The run stopped where `RunOptions::abort_after` asked, leaving its directory as a
+    /// killed process would (checkpoint and partial curve, no summary).
+    #[error("stopped at step {0} as RunOptions::abort_after asked")]
+    Aborted(u64),
 }
 
 impl From<StepError> for RunError {
@@ -395,6 +402,8 @@ pub struct RunReport {
     pub wall_s: f64,
     /// Monitors.
     pub monitor: Monitor,
+    /// What `summary.json` holds (set when the run has written it).
+    pub summary: Option<Box<RunSummary>>,
 }
 
 /// Per-facet energies of a state (N·mm, internal order).
@@ -417,14 +426,14 @@ pub struct RunInputs<'a, L: FacetLaw> {
     /// Extra per-facet arrays for snapshots.
     pub extra_arrays: &'a (dyn Fn(&State<L::History>) -> ExtraFacetArrays + Sync),
     /// Law- or specimen-specific results added to `summary.json` under `analysis`.
-    pub analysis: &'a (dyn Fn(&State<L::History>) -> serde_json::Value + Sync),
+    pub analysis: &'a (dyn Fn(&State<L::History>) -> Option<Analysis> + Sync),
     /// Energy dissipated in every facet so far (N·mm, internal order), for laws that
     /// dissipate: the pre-peak dissipation split.
     pub dissipation: Option<FacetEnergies<'a, L::History>>,
     /// Parameters taken from defaults and declared assumptions (`summary.json` `assumptions`).
     pub assumptions: serde_json::Value,
     /// User tags (`--tag KEY=VALUE`), written to `summary.json` under `tags`.
-    pub tags: serde_json::Value,
+    pub tags: std::collections::BTreeMap<String, String>,
 }
 
 impl<L: FacetLaw> std::fmt::Debug for RunInputs<'_, L> {
@@ -595,8 +604,8 @@ pub fn run<L: FacetLaw>(
             last_ckpt = Instant::now();
         }
         if inp.options.abort_after == Some(s.step) {
-            // Testing aid: die like a killed process (no flush, no cleanup).
-            std::process::exit(1);
+            // Testing aid: stop like a killed process (no summary, no cleanup).
+            return Err(RunError::Aborted(s.step));
         }
         if reached {
             stop_reason = if post_peak {
@@ -640,8 +649,13 @@ pub fn run<L: FacetLaw>(
         peak,
         wall_s: wall,
         monitor: mon,
+        summary: None,
     };
-    write_summary(inp, &s, &report, max_err)?;
+    let summary = summarize(inp, &s, &report, max_err)?;
+    ldpm_formats::report::write_json(&inp.dir.join("summary.json"), &summary)
+        .map_err(|e| RunError::Failed(e.to_string()))?;
+    let mut report = report;
+    report.summary = Some(Box::new(summary));
     if !setup.gauges.is_empty() {
         let name = setup.loading.map_or("no loading body", |k| {
             setup.constraints.plates[k].name.as_str()
@@ -657,133 +671,188 @@ pub fn run<L: FacetLaw>(
 /// How linear the rising branch is, per measure: the secant stiffness at the peak over the
 /// secant at 40 % of the peak load (1 = linear up to the peak; the loading displacement
 /// first, then the gauges).
-fn linearity(setup: &Setup, r: &RunReport) -> serde_json::Value {
+fn linearity(setup: &Setup, r: &RunReport) -> Option<Linearity> {
     let mon = &r.monitor;
     let target = 0.4 * r.peak.reaction;
-    let Some(p40) = mon.rising.iter().find(|p| p.reaction >= target) else {
-        return serde_json::Value::Null;
-    };
+    let p40 = mon.rising.iter().find(|p| p.reaction >= target)?;
     let (at40, load40) = (&p40.measures, p40.reaction);
     let mut peak = vec![r.peak.displacement];
     peak.extend_from_slice(&r.peak.gauges);
     let names =
         std::iter::once("displacement_mm").chain(setup.gauges.iter().map(|g| g.name.as_str()));
-    let mut out = serde_json::Map::new();
-    out.insert("load_at_40pct_N".into(), json!(load40));
-    for ((name, &dp), &d40) in names.zip(&peak).zip(at40) {
-        let ratio = if d40 != 0.0 && dp != 0.0 {
-            (r.peak.reaction / dp) / (load40 / d40)
-        } else {
-            f64::NAN
-        };
-        out.insert(
-            name.to_string(),
-            json!({ "at_40pct": d40, "at_peak": dp,
-                    "secant_at_peak_over_secant_at_40pct": if ratio.is_finite() { json!(ratio) } else { json!(null) } }),
-        );
-    }
-    serde_json::Value::Object(out)
+    let measures = names
+        .zip(&peak)
+        .zip(at40)
+        .map(|((name, &dp), &d40)| {
+            let ratio = if d40 != 0.0 && dp != 0.0 {
+                (r.peak.reaction / dp) / (load40 / d40)
+            } else {
+                f64::NAN
+            };
+            let m = MeasureLinearity {
+                at_40pct: d40,
+                at_peak: dp,
+                secant_at_peak_over_secant_at_40pct: ratio.is_finite().then_some(ratio),
+            };
+            (name.to_string(), m)
+        })
+        .collect();
+    Some(Linearity {
+        load_at_40pct_n: load40,
+        measures,
+    })
 }
 
-fn write_summary<L: FacetLaw>(
+/// The serde name of a unit enum (`Estimate::Power` → `power`).
+fn serde_name<T: Serialize>(x: &T) -> String {
+    match serde_json::to_value(x) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn summarize<L: FacetLaw>(
     inp: &RunInputs<'_, L>,
     s: &State<L::History>,
     r: &RunReport,
     max_err: f64,
-) -> Result<(), RunError> {
+) -> Result<RunSummary, RunError> {
     let setup = inp.setup;
     let m = &setup.model;
+    let cfg = &setup.config;
     let per_step = if r.steps > 0 {
         r.wall_s / r.steps as f64
     } else {
         0.0
     };
-    let doc = json!({
-        "tool": "ldpm-run",
-        "version": env!("CARGO_PKG_VERSION"),
-        "tessellation": { "path": inp.tess.0, "checksum": format!("{:016x}", inp.tess.1) },
-        "law": inp.law.name(),
-        "tags": inp.tags,
-        "specimen": setup.specimen,
-        "config": setup.config,
-        "model": { "nodes": m.node_count(), "facets": m.facet_count(), "tets": m.tets.len(),
-                   "constrained_dofs": setup.constraints.dofs.len(),
-                   "overridden_dof_definitions": setup.constraints.overridden },
-        "time_step": { "dt_s": setup.dt, "stable_gershgorin_s": setup.stable.gershgorin,
-                       "stable_power_iteration_s": setup.stable.power_iteration,
-                       "safety": setup.config.time.safety },
-        "nominal": { "area_mm2": setup.area, "length_mm": setup.height },
-        "knobs": {
-            "safety": setup.config.time.safety,
-            "estimate": setup.config.time.estimate,
-            "mass_scaling": setup.config.time.mass_scaling,
-            "target_dt_s": setup.config.time.target_dt,
-            "added_mass_fraction": setup.added_mass,
-            "rate_scale": setup.config.loading.rate_scale,
-            "curve_every": setup.config.output.curve_every,
+    let fail = |e: serde_json::Error| RunError::Failed(e.to_string());
+    let summary = RunSummary {
+        tool: "ldpm-run".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        tessellation: TessRef {
+            path: inp.tess.0.to_string(),
+            checksum: format!("{:016x}", inp.tess.1),
         },
-        "steps": r.steps,
-        "t_end_s": r.t,
-        "stop_reason": r.stop_reason,
-        "peak": {
-            "force_N": r.peak.reaction, "displacement_mm": r.peak.displacement,
-            "stress_MPa": r.peak.stress, "strain": r.peak.strain,
-            "time_s": r.peak.t, "step": r.peak.step,
-            "gauges": setup.gauges.iter().zip(&r.peak.gauges)
-                .map(|(g, v)| (g.name.clone(), json!(v)))
-                .collect::<serde_json::Map<_, _>>(),
+        law: inp.law.name().into(),
+        tags: inp.tags.clone(),
+        specimen: setup.specimen.clone(),
+        config: serde_json::to_value(cfg).map_err(fail)?,
+        model: ModelSize {
+            nodes: m.node_count() as u64,
+            facets: m.facet_count() as u64,
+            tets: m.tets.len() as u64,
+            constrained_dofs: setup.constraints.dofs.len() as u64,
+            overridden_dof_definitions: setup.constraints.overridden as u64,
         },
-        "gauges": setup.gauges.iter().map(|g| json!({
-            "name": g.name, "unit": g.unit(), "direction": g.direction,
-            "length_mm": g.length,
-            "nodes_at": g.at.iter().map(|a| a.nodes.len()).collect::<Vec<_>>(),
-            "nodes_from": g.from.iter().map(|a| a.nodes.len()).collect::<Vec<_>>(),
-            "fit_offset_mm": g.at.iter().chain(&g.from)
-                .map(|a| crate::gauges::fit_offset(a, &setup.model)).collect::<Vec<_>>(),
-        })).collect::<Vec<_>>(),
+        time_step: TimeStep {
+            dt_s: setup.dt,
+            stable_gershgorin_s: setup.stable.gershgorin,
+            stable_power_iteration_s: setup.stable.power_iteration,
+            safety: cfg.time.safety,
+        },
+        nominal: Nominal {
+            area_mm2: setup.area,
+            length_mm: setup.height,
+        },
+        knobs: Knobs {
+            safety: cfg.time.safety,
+            estimate: serde_name(&cfg.time.estimate),
+            mass_scaling: cfg.time.mass_scaling,
+            target_dt_s: cfg.time.target_dt,
+            added_mass_fraction: setup.added_mass,
+            rate_scale: cfg.loading.rate_scale,
+            curve_every: cfg.output.curve_every,
+        },
+        steps: r.steps,
+        t_end_s: r.t,
+        stop_reason: r.stop_reason.clone(),
+        peak: RunPeak {
+            force_n: r.peak.reaction,
+            displacement_mm: r.peak.displacement,
+            stress_mpa: r.peak.stress,
+            strain: r.peak.strain,
+            time_s: r.peak.t,
+            step: r.peak.step,
+            gauges: setup
+                .gauges
+                .iter()
+                .zip(&r.peak.gauges)
+                .map(|(g, &v)| (g.name.clone(), v))
+                .collect(),
+        },
+        gauges: setup
+            .gauges
+            .iter()
+            .map(|g| GaugeInfo {
+                name: g.name.clone(),
+                unit: g.unit().into(),
+                direction: g.direction,
+                length_mm: g.length,
+                nodes_at: g.at.iter().map(|a| a.nodes.len() as u64).collect(),
+                nodes_from: g.from.iter().map(|a| a.nodes.len() as u64).collect(),
+                fit_offset_mm: g
+                    .at
+                    .iter()
+                    .chain(&g.from)
+                    .map(|a| crate::gauges::fit_offset(a, m))
+                    .collect(),
+            })
+            .collect(),
         // Rollers follow the plates in `constraints.plates` (config order).
-        "rollers": setup.config.rollers.iter()
-            .zip(&setup.constraints.plates[setup.config.plates.len()..])
+        rollers: cfg
+            .rollers
+            .iter()
+            .zip(&setup.constraints.plates[cfg.plates.len()..])
             .zip(&setup.constraints.roller_seating)
-            .map(|((ro, def), sh)| json!({
-                "name": ro.name, "radius_mm": ro.radius, "support": ro.support,
-                "candidate_nodes": def.nodes.len(), "seated_by_mm": sh,
-            })).collect::<Vec<_>>(),
-        "linearity": linearity(setup, r),
-        "prepeak_dissipation": r.monitor.prepeak_dissipation.as_ref().map(|d| json!({
-            "step": d.step, "reaction_N": d.reaction,
-            "contact_zone_mm": d.contact_zone_mm, "midspan_band_mm": d.midspan_band_mm,
-            "total_Nmm": d.regions.iter().map(|x| x.1).sum::<f64>(),
-            "negative_Nmm": d.negative_nmm, "negative_facets": d.negative_facets,
-            "regions_Nmm": d.regions.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-        })),
-        "assumptions": inp.assumptions,
-        "kinetic_energy_check": {
-            "max_ratio_to_external_work_before_peak": r.monitor.kinetic_ratio_prepeak,
-            "limit": setup.config.end.kinetic_warning,
-            "warning": r.monitor.kinetic_ratio_prepeak > setup.config.end.kinetic_warning,
+            .map(|((ro, def), &sh)| RollerInfo {
+                name: ro.name.clone(),
+                radius_mm: ro.radius,
+                support: serde_name(&ro.support),
+                candidate_nodes: def.nodes.len() as u64,
+                seated_by_mm: sh,
+            })
+            .collect(),
+        linearity: linearity(setup, r),
+        prepeak_dissipation: r.monitor.prepeak_dissipation.as_ref().map(|d| {
+            PrepeakDissipation {
+                step: d.step,
+                reaction_n: d.reaction,
+                contact_zone_mm: d.contact_zone_mm,
+                midspan_band_mm: d.midspan_band_mm,
+                total_nmm: d.regions.iter().map(|x| x.1).sum::<f64>(),
+                negative_nmm: d.negative_nmm,
+                negative_facets: d.negative_facets,
+                regions_nmm: d.regions.iter().cloned().collect(),
+            }
+        }),
+        assumptions: inp.assumptions.clone(),
+        kinetic_energy_check: KineticCheck {
+            max_ratio_to_external_work_before_peak: r.monitor.kinetic_ratio_prepeak,
+            limit: cfg.end.kinetic_warning,
+            warning: r.monitor.kinetic_ratio_prepeak > cfg.end.kinetic_warning,
         },
-        "peak_snapshot_step": r.monitor.peak_snapshot_step,
-        "analysis": (inp.analysis)(s),
-        "energy_Nmm": {
-            "kinetic": s.energy.kinetic, "internal": s.energy.internal,
-            "external": s.energy.external, "damping": s.energy.damping,
-            "friction": s.energy.friction,
-            "balance_error_final": s.energy.balance_error(),
-            "balance_error_max": max_err / s.energy.external.abs().max(1e-30),
-            "balance_error_definition": "largest |W_ext - (E_kin + W_int + W_damp + D_fric)| over the run divided by the final W_ext",
+        peak_snapshot_step: r.monitor.peak_snapshot_step,
+        analysis: (inp.analysis)(s),
+        energy: Energy {
+            kinetic: s.energy.kinetic,
+            internal: s.energy.internal,
+            external: s.energy.external,
+            damping: s.energy.damping,
+            friction: s.energy.friction,
+            balance_error_final: s.energy.balance_error(),
+            balance_error_max: max_err / s.energy.external.abs().max(1e-30),
+            balance_error_definition: "largest |W_ext - (E_kin + W_int + W_damp + D_fric)| over the run divided by the final W_ext".into(),
         },
-        "timings": {
-            "wall_s": r.wall_s, "per_step_s": per_step,
-            "wall_to_peak_s": r.monitor.peak_wall_s,
-            "ns_per_facet_step": per_step * 1e9 / m.facet_count().max(1) as f64,
-            "threads": rayon::current_num_threads(),
+        timings: Timings {
+            wall_s: r.wall_s,
+            per_step_s: per_step,
+            wall_to_peak_s: r.monitor.peak_wall_s,
+            ns_per_facet_step: per_step * 1e9 / m.facet_count().max(1) as f64,
+            threads: rayon::current_num_threads() as u64,
         },
-    });
-    let text = serde_json::to_string_pretty(&doc).map_err(|e| RunError::Failed(e.to_string()))?;
-    let path = inp.dir.join("summary.json");
-    write_atomic(&path, |w| std::io::Write::write_all(w, text.as_bytes()))?;
-    Ok(())
+    };
+    Ok(summary)
 }
 
 /// Loads a tessellation for a run, as an input error when it cannot be read.

@@ -142,6 +142,47 @@ fn killed_and_restarted_run_gives_the_same_curve() {
 }
 
 #[test]
+fn a_restart_keeps_the_tags_of_the_start() {
+    let d = tempfile::tempdir().unwrap();
+    let (tess, cfg) = fixture(d.path());
+    let part = d.path().join("part");
+    let p = part.to_string_lossy().into_owned();
+    let o = ldpm_run(&[
+        &tess,
+        "--config",
+        &cfg,
+        "-o",
+        &p,
+        "-q",
+        "--tag",
+        "geometry=cube",
+        "--tag",
+        "realization=7",
+        "--checkpoint-every",
+        "37",
+        "--abort-after",
+        "130",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--abort-after"), "{}", stderr(&o));
+    assert!(part.join("tags.json").exists());
+    // tags on a restart would contradict the recorded ones
+    let o = ldpm_run(&["--restart", &p, "-q", "--tag", "realization=8"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("tags.json"), "{}", stderr(&o));
+    let o = ldpm_run(&["--restart", &p, "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: ldpm_formats::report::RunSummary =
+        ldpm_formats::report::read_json(&part.join("summary.json")).unwrap();
+    let want: std::collections::BTreeMap<String, String> =
+        [("geometry", "cube"), ("realization", "7")]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+    assert_eq!(s.tags, want);
+}
+
+#[test]
 fn curve_does_not_depend_on_threads() {
     let d = tempfile::tempdir().unwrap();
     let (tess, cfg) = fixture(d.path());

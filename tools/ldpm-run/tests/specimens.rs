@@ -25,11 +25,12 @@ fn run_case(tess: &Tessellation, config: &str) -> (RunReport, serde_json::Value,
     let none = |_: &State<CusatisHistory>| Vec::new();
     let post = |s: &State<CusatisHistory>| {
         let w = ldpm_run::analysis::crack_openings(&model, &law, s);
-        if beam {
-            ldpm_run::analysis::beam_crack(&model, &w, bbox[2], bbox[0], 4.0)
-        } else {
-            serde_json::Value::Null
-        }
+        beam.then(|| ldpm_formats::report::Analysis {
+            beam_crack: Some(ldpm_run::analysis::beam_crack(
+                &model, &w, bbox[2], bbox[0], 4.0,
+            )),
+            ..Default::default()
+        })
     };
     let opts = RunOptions::default();
     let dissipation =
@@ -46,7 +47,7 @@ fn run_case(tess: &Tessellation, config: &str) -> (RunReport, serde_json::Value,
         analysis: &post,
         dissipation: Some(&dissipation),
         assumptions,
-        tags: serde_json::Value::Null,
+        tags: Default::default(),
     };
     let r = ldpm_run::run::run(&inp, None, &mut ()).unwrap();
     let summary: serde_json::Value =
@@ -178,7 +179,7 @@ fn three_point_bending_drops_after_the_peak_and_finds_the_crack() {
     );
     assert_eq!(r.stop_reason, "post_peak");
     assert!(r.peak.reaction > 0.0);
-    let crack = &summary["analysis"];
+    let crack = &summary["analysis"]["beam_crack"];
     assert_eq!(crack["found"], true);
     let dist = crack["distance_from_midspan_mm"].as_f64().unwrap();
     assert!(

@@ -36,6 +36,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use ldpm_formats::chart::{Chart, LegendPosition, Series};
+use ldpm_formats::report::{CaseRecord, RunSummary, check_version, parse_json};
 
 use crate::{McError, write_text};
 
@@ -195,8 +196,22 @@ fn read_json<'a>(path: &Path, cache: &'a mut Files) -> Result<&'a Value, McError
     if !cache.contains_key(path) {
         let text =
             std::fs::read_to_string(path).map_err(|e| input(format!("{}: {e}", path.display())))?;
-        let v: Value = serde_json::from_str(&text)
-            .map_err(|e| input(format!("{}: not JSON: {e}", path.display())))?;
+        let v: Value = if path.file_name().is_some_and(|n| n == "case.json") {
+            let c: CaseRecord = parse_json(&text, path).map_err(|e| input(e.to_string()))?;
+            serde_json::to_value(c).map_err(|e| input(format!("{}: {e}", path.display())))?
+        } else {
+            serde_json::from_str(&text)
+                .map_err(|e| input(format!("{}: not JSON: {e}", path.display())))?
+        };
+        // Values of a run summary are addressed in its JSON (the study spec's pointers),
+        // but a summary of a newer format than this build knows is refused.
+        if path.file_name().is_some_and(|n| n == "summary.json") {
+            let found = v
+                .get("format_version")
+                .and_then(Value::as_u64)
+                .map(|x| u32::try_from(x).unwrap_or(u32::MAX));
+            check_version::<RunSummary>(found, path).map_err(|e| input(e.to_string()))?;
+        }
         cache.insert(path.to_path_buf(), v);
     }
     Ok(&cache[path])
@@ -269,25 +284,12 @@ pub fn study(spec: &StudySpec, root: &Path) -> Result<StudyResult, McError> {
     let mut cases = Vec::new();
     for d in &dirs {
         let mut cache = Files::new();
-        let c = read_json(&d.join("case.json"), &mut cache)?;
-        let num = |k: &str| {
-            c.get(k)
-                .and_then(Value::as_f64)
-                .ok_or_else(|| input(format!("{}: case.json has no number `{k}`", d.display())))
-        };
-        let x = num("x")?;
-        let exit = num("exit")? as i64;
-        let series = c
-            .get("series")
-            .and_then(Value::as_str)
-            .unwrap_or("")
-            .to_string();
-        let realization = c.get("realization").and_then(Value::as_i64).unwrap_or(0);
-        let message = c
-            .get("message")
-            .and_then(Value::as_str)
-            .unwrap_or("")
-            .to_string();
+        let case = d.join("case.json");
+        let text = std::fs::read_to_string(&case)
+            .map_err(|e| input(format!("{}: {e}", case.display())))?;
+        let c: CaseRecord = parse_json(&text, &case).map_err(|e| input(e.to_string()))?;
+        let (x, exit, series, realization, message) =
+            (c.x, c.exit, c.series, c.realization, c.message);
         let (cost, values, exact) = if exit == 0 {
             let cost = lookup(d, &spec.cost, &mut cache)?;
             let mut values = Vec::new();

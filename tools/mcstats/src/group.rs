@@ -423,7 +423,7 @@ mod tests {
                 .map(|(k, v)| (k.to_string(), v.to_string()))
                 .collect(),
             test,
-            specimen: serde_json::json!({"Cube": {"edge": 150.0}}),
+            specimen: ldpm_formats::particles::Specimen::Cube { edge: 150.0 },
             peak: crate::input::Peak {
                 force_n: fp,
                 displacement_mm: dp,

@@ -1,5 +1,6 @@
-//! Reading run directories written by `ldpm-run`: `summary.json` (required fields checked one
-//! by one, so a bad file gives a one-line error naming the file and the field) and
+//! Reading run directories written by `ldpm-run`: `summary.json` (through the typed
+//! `ldpm_formats::report::RunSummary` its writer uses, so a bad file gives a one-line error
+//! naming the file and the field) and
 //! `curve.csv` (columns found by name in the header).
 //!
 //! F@P and D@P follow the seed: for compression (cube, cylinder, a prism under compression)
@@ -12,8 +13,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use ldpm_formats::particles::Specimen;
+use ldpm_formats::report::{ReadProblem, RunSummary, parse_json};
 use serde::Serialize;
-use serde_json::Value;
 
 use crate::McError;
 
@@ -118,8 +120,8 @@ pub struct Run {
     pub tags: BTreeMap<String, String>,
     /// Test type.
     pub test: Test,
-    /// The specimen as `summary.json` gives it (e.g. `{"Cube":{"edge":150.0}}`).
-    pub specimen: Value,
+    /// The specimen of the run.
+    pub specimen: Specimen,
     /// Peak values.
     pub peak: Peak,
     /// F@P in MPa (compression) or kN (bending).
@@ -156,64 +158,6 @@ pub struct Run {
 /// Columns `mcstats` needs from `curve.csv`.
 pub const CURVE_COLUMNS: [&str; 4] = ["displacement_mm", "reaction_N", "stress_MPa", "strain"];
 
-fn field<'a>(v: &'a Value, path: &str, file: &Path) -> Result<&'a Value, McError> {
-    let mut cur = v;
-    for part in path.split('.') {
-        cur = cur.get(part).ok_or_else(|| {
-            McError::Input(format!(
-                "{}: missing field '{path}'; the run directory must be a finished ldpm-run run (rerun it, or leave it out of the inputs)",
-                file.display()
-            ))
-        })?;
-    }
-    Ok(cur)
-}
-
-fn number(v: &Value, path: &str, file: &Path) -> Result<f64, McError> {
-    let x = field(v, path, file)?;
-    x.as_f64().ok_or_else(|| {
-        McError::Input(format!(
-            "{}: field '{path}' must be a number, found {x}",
-            file.display()
-        ))
-    })
-}
-
-fn finite(v: &Value, path: &str, file: &Path) -> Result<f64, McError> {
-    let x = number(v, path, file)?;
-    if !x.is_finite() {
-        return Err(McError::Input(format!(
-            "{}: field '{path}' is not finite ({x})",
-            file.display()
-        )));
-    }
-    Ok(x)
-}
-
-fn integer(v: &Value, path: &str, file: &Path) -> Result<u64, McError> {
-    let x = field(v, path, file)?;
-    x.as_u64().ok_or_else(|| {
-        McError::Input(format!(
-            "{}: field '{path}' must be a non-negative integer, found {x}",
-            file.display()
-        ))
-    })
-}
-
-fn object<'a>(
-    v: &'a Value,
-    path: &str,
-    file: &Path,
-) -> Result<&'a serde_json::Map<String, Value>, McError> {
-    let x = field(v, path, file)?;
-    x.as_object().ok_or_else(|| {
-        McError::Input(format!(
-            "{}: field '{path}' must be an object, found {x}",
-            file.display()
-        ))
-    })
-}
-
 /// Parses the text of a `summary.json` (`file` names it in errors).
 pub fn parse_summary(text: &str, dir: &Path, file: &Path) -> Result<Run, McError> {
     parse_summary_measure(text, dir, file, None)
@@ -226,47 +170,47 @@ pub fn parse_summary_measure(
     file: &Path,
     measure: Option<&str>,
 ) -> Result<Run, McError> {
-    let v: Value = serde_json::from_str(text).map_err(|e| {
+    let v: RunSummary = parse_json(text, file).map_err(|e| {
+        if let ReadProblem::Invalid(path, _) = &e.problem
+            && let Some(tag) = path.strip_prefix("tags.")
+        {
+            return McError::Input(format!(
+                "{}: tag '{tag}' must be a string; tags come from ldpm-run --tag KEY=VALUE",
+                file.display()
+            ));
+        }
+        let hint = match e.problem {
+            ReadProblem::Missing(_) | ReadProblem::Invalid(..) => {
+                "; the run directory must be a finished ldpm-run run (rerun it, or leave it out of the inputs)"
+            }
+            _ => "",
+        };
+        McError::Input(format!("{e}{hint}"))
+    })?;
+    let bad = |what: &str, x: f64| {
         McError::Input(format!(
-            "{}: not valid JSON ({e}); the run may have been interrupted: rerun it",
+            "{}: field '{what}' is not finite ({x})",
             file.display()
         ))
-    })?;
-    if !v.is_object() {
-        return Err(McError::Input(format!(
-            "{}: expected a JSON object (an ldpm-run summary)",
-            file.display()
-        )));
-    }
-    let mut tags = BTreeMap::new();
-    for (k, t) in object(&v, "tags", file)? {
-        let s = t.as_str().ok_or_else(|| {
-            McError::Input(format!(
-                "{}: tag '{k}' must be a string, found {t}; tags come from ldpm-run --tag KEY=VALUE",
-                file.display()
-            ))
-        })?;
-        tags.insert(k.clone(), s.to_owned());
-    }
-    let specimen = field(&v, "specimen", file)?.clone();
-    let (kind, dims) = specimen
-        .as_object()
-        .and_then(|o| o.iter().next())
-        .map(|(k, d)| (k.clone(), d.clone()))
-        .ok_or_else(|| {
-            McError::Input(format!(
-                "{}: field 'specimen' must be an object such as {{\"Cube\":{{\"edge\":150.0}}}}, found {specimen}",
-                file.display()
-            ))
-        })?;
-    let peak = Peak {
-        force_n: finite(&v, "peak.force_N", file)?,
-        displacement_mm: finite(&v, "peak.displacement_mm", file)?,
-        stress_mpa: finite(&v, "peak.stress_MPa", file)?,
-        strain: finite(&v, "peak.strain", file)?,
-        time_s: finite(&v, "peak.time_s", file)?,
-        step: integer(&v, "peak.step", file)?,
     };
+    let finite = |what: &str, x: f64| {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(bad(what, x))
+        }
+    };
+    let mut tags = v.tags;
+    let p = &v.peak;
+    let peak = Peak {
+        force_n: finite("peak.force_N", p.force_n)?,
+        displacement_mm: finite("peak.displacement_mm", p.displacement_mm)?,
+        stress_mpa: finite("peak.stress_MPa", p.stress_mpa)?,
+        strain: finite("peak.strain", p.strain)?,
+        time_s: finite("peak.time_s", p.time_s)?,
+        step: p.step,
+    };
+    let specimen = v.specimen;
     let test = match tags.get("test").map(String::as_str) {
         Some("compression") => Test::Compression,
         Some("bending") => Test::Bending,
@@ -277,28 +221,26 @@ pub fn parse_summary_measure(
             )));
         }
         None => {
-            let is_prism = kind.eq_ignore_ascii_case("prism");
             let tagged_beam = tags.get("geometry").is_some_and(|g| g == "beam");
-            let slender = match (
-                dims.get("lx").and_then(Value::as_f64),
-                dims.get("ly").and_then(Value::as_f64),
-            ) {
-                (Some(lx), Some(ly)) => (lx - 4.0 * ly).abs() <= 1e-6 * lx.abs(),
-                _ => false,
-            };
-            if is_prism && (tagged_beam || slender) {
-                Test::Bending
-            } else {
-                Test::Compression
+            match specimen {
+                // the seed's 400 × 100 × 100 mm beam is a prism with lx = 4 ly
+                Specimen::Prism { lx, ly, .. }
+                    if tagged_beam || (lx - 4.0 * ly).abs() <= 1e-6 * lx.abs() =>
+                {
+                    Test::Bending
+                }
+                _ => Test::Compression,
             }
         }
     };
     if !tags.contains_key("geometry") {
-        let g = match (kind.to_ascii_lowercase().as_str(), test) {
-            ("prism", Test::Bending) => "beam".to_owned(),
-            (k, _) => k.to_owned(),
+        let g = match (&specimen, test) {
+            (Specimen::Prism { .. }, Test::Bending) => "beam",
+            (Specimen::Prism { .. }, _) => "prism",
+            (Specimen::Cube { .. }, _) => "cube",
+            (Specimen::Cylinder { .. }, _) => "cylinder",
         };
-        tags.insert("geometry".to_owned(), g);
+        tags.insert("geometry".to_owned(), g.to_owned());
     }
     let (fp, dp) = match test {
         Test::Compression => (peak.stress_mpa, peak.strain),
@@ -307,13 +249,10 @@ pub fn parse_summary_measure(
     let dp = match measure {
         None => dp,
         Some(m) => {
-            let gauges = v.pointer("/peak/gauges").and_then(Value::as_object);
-            let known: Vec<&str> = gauges
-                .map(|g| g.keys().map(String::as_str).collect())
-                .unwrap_or_default();
-            gauges
-                .and_then(|g| g.get(m))
-                .and_then(Value::as_f64)
+            let known: Vec<&str> = p.gauges.keys().map(String::as_str).collect();
+            p.gauges
+                .get(m)
+                .copied()
                 .filter(|x| x.is_finite())
                 .ok_or_else(|| {
                     McError::Input(format!(
@@ -323,69 +262,46 @@ pub fn parse_summary_measure(
                 })?
         }
     };
-    let stop_reason = field(&v, "stop_reason", file)?
-        .as_str()
-        .ok_or_else(|| {
-            McError::Input(format!(
-                "{}: field 'stop_reason' must be a string",
-                file.display()
-            ))
-        })?
-        .to_owned();
-    let steps = integer(&v, "steps", file)?;
-    let model = [
-        integer(&v, "model.nodes", file)?,
-        integer(&v, "model.facets", file)?,
-        integer(&v, "model.tets", file)?,
-    ];
-    let wall_s = finite(&v, "timings.wall_s", file)?;
-    let per_step_s = finite(&v, "timings.per_step_s", file)?;
-    let ns_per_facet_step = finite(&v, "timings.ns_per_facet_step", file)?;
-    let energy = object(&v, "energy_Nmm", file)?;
-    let external_work_nmm = energy
-        .get("external")
-        .and_then(Value::as_f64)
-        .unwrap_or(f64::NAN);
-    let kin = object(&v, "kinetic_energy_check", file)?;
-    let kinetic_warning = kin.get("warning").and_then(Value::as_bool).unwrap_or(false);
-    let kinetic_ratio = kin
-        .get("max_ratio_to_external_work_before_peak")
-        .and_then(Value::as_f64)
-        .unwrap_or(f64::NAN);
-    let crack = match v.get("analysis").and_then(|a| a.get("beam_crack")) {
-        None | Some(Value::Null) => None,
-        Some(c) => {
-            let found = c.get("found").and_then(Value::as_bool).ok_or_else(|| {
-                McError::Input(format!(
-                    "{}: field 'analysis.beam_crack.found' must be true or false",
-                    file.display()
-                ))
-            })?;
-            if found {
-                Some(Crack {
-                    found,
-                    x_mm: Some(finite(&v, "analysis.beam_crack.x_mm", file)?),
-                    distance_mm: Some(finite(
-                        &v,
-                        "analysis.beam_crack.distance_from_midspan_mm",
-                        file,
-                    )?),
-                    max_opening_mm: Some(finite(
-                        &v,
-                        "analysis.beam_crack.max_bottom_opening_mm",
-                        file,
-                    )?),
+    let model = [v.model.nodes, v.model.facets, v.model.tets];
+    let t = &v.timings;
+    let wall_s = finite("timings.wall_s", t.wall_s)?;
+    let per_step_s = finite("timings.per_step_s", t.per_step_s)?;
+    let ns_per_facet_step = finite("timings.ns_per_facet_step", t.ns_per_facet_step)?;
+    let external_work_nmm = v.energy.external;
+    let kinetic_warning = v.kinetic_energy_check.warning;
+    let kinetic_ratio = v
+        .kinetic_energy_check
+        .max_ratio_to_external_work_before_peak;
+    let crack = match v.analysis.and_then(|a| a.beam_crack) {
+        None => None,
+        Some(c) if c.found => {
+            let need = |what: &str, x: Option<f64>| {
+                x.filter(|x| x.is_finite()).ok_or_else(|| {
+                    McError::Input(format!(
+                        "{}: field 'analysis.beam_crack.{what}' must be a finite number when a crack was found",
+                        file.display()
+                    ))
                 })
-            } else {
-                Some(Crack {
-                    found,
-                    x_mm: None,
-                    distance_mm: None,
-                    max_opening_mm: None,
-                })
-            }
+            };
+            Some(Crack {
+                found: true,
+                x_mm: Some(need("x_mm", c.x_mm)?),
+                distance_mm: Some(need(
+                    "distance_from_midspan_mm",
+                    c.distance_from_midspan_mm,
+                )?),
+                max_opening_mm: Some(need("max_bottom_opening_mm", c.max_bottom_opening_mm)?),
+            })
         }
+        Some(_) => Some(Crack {
+            found: false,
+            x_mm: None,
+            distance_mm: None,
+            max_opening_mm: None,
+        }),
     };
+    let stop_reason = v.stop_reason;
+    let steps = v.steps;
     Ok(Run {
         dir: dir.to_path_buf(),
         tags,

@@ -130,6 +130,28 @@ fn bad_inputs_are_clear_errors() {
         e.contains("summary.json") && e.contains("/peak/stress_MPa"),
         "{e}"
     );
+    // a summary of a newer format is refused, naming the file
+    std::fs::write(
+        ts.join("a/summary.json"),
+        r#"{"format_version": 99, "peak": {"stress_MPa": 1}, "timings": {"wall_to_peak_s": 1}}"#,
+    )
+    .unwrap();
+    let e = study(&spec.study[0], &root).unwrap_err().to_string();
+    assert!(
+        e.contains("summary.json") && e.contains("format_version 99"),
+        "{e}"
+    );
+    // case.json is read through its type: a missing field is named
+    std::fs::write(
+        ts.join("a/case.json"),
+        r#"{"x": 1, "series": "s", "realization": 1, "wall_s": 1}"#,
+    )
+    .unwrap();
+    let e = study(&spec.study[0], &root).unwrap_err().to_string();
+    assert!(
+        e.contains("case.json") && e.contains("missing field 'exit'"),
+        "{e}"
+    );
     // a bad reference rule
     let bad = SPEC.replace("reference = \"min\"", "reference = \"finest\"");
     let spec: Spec = toml::from_str(&bad).unwrap();
