@@ -5,6 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::law::cusatis::{CUSATIS_PARAMS, CusatisParams, Need, Range};
+
 /// A whole run configuration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -59,7 +61,6 @@ pub enum LawKind {
 /// Facet material. `E0` and `alpha` are always needed; the law `cusatis` needs the rest
 /// (shipped presets: `pipelines/configs/materials/`, merged with `ldpm-run --material`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct Material {
     /// `elastic` (default) or `cusatis`.
     #[serde(default)]
@@ -73,42 +74,11 @@ pub struct Material {
     /// Shear-normal coupling α = E_T / E_N (≥ 0). Macroscopic E ≈ E_0(2+3α)/(4+α),
     /// ν ≈ (1−α)/(4+α).
     pub alpha: f64,
-    /// Tensile strength σ_t, MPa.
-    pub sigma_t: Option<f64>,
-    /// Tensile characteristic length ℓ_t, mm.
-    pub lt: Option<f64>,
-    /// Shear/tensile strength ratio σ_s/σ_t.
-    pub r_st: Option<f64>,
-    /// Softening exponent n_t.
-    pub nt: Option<f64>,
-    /// Compressive yield stress σ_c0, MPa.
-    pub sigma_c0: Option<f64>,
-    /// Initial hardening modulus ratio H_c0/E_0.
-    pub hc0: Option<f64>,
-    /// Final hardening modulus ratio H_c1/E_0 (default 0.1).
-    pub hc1: Option<f64>,
-    /// Transitional strain ratio κ_c0.
-    pub kc0: Option<f64>,
-    /// Deviatoric strain threshold ratio κ_c1.
-    pub kc1: Option<f64>,
-    /// Deviatoric damage parameter κ_c2.
-    pub kc2: Option<f64>,
-    /// ε_V0/ε_c0 (default 0.1).
-    pub kc3: Option<f64>,
-    /// Initial internal friction μ_0.
-    pub mu0: Option<f64>,
-    /// Asymptotic internal friction μ_∞ (default 0).
-    pub muinf: Option<f64>,
-    /// Transitional normal stress σ_N0, MPa.
-    pub sigma_n0: Option<f64>,
-    /// Densification ratio E_d/E_0 (default 1).
-    pub ed: Option<f64>,
-    /// Volumetric–deviatoric coupling β (default 0).
-    pub beta: Option<f64>,
-    /// Tensile unloading parameter k_t (default 0).
-    pub kt: Option<f64>,
-    /// Shear softening ratio r_s (default 0).
-    pub rs: Option<f64>,
+    /// The Cusatis parameters by key (`sigma_t`, `mu0`, …): their units, defaults and
+    /// ranges are the table [`CUSATIS_PARAMS`] (`docs/ldpm-run.md`); another key is an
+    /// input error.
+    #[serde(flatten)]
+    pub params: std::collections::BTreeMap<String, toml::Value>,
     /// Strain-rate effect (§9), default off.
     #[serde(default)]
     pub rate_effect: bool,
@@ -122,139 +92,78 @@ pub struct Material {
     pub sources: std::collections::BTreeMap<String, String>,
 }
 
-/// The Cusatis parameters that may be left out, with the value the law then uses and where
-/// that value comes from (`ldpm-reference.md` §10.2). One home: [`Material::cusatis`] takes its
-/// defaults from here and `summary.json` lists the ones a run used under `assumptions`.
-pub const CUSATIS_DEFAULTS: [(&str, f64, &str); 7] = [
-    (
-        "hc1",
-        0.1,
-        "H_c1/E_0 = 0.1: the post-2011 final hardening ratio of the open LDPM codes (ldpm-reference.md §10.2)",
-    ),
-    (
-        "kc3",
-        0.1,
-        "ε_V0/ε_c0 = 0.1, hard-coded in [VUEL]/[JAX] (ldpm-reference.md §10.1)",
-    ),
-    (
-        "muinf",
-        0.0,
-        "μ_∞ = 0, every calibrated set of Cusatis et al. 2011 Part II (ldpm-reference.md §10.2)",
-    ),
-    (
-        "ed",
-        1.0,
-        "E_d/E_0 = 1, Cusatis et al. 2011 Part II §3 (ldpm-reference.md §10.2)",
-    ),
-    (
-        "beta",
-        0.0,
-        "β = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)",
-    ),
-    (
-        "kt",
-        0.0,
-        "k_t = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)",
-    ),
-    (
-        "rs",
-        0.0,
-        "r_s = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)",
-    ),
-];
-
-fn cusatis_default(key: &str) -> f64 {
-    CUSATIS_DEFAULTS
-        .iter()
-        .find(|d| d.0 == key)
-        .map(|d| d.1)
-        .expect("key is in CUSATIS_DEFAULTS")
-}
-
 impl Material {
     /// The Cusatis parameters, or the name of the first missing or invalid one.
     pub fn cusatis(&self) -> Result<crate::law::cusatis::CusatisParams, String> {
+        self.check_keys()?;
         let need = |v: Option<f64>, name: &str| {
             v.ok_or_else(|| format!("material.{name} is required by law = \"cusatis\" (see pipelines/configs/materials/)"))
         };
-        let or = |v: Option<f64>, d: f64| v.unwrap_or(d);
-        let p = crate::law::cusatis::CusatisParams {
-            e0: self.e0,
-            alpha: self.alpha,
-            sigma_t: need(self.sigma_t, "sigma_t")?,
-            lt: need(self.lt, "lt")?,
-            r_st: need(self.r_st, "r_st")?,
-            nt: need(self.nt, "nt")?,
-            sigma_c0: need(self.sigma_c0, "sigma_c0")?,
-            hc0: need(self.hc0, "hc0")?,
-            hc1: or(self.hc1, cusatis_default("hc1")),
-            kc0: need(self.kc0, "kc0")?,
-            kc1: need(self.kc1, "kc1")?,
-            kc2: need(self.kc2, "kc2")?,
-            kc3: or(self.kc3, cusatis_default("kc3")),
-            mu0: need(self.mu0, "mu0")?,
-            muinf: or(self.muinf, cusatis_default("muinf")),
-            sigma_n0: need(self.sigma_n0, "sigma_n0")?,
-            ed: or(self.ed, cusatis_default("ed")),
-            beta: or(self.beta, cusatis_default("beta")),
-            kt: or(self.kt, cusatis_default("kt")),
-            rs: or(self.rs, cusatis_default("rs")),
-            rate_effect: self.rate_effect,
-            rate_c0: if self.rate_effect {
-                need(self.rate_c0, "rate_c0")?
-            } else {
-                or(self.rate_c0, 1.0)
-            },
-            rate_c1: if self.rate_effect {
-                need(self.rate_c1, "rate_c1")?
-            } else {
-                or(self.rate_c1, 0.0)
-            },
+        let rate = if self.rate_effect {
+            (
+                true,
+                need(self.rate_c0, "rate_c0")?,
+                need(self.rate_c1, "rate_c1")?,
+            )
+        } else {
+            (
+                false,
+                self.rate_c0.unwrap_or(1.0),
+                self.rate_c1.unwrap_or(0.0),
+            )
         };
-        let pos = [
-            ("sigma_t", p.sigma_t),
-            ("lt", p.lt),
-            ("r_st", p.r_st),
-            ("sigma_c0", p.sigma_c0),
-            ("kc0", p.kc0),
-            ("sigma_n0", p.sigma_n0),
-            ("ed", p.ed),
-            ("rate_c0", p.rate_c0),
-        ];
-        for (name, v) in pos {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("material.{name} = {v}: must be a positive number"));
-            }
-        }
-        let nonneg = [
-            ("nt", p.nt),
-            ("hc0", p.hc0),
-            ("hc1", p.hc1),
-            ("kc1", p.kc1),
-            ("kc2", p.kc2),
-            ("kc3", p.kc3),
-            ("mu0", p.mu0),
-            ("muinf", p.muinf),
-            ("beta", p.beta),
-            ("kt", p.kt),
-            ("rs", p.rs),
-            ("rate_c1", p.rate_c1),
-        ];
-        for (name, v) in nonneg {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("material.{name} = {v}: must be a number ≥ 0"));
-            }
-        }
-        if p.kc0 < 1.0 {
+        let p = CusatisParams::resolve(self.e0, self.alpha, |k| self.param(k), rate)
+            .map_err(|e| e.to_string())?;
+        let (c0, c1) = (p.rate_c0, p.rate_c1);
+        if !Range::Positive.holds(c0) {
             return Err(format!(
-                "material.kc0 = {}: must be ≥ 1 (ε_c1 = κ_c0 ε_c0)",
-                p.kc0
+                "material.rate_c0 = {c0}: must be a positive number"
             ));
+        }
+        if !Range::NonNegative.holds(c1) {
+            return Err(format!("material.rate_c1 = {c1}: must be a number ≥ 0"));
         }
         if p.alpha <= 0.0 {
             return Err("material.alpha must be > 0 for law = \"cusatis\"".into());
         }
         Ok(p)
+    }
+
+    /// A parameter of the law as given (`None`: absent).
+    pub fn param(&self, key: &str) -> Option<f64> {
+        match self.params.get(key)? {
+            toml::Value::Float(x) => Some(*x),
+            toml::Value::Integer(i) => Some(*i as f64),
+            _ => None,
+        }
+    }
+
+    /// Every key of `[material]` beside the fixed ones must be a parameter of the table,
+    /// and a number.
+    pub fn check_keys(&self) -> Result<(), String> {
+        match self
+            .params
+            .keys()
+            .find(|k| !CUSATIS_PARAMS.iter().any(|p| p.key == k.as_str()))
+        {
+            None => {
+                if let Some((k, v)) = self
+                    .params
+                    .iter()
+                    .find(|(_, v)| !matches!(v, toml::Value::Float(_) | toml::Value::Integer(_)))
+                {
+                    return Err(format!("material.{k} = {v}: must be a number"));
+                }
+                Ok(())
+            }
+            Some(k) => {
+                let known: Vec<&str> = CUSATIS_PARAMS.iter().map(|p| p.key).collect();
+                Err(format!(
+                    "material.{k}: unknown key; [material] takes law, name, E0, alpha, rate_effect, rate_c0, rate_c1, sources and the law's parameters {}",
+                    known.join(", ")
+                ))
+            }
+        }
     }
 }
 
@@ -874,6 +783,7 @@ impl RunConfig {
 
     /// Checks the ranges of every parameter.
     pub fn validate(&self) -> Result<(), String> {
+        self.material.check_keys()?;
         let pos = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -1082,7 +992,10 @@ impl RunConfig {
         walk_defaults(&full, Some(&given), "", &mut out);
         if self.material.law == LawKind::Cusatis {
             let m = toml::Table::try_from(&self.material).unwrap_or_default();
-            for (key, value, source) in CUSATIS_DEFAULTS {
+            for (key, value, source) in CUSATIS_PARAMS.iter().filter_map(|p| match p.need {
+                Need::Default(v, src) => Some((p.key, v, src)),
+                Need::Required => None,
+            }) {
                 if !m.contains_key(key) {
                     out.push(serde_json::json!({
                         "name": format!("material.{key}"), "value": value, "source": source,

@@ -261,6 +261,11 @@ fn bad_inputs_exit_2_naming_the_problem() {
         ),
         (
             tess.clone(),
+            RUN.replace("alpha = 0.25", "alpha = 0.25\nsigma_t = \"strong\""),
+            "material.sigma_t = \"strong\": must be a number",
+        ),
+        (
+            tess.clone(),
             RUN.replace("set = \"z+\"", "set = \"top\""),
             "top",
         ),

@@ -385,3 +385,66 @@ fn elastic_cycles_across_zero_normal_strain_book_a_small_energy_of_either_sign()
         "both signs expected, got {signs:?}"
     );
 }
+
+/// The docs table of the law's parameters is the one the code defines (`DOCS_UPDATE=1`
+/// rewrites it in docs/ldpm-run.md).
+#[test]
+fn the_parameter_table_in_the_docs_is_the_code_s() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/ldpm-run.md");
+    let doc = std::fs::read_to_string(&path).unwrap();
+    let (open, close) = (
+        "<!-- cusatis-params: generated, do not edit by hand -->\n",
+        "<!-- /cusatis-params -->",
+    );
+    let a = doc.find(open).expect("opening marker") + open.len();
+    let b = doc.find(close).expect("closing marker");
+    let table = ldpm_run::law::cusatis::params_markdown();
+    if std::env::var_os("DOCS_UPDATE").is_some() {
+        std::fs::write(&path, format!("{}{table}{}", &doc[..a], &doc[b..])).unwrap();
+        return;
+    }
+    assert_eq!(
+        &doc[a..b],
+        table,
+        "docs/ldpm-run.md's parameter table differs from CUSATIS_PARAMS: DOCS_UPDATE=1 cargo test --release -p ldpm-run --test law"
+    );
+}
+
+/// Every parameter of the table resolves from a lookup, defaults apply only to optional
+/// ones, and each range is enforced with a message naming the key.
+#[test]
+fn the_parameter_table_drives_defaults_and_validation() {
+    use ldpm_run::law::cusatis::{CUSATIS_PARAMS, Need, ParamError};
+    let full = params();
+    let get_full = |k: &str| {
+        let v = serde_json::to_value(full).unwrap();
+        v[k].as_f64()
+    };
+    let p = CusatisParams::resolve(full.e0, full.alpha, get_full, (false, 1.0, 0.0)).unwrap();
+    assert_eq!(p, full);
+    assert_eq!(CUSATIS_PARAMS.len(), 18);
+    for spec in CUSATIS_PARAMS {
+        let without = |k: &str| if k == spec.key { None } else { get_full(k) };
+        let r = CusatisParams::resolve(full.e0, full.alpha, without, (false, 1.0, 0.0));
+        match spec.need {
+            Need::Required => assert_eq!(r.unwrap_err(), ParamError::Missing(spec.key)),
+            Need::Default(d, _) => {
+                let v = serde_json::to_value(r.unwrap()).unwrap();
+                assert_eq!(v[spec.key].as_f64(), Some(d), "{}", spec.key);
+            }
+        }
+        let bad = |k: &str| {
+            if k == spec.key {
+                Some(-1.0)
+            } else {
+                get_full(k)
+            }
+        };
+        let e = CusatisParams::resolve(full.e0, full.alpha, bad, (false, 1.0, 0.0)).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with(&format!("material.{} = -1: must be", spec.key)),
+            "{e}"
+        );
+    }
+}

@@ -12,56 +12,233 @@ use serde::{Deserialize, Serialize};
 
 use super::{FacetInput, FacetLaw};
 
-/// Parameters of the law (units MPa, mm; ratios dimensionless). Names follow
-/// `ldpm-reference.md` §10.1.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct CusatisParams {
-    /// Normal modulus E_0, MPa.
-    pub e0: f64,
-    /// Shear–normal coupling α.
-    pub alpha: f64,
-    /// Tensile strength σ_t, MPa.
-    pub sigma_t: f64,
-    /// Tensile characteristic length ℓ_t = 2E_0G_t/σ_t², mm.
-    pub lt: f64,
-    /// Shear/tensile strength ratio r_st = σ_s/σ_t.
-    pub r_st: f64,
-    /// Softening exponent n_t.
-    pub nt: f64,
-    /// Compressive yield stress σ_c0, MPa.
-    pub sigma_c0: f64,
+/// Whether a parameter of the law must be given, or the value the law takes when it is
+/// not and where that value comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Need {
+    /// The material must give it (the presets in `pipelines/configs/materials/` do).
+    Required,
+    /// The value used when it is absent, and its source.
+    Default(f64, &'static str),
+}
+
+/// The valid values of a parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Range {
+    /// A finite number > 0.
+    Positive,
+    /// A finite number ≥ 0.
+    NonNegative,
+    /// A finite number ≥ 1 (κ_c0: ε_c1 = κ_c0 ε_c0 must not lie below ε_c0).
+    AtLeastOne,
+}
+
+impl Range {
+    /// Whether `v` lies in the range.
+    pub fn holds(self, v: f64) -> bool {
+        v.is_finite()
+            && match self {
+                Range::Positive => v > 0.0,
+                Range::NonNegative => v >= 0.0,
+                Range::AtLeastOne => v >= 1.0,
+            }
+    }
+
+    /// The range as a validation message says it.
+    pub fn text(self) -> &'static str {
+        match self {
+            Range::Positive => "a positive number",
+            Range::NonNegative => "a number ≥ 0",
+            Range::AtLeastOne => "a number ≥ 1 (ε_c1 = κ_c0 ε_c0)",
+        }
+    }
+}
+
+/// One parameter of the law: its key in `[material]` (and field of [`CusatisParams`]), its
+/// symbol, unit, whether it is required, its valid range and its meaning.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamSpec {
+    /// Key in `[material]`.
+    pub key: &'static str,
+    /// Symbol (`ldpm-reference.md` §10.1).
+    pub symbol: &'static str,
+    /// Unit (`-` for a ratio).
+    pub unit: &'static str,
+    /// Required, or the default and its source.
+    pub need: Need,
+    /// Valid values.
+    pub range: Range,
+    /// Meaning.
+    pub doc: &'static str,
+}
+
+/// Defines [`CusatisParams`] and [`CUSATIS_PARAMS`] from one list, so the struct, the
+/// defaults, the validation and the docs table cannot disagree.
+macro_rules! cusatis_params {
+    ($( #[doc = $doc:literal] $field:ident: $symbol:literal, $unit:literal, $need:expr, $range:expr; )+) => {
+        /// Parameters of the law (units MPa, mm; ratios dimensionless). Names follow
+        /// `ldpm-reference.md` §10.1; every parameter but E_0, α and the rate effect's is
+        /// defined in [`CUSATIS_PARAMS`].
+        #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+        pub struct CusatisParams {
+            /// Normal modulus E_0, MPa.
+            pub e0: f64,
+            /// Shear–normal coupling α.
+            pub alpha: f64,
+            $(
+                #[doc = $doc]
+                pub $field: f64,
+            )+
+            /// Strain-rate effect on (§9).
+            pub rate_effect: bool,
+            /// Rate-effect velocity c_0, mm/s.
+            pub rate_c0: f64,
+            /// Rate-effect factor c_1.
+            pub rate_c1: f64,
+        }
+
+        /// The parameters of the law with their units, defaults and ranges, in the order of
+        /// `ldpm-reference.md` §10.1 (the docs table of `docs/ldpm-run.md` is made from it).
+        pub const CUSATIS_PARAMS: &[ParamSpec] = &[
+            $(
+                ParamSpec {
+                    key: stringify!($field),
+                    symbol: $symbol,
+                    unit: $unit,
+                    need: $need,
+                    range: $range,
+                    doc: $doc,
+                },
+            )+
+        ];
+
+        impl CusatisParams {
+            /// The parameters from a lookup by key (`None`: absent, the default applies),
+            /// checked against their ranges; the error names the first bad key.
+            pub fn resolve(
+                e0: f64,
+                alpha: f64,
+                get: impl Fn(&str) -> Option<f64>,
+                rate: (bool, f64, f64),
+            ) -> Result<Self, ParamError> {
+                let mut specs = CUSATIS_PARAMS.iter();
+                Ok(Self {
+                    e0,
+                    alpha,
+                    $(
+                        $field: {
+                            let spec = specs.next().expect("one spec per field");
+                            spec.value(get(spec.key))?
+                        },
+                    )+
+                    rate_effect: rate.0,
+                    rate_c0: rate.1,
+                    rate_c1: rate.2,
+                })
+            }
+        }
+    };
+}
+
+/// A parameter that is absent but required, or out of its range.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamError {
+    /// A required parameter is absent.
+    Missing(&'static str),
+    /// A value out of its range.
+    OutOfRange(&'static str, f64, Range),
+}
+
+impl std::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ParamError::Missing(k) => write!(
+                f,
+                "material.{k} is required by law = \"cusatis\" (see pipelines/configs/materials/)"
+            ),
+            ParamError::OutOfRange(k, v, r) => {
+                write!(f, "material.{k} = {v}: must be {}", r.text())
+            }
+        }
+    }
+}
+
+impl ParamSpec {
+    /// The value the law uses for a given (or absent) value.
+    pub fn value(&self, given: Option<f64>) -> Result<f64, ParamError> {
+        let v = match (given, self.need) {
+            (Some(v), _) => v,
+            (None, Need::Default(d, _)) => d,
+            (None, Need::Required) => return Err(ParamError::Missing(self.key)),
+        };
+        if self.range.holds(v) {
+            Ok(v)
+        } else {
+            Err(ParamError::OutOfRange(self.key, v, self.range))
+        }
+    }
+}
+
+/// The parameter table as a Markdown table (`docs/ldpm-run.md` holds it; a test keeps the two
+/// equal).
+pub fn params_markdown() -> String {
+    let mut s = String::from(
+        "| key | symbol | unit | default | valid | meaning |\n|---|---|---|---|---|---|\n",
+    );
+    for p in CUSATIS_PARAMS {
+        let need = match p.need {
+            Need::Required => "required".to_string(),
+            Need::Default(v, src) => format!("{v} ({src})"),
+        };
+        s.push_str(&format!(
+            "| `{}` | {} | {} | {need} | {} | {} |\n",
+            p.key,
+            p.symbol,
+            p.unit,
+            p.range.text(),
+            p.doc.trim()
+        ));
+    }
+    s
+}
+
+cusatis_params! {
+    /// Tensile strength.
+    sigma_t: "σ_t", "MPa", Need::Required, Range::Positive;
+    /// Tensile characteristic length ℓ_t = 2E_0G_t/σ_t².
+    lt: "ℓ_t", "mm", Need::Required, Range::Positive;
+    /// Shear/tensile strength ratio σ_s/σ_t.
+    r_st: "r_st", "-", Need::Required, Range::Positive;
+    /// Softening exponent.
+    nt: "n_t", "-", Need::Required, Range::NonNegative;
+    /// Compressive yield stress.
+    sigma_c0: "σ_c0", "MPa", Need::Required, Range::Positive;
     /// Initial hardening modulus ratio H_c0/E_0.
-    pub hc0: f64,
+    hc0: "H_c0/E_0", "-", Need::Required, Range::NonNegative;
     /// Final hardening modulus ratio H_c1/E_0.
-    pub hc1: f64,
-    /// Transitional strain ratio κ_c0.
-    pub kc0: f64,
-    /// Deviatoric strain threshold ratio κ_c1.
-    pub kc1: f64,
-    /// Deviatoric damage parameter κ_c2.
-    pub kc2: f64,
-    /// ε_V0/ε_c0 (κ_c3, 0.1 in the reference codes).
-    pub kc3: f64,
-    /// Initial internal friction μ_0.
-    pub mu0: f64,
-    /// Asymptotic internal friction μ_∞.
-    pub muinf: f64,
-    /// Transitional normal stress σ_N0, MPa.
-    pub sigma_n0: f64,
+    hc1: "H_c1/E_0", "-", Need::Default(0.1, "H_c1/E_0 = 0.1: the post-2011 final hardening ratio of the open LDPM codes (ldpm-reference.md §10.2)"), Range::NonNegative;
+    /// Transitional strain ratio.
+    kc0: "κ_c0", "-", Need::Required, Range::AtLeastOne;
+    /// Deviatoric strain threshold ratio.
+    kc1: "κ_c1", "-", Need::Required, Range::NonNegative;
+    /// Deviatoric damage parameter.
+    kc2: "κ_c2", "-", Need::Required, Range::NonNegative;
+    /// ε_V0/ε_c0 (κ_c3).
+    kc3: "κ_c3", "-", Need::Default(0.1, "ε_V0/ε_c0 = 0.1, hard-coded in [VUEL]/[JAX] (ldpm-reference.md §10.1)"), Range::NonNegative;
+    /// Initial internal friction.
+    mu0: "μ_0", "-", Need::Required, Range::NonNegative;
+    /// Asymptotic internal friction.
+    muinf: "μ_∞", "-", Need::Default(0.0, "μ_∞ = 0, every calibrated set of Cusatis et al. 2011 Part II (ldpm-reference.md §10.2)"), Range::NonNegative;
+    /// Transitional normal stress.
+    sigma_n0: "σ_N0", "MPa", Need::Required, Range::Positive;
     /// Densification ratio E_d/E_0.
-    pub ed: f64,
-    /// Volumetric–deviatoric coupling β.
-    pub beta: f64,
-    /// Tensile unloading parameter k_t (0 = secant unloading to the origin).
-    pub kt: f64,
+    ed: "E_d/E_0", "-", Need::Default(1.0, "E_d/E_0 = 1, Cusatis et al. 2011 Part II §3 (ldpm-reference.md §10.2)"), Range::Positive;
+    /// Volumetric–deviatoric coupling.
+    beta: "β", "-", Need::Default(0.0, "β = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)"), Range::NonNegative;
+    /// Tensile unloading parameter (0 = secant unloading to the origin).
+    kt: "k_t", "-", Need::Default(0.0, "k_t = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)"), Range::NonNegative;
     /// Shear softening modulus ratio r_s = H_s/E_0.
-    pub rs: f64,
-    /// Strain-rate effect on (§9).
-    pub rate_effect: bool,
-    /// Rate-effect velocity c_0, mm/s.
-    pub rate_c0: f64,
-    /// Rate-effect factor c_1.
-    pub rate_c1: f64,
+    rs: "r_s", "-", Need::Default(0.0, "r_s = 0, the neutral value of the calibrated sets (ldpm-reference.md §10.2)"), Range::NonNegative;
 }
 
 /// The snap-back guard factor χ of §8.3 (as in the reference codes).
