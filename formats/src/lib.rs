@@ -32,6 +32,7 @@
 
 pub mod chart;
 pub mod cli;
+pub mod construction;
 pub mod container;
 pub mod field;
 pub mod particles;

@@ -297,14 +297,14 @@ impl Model {
 /// node positions and diameters with the tessellation's own construction (for VTK output).
 pub fn facet_vertices(tess: &Tessellation) -> Vec<[[f64; 3]; 3]> {
     let pos = &tess.nodes.positions;
-    let points: Vec<tessellate::ldpm::TetPoints> = tess
+    let points: Vec<ldpm_formats::construction::TetPoints> = tess
         .tets
         .iter()
         .map(|t| {
             let x = t.map(|v| pos[v as usize]);
             let r = t.map(|v| 0.5 * tess.nodes.diameters[v as usize]);
-            tessellate::ldpm::tet_points(*t, x, r)
+            ldpm_formats::construction::tet_points(*t, x, r)
         })
         .collect();
-    tessellate::ldpm::facet_triangles(pos, &tess.tets, &points)
+    ldpm_formats::construction::facet_triangles(pos, &tess.tets, &points)
 }
