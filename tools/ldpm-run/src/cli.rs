@@ -35,7 +35,8 @@ struct Cli {
     /// Continue the run whose checkpoint is in DIR.
     #[arg(long, value_name = "DIR")]
     restart: Option<PathBuf>,
-    /// Checkpoint every N steps, or every N minutes (`10m`) or seconds (`30s`) of wall time.
+    /// Checkpoint every N steps, or every N minutes (`10m`) or seconds (`30s`) of wall time
+    /// (a restart keeps the cadence of the run it continues unless given this).
     #[arg(long, value_name = "N|Nm|Ns")]
     checkpoint_every: Option<String>,
     /// Run a fixed `time.dt` even above the stable estimate (the run then stops itself with
@@ -73,16 +74,24 @@ impl Progress for Bar {
 fn parse_every(s: &str) -> Result<(Option<u64>, Option<Duration>), CliError> {
     let bad = || {
         input(format!(
-            "--checkpoint-every {s}: give N steps, Nm minutes or Ns seconds"
+            "--checkpoint-every {s}: give N steps (N ≥ 1), Nm minutes or Ns seconds (at least 1 s)"
         ))
     };
+    // a wall-clock cadence of at least a second (0m would checkpoint every step)
+    let secs = |v: &str, unit: f64| {
+        let v: f64 = v.parse().map_err(|_| bad())?;
+        let t = v * unit;
+        if t.is_finite() && (1.0..=1e9).contains(&t) {
+            Ok(Duration::from_secs_f64(t))
+        } else {
+            Err(bad())
+        }
+    };
     if let Some(m) = s.strip_suffix('m') {
-        let v: f64 = m.parse().map_err(|_| bad())?;
-        return Ok((None, Some(Duration::from_secs_f64(v * 60.0))));
+        return Ok((None, Some(secs(m, 60.0)?)));
     }
     if let Some(m) = s.strip_suffix('s') {
-        let v: f64 = m.parse().map_err(|_| bad())?;
-        return Ok((None, Some(Duration::from_secs_f64(v))));
+        return Ok((None, Some(secs(m, 1.0)?)));
     }
     let n: u64 = s.parse().map_err(|_| bad())?;
     if n == 0 {

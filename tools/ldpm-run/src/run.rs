@@ -350,6 +350,9 @@ pub struct Checkpoint<H> {
     pub wall_s: f64,
     /// Monitors (kinetic energy ratio, peak snapshot).
     pub monitor: Monitor,
+    /// The checkpoint cadence of the run (steps, wall seconds), which a restart keeps
+    /// unless it is given another.
+    pub cadence: (Option<u64>, Option<f64>),
 }
 
 /// A point of the rising branch.
@@ -384,7 +387,7 @@ pub struct Monitor {
 
 impl<H: Serialize + serde::de::DeserializeOwned> Artifact for Checkpoint<H> {
     const KIND: &'static str = "checkpoint";
-    const VERSION: u32 = 3;
+    const VERSION: u32 = 4;
 }
 
 /// What a finished run reports.
@@ -457,6 +460,16 @@ pub fn run<L: FacetLaw>(
     let dir = inp.dir;
     let mut solver = Solver::new(model, &setup.constraints, setup.dt, cfg.damping.mass);
     solver.dt_stable = setup.stable.gershgorin;
+    // A restart without a cadence of its own keeps the one of the run it continues.
+    let own = (
+        inp.options.checkpoint_steps,
+        inp.options.checkpoint_wall.map(|d| d.as_secs_f64()),
+    );
+    let cadence = match &resume {
+        Some(c) if own == (None, None) => c.cadence,
+        _ => own,
+    };
+    let checkpoint_wall = cadence.1.map(Duration::from_secs_f64);
     let (mut s, mut curve, mut snaps, mut peak, mut max_err, wall0, mut mon) = match resume {
         Some(c) => {
             let curve = CurveWriter::open(dir, Some(c.curve_bytes), &setup.curve_header())
@@ -572,14 +585,8 @@ pub fn run<L: FacetLaw>(
         if s.step % 256 == 0 {
             progress.update((s.t / t_end).min(1.0), s.step);
         }
-        let due_steps = inp
-            .options
-            .checkpoint_steps
-            .is_some_and(|n| n > 0 && s.step % n == 0);
-        let due_wall = inp
-            .options
-            .checkpoint_wall
-            .is_some_and(|d| last_ckpt.elapsed() >= d);
+        let due_steps = cadence.0.is_some_and(|n| n > 0 && s.step % n == 0);
+        let due_wall = checkpoint_wall.is_some_and(|d| last_ckpt.elapsed() >= d);
         if (due_steps || due_wall) && !last {
             let ck = Checkpoint {
                 tess_checksum: inp.tess.1,
@@ -595,6 +602,7 @@ pub fn run<L: FacetLaw>(
                 max_balance_error: max_err,
                 wall_s: wall0 + t_start.elapsed().as_secs_f64(),
                 monitor: mon.clone(),
+                cadence,
             };
             save(
                 dir.join(CHECKPOINT),

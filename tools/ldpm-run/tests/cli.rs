@@ -133,6 +133,19 @@ fn killed_and_restarted_run_gives_the_same_curve() {
     );
     assert!(part.join("checkpoint.ckpt").exists());
     assert!(!part.join("curve.csv").exists());
+    // A restart without --checkpoint-every keeps the run's cadence (every 37 steps): stopped
+    // again at step 160, it has checkpointed at step 148.
+    let steps = ldpm_formats::report::read_json::<ldpm_formats::report::RunSummary>(
+        &full.join("summary.json"),
+    )
+    .unwrap()
+    .steps;
+    assert!(steps > 160, "the run has {steps} steps");
+    let o = ldpm_run(&["--restart", &p, "-q", "--abort-after", "160"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let ck = ldpm_run::run::load_checkpoint::<()>(&part).unwrap();
+    assert_eq!(ck.state.step, 148);
+    assert_eq!(ck.cadence, (Some(37), None));
     let o = ldpm_run(&["--restart", &p, "-q"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
@@ -180,6 +193,29 @@ fn a_restart_keeps_the_tags_of_the_start() {
             .map(|(k, v)| (k.to_string(), v.to_string()))
             .collect();
     assert_eq!(s.tags, want);
+}
+
+#[test]
+fn a_checkpoint_cadence_of_nothing_or_nonsense_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let (tess, cfg) = fixture(d.path());
+    for every in ["0", "0m", "0.001s", "-1m", "NaNm", "infs", "10x"] {
+        let out = d.path().join("o");
+        let o = ldpm_run(&[
+            &tess,
+            "--config",
+            &cfg,
+            "-o",
+            &out.to_string_lossy(),
+            "-q",
+            &format!("--checkpoint-every={every}"),
+        ]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{every}: {e}");
+        assert!(e.contains("--checkpoint-every"), "{every}: {e}");
+        assert_eq!(e.trim().lines().count(), 1, "{every}: {e}");
+        assert!(!out.exists(), "{every}: nothing written");
+    }
 }
 
 #[test]
