@@ -229,6 +229,22 @@ fn decode_header(path: &Path, bytes: &[u8]) -> Result<Header, Error> {
     })
 }
 
+/// The length of the whole file the header announces (header + payload), checked: a payload
+/// length near 2^64 is a corrupt header, not an overflow.
+fn file_len(path: &Path, header: &Header) -> Result<u64, Error> {
+    (HEADER_LEN as u64)
+        .checked_add(header.payload_len)
+        .ok_or_else(|| {
+            Error::new(
+                path,
+                ErrorKind::Corrupt(format!(
+                    "the header's payload length {} is larger than any file",
+                    header.payload_len
+                )),
+            )
+        })
+}
+
 /// Encodes an artifact into container bytes (header + payload).
 pub fn to_bytes<T: Artifact>(provenance: &Provenance, value: &T) -> Result<Vec<u8>, String> {
     let payload = bincode::serde::encode_to_vec((provenance, value), bincode_config())
@@ -261,7 +277,7 @@ pub fn from_bytes<T: Artifact>(path: &Path, bytes: &[u8]) -> Result<Loaded<T>, E
             },
         ));
     }
-    let expected = HEADER_LEN as u64 + header.payload_len;
+    let expected = file_len(path, &header)?;
     if (bytes.len() as u64) < expected {
         return Err(Error::new(
             path,
@@ -400,7 +416,7 @@ pub fn load_provenance(path: impl AsRef<Path>) -> Result<(Header, Provenance), E
     let path = path.as_ref();
     let bytes = fs::read(path).map_err(|e| Error::new(path, ErrorKind::Io(e)))?;
     let header = decode_header(path, &bytes)?;
-    let expected = HEADER_LEN as u64 + header.payload_len;
+    let expected = file_len(path, &header)?;
     if (bytes.len() as u64) < expected {
         return Err(Error::new(
             path,
@@ -410,7 +426,16 @@ pub fn load_provenance(path: impl AsRef<Path>) -> Result<(Header, Provenance), E
             },
         ));
     }
-    let payload = &bytes[HEADER_LEN..expected as usize];
+    if (bytes.len() as u64) > expected {
+        return Err(Error::new(
+            path,
+            ErrorKind::Corrupt(format!(
+                "{} trailing bytes after the payload",
+                bytes.len() as u64 - expected
+            )),
+        ));
+    }
+    let payload = &bytes[HEADER_LEN..];
     if checksum(payload) != header.checksum {
         return Err(Error::new(
             path,
@@ -563,6 +588,22 @@ mod tests {
             from_bytes::<Thing>(p, &b).unwrap_err().kind,
             ErrorKind::Corrupt(_)
         ));
+        // a payload length near 2^64 is a corrupt header (it wrapped the sum before)
+        let mut huge = bytes.clone();
+        huge[32..40].copy_from_slice(&(u64::MAX - 10).to_le_bytes());
+        let e = from_bytes::<Thing>(p, &huge).unwrap_err();
+        assert!(matches!(e.kind, ErrorKind::Corrupt(_)), "{e}");
+        assert!(e.to_string().contains("larger than any file"), "{e}");
+        // the same checks when only the provenance is read (`rfgen info`)
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("x.thing");
+        for (bad, what) in [(&huge, "larger than any file"), (&b, "trailing bytes")] {
+            std::fs::write(&f, bad).unwrap();
+            let e = load_provenance(&f).unwrap_err();
+            assert!(e.to_string().contains(what), "{e}");
+        }
+        std::fs::write(&f, &bytes).unwrap();
+        assert_eq!(load_provenance(&f).unwrap().1, prov);
     }
 
     #[test]

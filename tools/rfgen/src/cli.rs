@@ -391,8 +391,41 @@ fn run_combine(c: CombineArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The artifact kinds `info` reads, with the format version this build reads (`None`: the
+/// kind's version belongs to its tool, e.g. ldpm-run's checkpoints).
+fn known_kind(kind: &str) -> Option<Option<u32>> {
+    use ldpm_formats::Artifact;
+    use ldpm_formats::particles::Particles;
+    use ldpm_formats::tessellation::Tessellation;
+    match kind {
+        k if k == Field::KIND => Some(Some(Field::VERSION)),
+        k if k == Particles::KIND => Some(Some(Particles::VERSION)),
+        k if k == Tessellation::KIND => Some(Some(Tessellation::VERSION)),
+        "checkpoint" => Some(None),
+        _ => None,
+    }
+}
+
 fn run_info(i: InfoArgs) -> Result<(), CliError> {
     let (header, prov) = ldpm_formats::container::load_provenance(&i.file)?;
+    match known_kind(&header.kind) {
+        None => {
+            return Err(input(format!(
+                "{}: unknown artifact kind '{}' (ldpmkit writes field, particles, tessellation and checkpoint files)",
+                i.file.display(),
+                header.kind
+            )));
+        }
+        Some(Some(v)) if v != header.version => {
+            return Err(input(format!(
+                "{}: {} format version {} (this build reads version {v}); use the ldpmkit that wrote it",
+                i.file.display(),
+                header.kind,
+                header.version
+            )));
+        }
+        _ => {}
+    }
     let mut doc = json!({
         "path": i.file,
         "kind": header.kind,

@@ -121,6 +121,44 @@ fn gradient_combine_and_info() {
     assert!(f.get(3, 4, 0) > f.get(3, 4, 15));
 }
 
+/// `info` refuses what it cannot vouch for: an unknown kind, a newer version, trailing bytes
+/// and a payload length near 2^64 (which wrapped a sum and panicked before), each with exit
+/// status 2 and one line naming the file.
+#[test]
+fn info_refuses_unknown_kinds_versions_and_lengths() {
+    let d = tempfile::tempdir().unwrap();
+    let good = p(d.path(), "good.field");
+    assert!(
+        rfgen(&["random", "--dim", "2", "--n", "16", "-o", &good])
+            .status
+            .success()
+    );
+    let bytes = std::fs::read(&good).unwrap();
+    // patch the header, recompute nothing: kind and version are outside the checksum
+    let mut kind = bytes.clone();
+    kind[8..13].copy_from_slice(b"fiele");
+    let mut version = bytes.clone();
+    version[24..28].copy_from_slice(&99u32.to_le_bytes());
+    let mut trailing = bytes.clone();
+    trailing.extend_from_slice(b"junk");
+    let mut huge = bytes.clone();
+    huge[32..40].copy_from_slice(&(u64::MAX - 20).to_le_bytes());
+    for (name, b, needle) in [
+        ("kind.field", kind, "unknown artifact kind 'fiele'"),
+        ("version.field", version, "format version 99"),
+        ("trailing.field", trailing, "4 trailing bytes"),
+        ("huge.field", huge, "larger than any file"),
+    ] {
+        let path = d.path().join(name);
+        std::fs::write(&path, b).unwrap();
+        let o = rfgen(&["info", &path.to_string_lossy()]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {e}");
+        assert!(e.contains(name) && e.contains(needle), "{name}: {e}");
+        assert_eq!(e.trim().lines().count(), 1, "{name}: {e}");
+    }
+}
+
 /// Each corruption gives its own one-line message, exit status 2, and no output file.
 #[test]
 fn bad_inputs_fail_cleanly() {
