@@ -96,7 +96,13 @@ impl Artifact for Field {
         if self.dim == 2 && self.shape[2] != 1 {
             return Err(format!("2D field with nz = {}", self.shape[2]));
         }
-        let n = self.len();
+        // the shape comes from a file: its product must not wrap before it is compared
+        let Some(n) = self.shape.iter().try_fold(1usize, |a, &b| a.checked_mul(b)) else {
+            return Err(format!(
+                "shape {:?} has more lattice points than any machine holds",
+                self.shape
+            ));
+        };
         if self.values.len() != n {
             return Err(format!(
                 "{} values for shape {:?} ({n})",
@@ -303,5 +309,14 @@ mod tests {
         let mut g = Field::from_fn([3, 3, 1], |_, _, _| 1.0);
         g.values[4] = f32::NAN;
         assert!(g.validate().unwrap_err().contains("not finite"));
+        // a shape whose product wraps to the value count ((2^57+128)² is 128² modulo 2^64)
+        // is refused; it passed before and then crashed mmed, tessellate and rfgen
+        let mut h = Field::from_fn([128, 128, 1], |_, _, _| 1.0);
+        h.shape = [(1 << 57) + 128, (1 << 57) + 128, 1];
+        assert!(h.validate().unwrap_err().contains("more lattice points"));
+        let mut h = Field::from_fn([4, 4, 1], |_, _, _| 1.0);
+        h.shape = [1 << 32, 1 << 32, 1];
+        h.values.clear();
+        assert!(h.validate().is_err());
     }
 }

@@ -159,6 +159,37 @@ fn info_refuses_unknown_kinds_versions_and_lengths() {
     }
 }
 
+/// A field whose shape product wraps to its value count (checksum valid) is an input error
+/// for every reader, not a panic or an absurd allocation.
+#[test]
+fn a_wrapping_shape_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let mut f = ldpm_formats::field::Field::from_fn([128, 128, 1], |_, _, _| 1.0);
+    f.dim = 2;
+    f.shape = [(1 << 57) + 128, (1 << 57) + 128, 1];
+    let prov = ldpm_formats::Provenance::new("test", "0", "{}", None);
+    let bytes = ldpm_formats::container::to_bytes(&prov, &f).unwrap();
+    let path = d.path().join("wrap.field");
+    std::fs::write(&path, bytes).unwrap();
+    let file = path.to_string_lossy().into_owned();
+    let out = p(d.path(), "o.field");
+    for args in [
+        vec!["spectrum", file.as_str()],
+        vec!["combine", file.as_str(), file.as_str(), "-o", out.as_str()],
+        vec!["info", file.as_str()],
+    ] {
+        let o = rfgen(&args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(
+            e.contains("wrap.field") && e.contains("lattice points"),
+            "{args:?}: {e}"
+        );
+        assert_eq!(e.trim().lines().count(), 1, "{args:?}: {e}");
+    }
+    assert!(!d.path().join("o.field").exists());
+}
+
 /// Each corruption gives its own one-line message, exit status 2, and no output file.
 #[test]
 fn bad_inputs_fail_cleanly() {
