@@ -229,10 +229,10 @@ fn decode_header(path: &Path, bytes: &[u8]) -> Result<Header, Error> {
     })
 }
 
-/// The length of the whole file the header announces (header + payload), checked: a payload
-/// length near 2^64 is a corrupt header, not an overflow.
-fn file_len(path: &Path, header: &Header) -> Result<u64, Error> {
-    (HEADER_LEN as u64)
+/// Checks that the file is exactly as long as its header announces (header + payload). The
+/// sum is checked: a payload length near 2^64 is a corrupt header, not an overflow.
+fn check_len(path: &Path, header: &Header, len: usize) -> Result<(), Error> {
+    let expected = (HEADER_LEN as u64)
         .checked_add(header.payload_len)
         .ok_or_else(|| {
             Error::new(
@@ -242,7 +242,21 @@ fn file_len(path: &Path, header: &Header) -> Result<u64, Error> {
                     header.payload_len
                 )),
             )
-        })
+        })?;
+    let found = len as u64;
+    if found < expected {
+        return Err(Error::new(path, ErrorKind::Truncated { expected, found }));
+    }
+    if found > expected {
+        return Err(Error::new(
+            path,
+            ErrorKind::Corrupt(format!(
+                "{} trailing bytes after the payload",
+                found - expected
+            )),
+        ));
+    }
+    Ok(())
 }
 
 /// Encodes an artifact into container bytes (header + payload).
@@ -277,25 +291,7 @@ pub fn from_bytes<T: Artifact>(path: &Path, bytes: &[u8]) -> Result<Loaded<T>, E
             },
         ));
     }
-    let expected = file_len(path, &header)?;
-    if (bytes.len() as u64) < expected {
-        return Err(Error::new(
-            path,
-            ErrorKind::Truncated {
-                expected,
-                found: bytes.len() as u64,
-            },
-        ));
-    }
-    if (bytes.len() as u64) > expected {
-        return Err(Error::new(
-            path,
-            ErrorKind::Corrupt(format!(
-                "{} trailing bytes after the payload",
-                bytes.len() as u64 - expected
-            )),
-        ));
-    }
+    check_len(path, &header, bytes.len())?;
     let payload = &bytes[HEADER_LEN..];
     let sum = checksum(payload);
     if sum != header.checksum {
@@ -416,25 +412,7 @@ pub fn load_provenance(path: impl AsRef<Path>) -> Result<(Header, Provenance), E
     let path = path.as_ref();
     let bytes = fs::read(path).map_err(|e| Error::new(path, ErrorKind::Io(e)))?;
     let header = decode_header(path, &bytes)?;
-    let expected = file_len(path, &header)?;
-    if (bytes.len() as u64) < expected {
-        return Err(Error::new(
-            path,
-            ErrorKind::Truncated {
-                expected,
-                found: bytes.len() as u64,
-            },
-        ));
-    }
-    if (bytes.len() as u64) > expected {
-        return Err(Error::new(
-            path,
-            ErrorKind::Corrupt(format!(
-                "{} trailing bytes after the payload",
-                bytes.len() as u64 - expected
-            )),
-        ));
-    }
+    check_len(path, &header, bytes.len())?;
     let payload = &bytes[HEADER_LEN..];
     if checksum(payload) != header.checksum {
         return Err(Error::new(

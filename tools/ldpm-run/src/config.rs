@@ -141,29 +141,21 @@ impl Material {
     /// Every key of `[material]` beside the fixed ones must be a parameter of the table,
     /// and a number.
     pub fn check_keys(&self) -> Result<(), String> {
-        match self
+        if let Some(k) = self
             .params
             .keys()
             .find(|k| !CUSATIS_PARAMS.iter().any(|p| p.key == k.as_str()))
         {
-            None => {
-                if let Some((k, v)) = self
-                    .params
-                    .iter()
-                    .find(|(_, v)| !matches!(v, toml::Value::Float(_) | toml::Value::Integer(_)))
-                {
-                    return Err(format!("material.{k} = {v}: must be a number"));
-                }
-                Ok(())
-            }
-            Some(k) => {
-                let known: Vec<&str> = CUSATIS_PARAMS.iter().map(|p| p.key).collect();
-                Err(format!(
-                    "material.{k}: unknown key; [material] takes law, name, E0, alpha, rate_effect, rate_c0, rate_c1, sources and the law's parameters {}",
-                    known.join(", ")
-                ))
-            }
+            let known: Vec<&str> = CUSATIS_PARAMS.iter().map(|p| p.key).collect();
+            return Err(format!(
+                "material.{k}: unknown key; [material] takes law, name, E0, alpha, rate_effect, rate_c0, rate_c1, sources and the law's parameters {}",
+                known.join(", ")
+            ));
         }
+        if let Some((k, v)) = self.params.iter().find(|(k, _)| self.param(k).is_none()) {
+            return Err(format!("material.{k} = {v}: must be a number"));
+        }
+        Ok(())
     }
 }
 

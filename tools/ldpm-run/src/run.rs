@@ -650,7 +650,7 @@ pub fn run<L: FacetLaw>(
         .filter(|p| p.reaction >= 0.5 * peak.reaction)
         .map(|p| p.kinetic_ratio)
         .fold(0.0, f64::max);
-    let report = RunReport {
+    let mut report = RunReport {
         steps: s.step,
         t: s.t,
         stop_reason,
@@ -662,7 +662,6 @@ pub fn run<L: FacetLaw>(
     let summary = summarize(inp, &s, &report, max_err)?;
     ldpm_formats::report::write_json(&inp.dir.join("summary.json"), &summary)
         .map_err(|e| RunError::Failed(e.to_string()))?;
-    let mut report = report;
     report.summary = Some(Box::new(summary));
     if !setup.gauges.is_empty() {
         let name = setup.loading.map_or("no loading body", |k| {

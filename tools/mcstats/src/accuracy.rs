@@ -284,10 +284,10 @@ pub fn study(spec: &StudySpec, root: &Path) -> Result<StudyResult, McError> {
     let mut cases = Vec::new();
     for d in &dirs {
         let mut cache = Files::new();
+        // read (and checked as a CaseRecord) once: `case#…` lookups use the same cache
         let case = d.join("case.json");
-        let text = std::fs::read_to_string(&case)
+        let c: CaseRecord = serde_json::from_value(read_json(&case, &mut cache)?.clone())
             .map_err(|e| input(format!("{}: {e}", case.display())))?;
-        let c: CaseRecord = parse_json(&text, &case).map_err(|e| input(e.to_string()))?;
         let (x, exit, series, realization, message) =
             (c.x, c.exit, c.series, c.realization, c.message);
         let (cost, values, exact) = if exit == 0 {
