@@ -77,6 +77,68 @@ pub fn set_threads(n: usize) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The observer a CLI runs a stage with: a progress bar on stderr when stderr is a
+/// terminal and `-q` was not given, and warnings as `TOOL: warning: …` lines unless `-q`.
+#[derive(Debug)]
+pub struct Terminal {
+    tool: &'static str,
+    bar: Option<indicatif::ProgressBar>,
+    quiet: bool,
+}
+
+/// Positions of [`Terminal`]'s bar (fractions are drawn to 0.1 %).
+const BAR_STEPS: u64 = 1000;
+
+impl Terminal {
+    /// The observer of `tool` (the name its messages start with) under the shared flags.
+    pub fn new(tool: &'static str, shared: &Shared) -> Self {
+        use std::io::IsTerminal;
+        let bar = (!shared.quiet && std::io::stderr().is_terminal()).then(|| {
+            let pb = indicatif::ProgressBar::new(BAR_STEPS);
+            if let Ok(st) =
+                indicatif::ProgressStyle::with_template("{bar:40} {percent}% {msg} ETA {eta}")
+            {
+                pb.set_style(st);
+            }
+            pb
+        });
+        Self {
+            tool,
+            bar,
+            quiet: shared.quiet,
+        }
+    }
+}
+
+impl crate::stage::Observer for Terminal {
+    fn event(&mut self, event: crate::stage::Event<'_>) {
+        match event {
+            crate::stage::Event::Progress { fraction, status } => {
+                if let Some(b) = &self.bar {
+                    b.set_position((fraction.clamp(0.0, 1.0) * BAR_STEPS as f64) as u64);
+                    b.set_message(status.to_string());
+                }
+            }
+            crate::stage::Event::Warning(w) if !self.quiet => {
+                let line = format!("{}: warning: {w}", self.tool);
+                match &self.bar {
+                    Some(b) => b.suspend(|| eprintln!("{line}")),
+                    None => eprintln!("{line}"),
+                }
+            }
+            crate::stage::Event::Warning(_) => {}
+        }
+    }
+}
+
+impl Drop for Terminal {
+    fn drop(&mut self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
 /// Most worker threads `--threads` accepts: beyond this a thread pool only costs memory
 /// and start-up time (a 2-core machine took 18 s to start 1,196 threads and never finished).
 pub const MAX_THREADS: usize = 1024;
@@ -102,6 +164,15 @@ impl Shared {
     }
 }
 
+/// Parses `KEY=VALUE` (a non-empty key; the value may be empty or hold `=`), for clap's
+/// `value_parser`.
+pub fn key_value(s: &str) -> Result<(String, String), String> {
+    s.split_once('=')
+        .filter(|(k, _)| !k.is_empty())
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .ok_or_else(|| format!("'{s}': give KEY=VALUE"))
+}
+
 fn parse_threads(s: &str) -> Result<usize, String> {
     let n: usize = s.parse().map_err(|_| {
         format!("'{s}' is not a thread count; give an integer 0..={MAX_THREADS} (0 = all cores)")
@@ -117,6 +188,14 @@ fn parse_threads(s: &str) -> Result<usize, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn key_values_need_a_key() {
+        assert_eq!(key_value("a=b=c"), Ok(("a".into(), "b=c".into())));
+        assert_eq!(key_value("a="), Ok(("a".into(), String::new())));
+        assert!(key_value("=b").unwrap_err().contains("KEY=VALUE"));
+        assert!(key_value("ab").unwrap_err().contains("KEY=VALUE"));
+    }
 
     #[test]
     fn thread_counts_are_bounded() {

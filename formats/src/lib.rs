@@ -39,6 +39,7 @@ pub mod particles;
 pub mod provenance;
 pub mod report;
 pub mod seed;
+pub mod stage;
 pub mod tessellation;
 pub mod vec3;
 pub mod vtk;

@@ -184,17 +184,23 @@ pub fn merge_material_preset(config: &str, preset: &str) -> Result<String, Strin
 /// the second `[[plate]]`); `VALUE` is read as a TOML value (`0.5`, `true`, `"power"`) and
 /// as a string when it is not one (`power`). Missing tables are created; an index past the
 /// end of an array is an error.
-pub fn apply_overrides(config: &str, sets: &[String]) -> Result<String, String> {
+pub fn apply_overrides(config: &str, sets: &[String]) -> Result<String, OverrideError> {
     if sets.is_empty() {
         return Ok(config.to_string());
     }
-    let mut cfg: toml::Table =
-        toml::from_str(config).map_err(|e| format!("config: {}", e.message()))?;
+    let mut cfg: toml::Table = toml::from_str(config).map_err(|e| OverrideError {
+        set: None,
+        problem: format!("config: {}", e.message()),
+    })?;
     for set in sets {
+        let bad = |problem: String| OverrideError {
+            set: Some(set.clone()),
+            problem,
+        };
         let (key, value) = set
             .split_once('=')
             .filter(|(k, _)| !k.trim().is_empty())
-            .ok_or_else(|| format!("--set {set}: give KEY=VALUE (e.g. time.safety=0.5)"))?;
+            .ok_or_else(|| bad("give KEY=VALUE (e.g. time.safety=0.5)".into()))?;
         let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
             .ok()
             .and_then(|mut t| t.remove("v"))
@@ -215,29 +221,42 @@ pub fn apply_overrides(config: &str, sets: &[String]) -> Result<String, String> 
                 }
                 toml::Value::Array(a) => {
                     let n = a.len();
-                    let idx: usize = path.get(i + 1).and_then(|s| s.parse().ok()).ok_or_else(
-                        || {
-                            format!(
-                                "--set {set}: `{part}` is an array; give an index ({part}.0.KEY)"
-                            )
-                        },
-                    )?;
+                    let idx: usize =
+                        path.get(i + 1)
+                            .and_then(|s| s.parse().ok())
+                            .ok_or_else(|| {
+                                bad(format!(
+                                    "`{part}` is an array; give an index ({part}.0.KEY)"
+                                ))
+                            })?;
                     i += 2;
                     match a.get_mut(idx) {
                         Some(toml::Value::Table(t)) => t,
                         _ => {
-                            return Err(format!(
-                                "--set {set}: `{part}` has {n} entries (indices 0..{n})"
-                            ));
+                            return Err(bad(format!("`{part}` has {n} entries (indices 0..{n})")));
                         }
                     }
                 }
-                _ => return Err(format!("--set {set}: `{part}` is not a table")),
+                _ => return Err(bad(format!("`{part}` is not a table"))),
             };
         }
         node.insert(last.to_string(), value);
     }
-    toml::to_string(&cfg).map_err(|e| e.to_string())
+    toml::to_string(&cfg).map_err(|e| OverrideError {
+        set: None,
+        problem: e.to_string(),
+    })
+}
+
+/// Why [`apply_overrides`] refused: the override (`None`: the config text itself) and what
+/// is wrong with it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}{problem}", set.as_ref().map(|s| format!("{s}: ")).unwrap_or_default())]
+pub struct OverrideError {
+    /// The `KEY=VALUE` refused.
+    pub set: Option<String>,
+    /// What is wrong.
+    pub problem: String,
 }
 
 /// Where an ldpm-run default comes from, by the setting's dotted path.

@@ -10,6 +10,8 @@
 //!   strains → stresses → forces → central-difference update; stable time step;
 //! * [`bc`]: fixed and prescribed DOFs, rigid plates and rollers;
 //! * [`gauges`]: lab measurements (net deflection, CMOD, extensometers) read every curve row;
+//! * [`stage`]: the stage shape: a [`stage::Job`] in, [`stage::run`], an [`stage::Outcome`]
+//!   out (composing the config, restarts, the law, the run directory's inputs);
 //! * [`run`]: the driver (outputs, end criteria, checkpoint/restart, summary);
 //! * [`output`]: `curve.csv`, VTK snapshots, `run.pvd`.
 //!
@@ -25,3 +27,4 @@ pub mod model;
 pub mod output;
 pub mod run;
 pub mod solver;
+pub mod stage;

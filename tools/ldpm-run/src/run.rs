@@ -10,6 +10,7 @@ use ldpm_formats::report::{
     Analysis, Energy, GaugeInfo, KineticCheck, Knobs, Linearity, MeasureLinearity, ModelSize,
     Nominal, PrepeakDissipation, RollerInfo, RunPeak, RunSummary, TessRef, TimeStep, Timings,
 };
+use ldpm_formats::stage::{Event, Observer};
 use ldpm_formats::tessellation::Tessellation;
 use ldpm_formats::{Provenance, load, save};
 use serde::{Deserialize, Serialize};
@@ -35,12 +36,19 @@ pub enum RunError {
     /// killed process would (checkpoint and partial curve, no summary).
     #[error("stopped at step {0} as RunOptions::abort_after asked")]
     Aborted(u64),
-}
-
-impl From<StepError> for RunError {
-    fn from(e: StepError) -> Self {
-        RunError::Failed(e.to_string())
-    }
+    /// A fixed `time.dt` above the stable estimate, without `RunOptions::force_dt`.
+    #[error(
+        "time.dt = {dt:.4e} s is above the stable estimate {stable:.4e} s; use dt = \"auto\" or a smaller dt"
+    )]
+    DtAboveStable {
+        /// The configured step, s.
+        dt: f64,
+        /// The stable estimate, s.
+        stable: f64,
+    },
+    /// The step went unstable.
+    #[error(transparent)]
+    Unstable(#[from] StepError),
 }
 
 impl From<ldpm_formats::Error> for RunError {
@@ -64,16 +72,7 @@ pub struct RunOptions {
     pub checkpoint_wall: Option<Duration>,
     /// Testing aid: exit the process abruptly right after this step (simulates a kill).
     pub abort_after: Option<u64>,
-    /// Progress bar on stderr.
-    pub progress: bool,
 }
-
-/// Progress reported to the caller.
-pub trait Progress {
-    /// Called every few hundred steps with the fraction done.
-    fn update(&mut self, _fraction: f64, _step: u64) {}
-}
-impl Progress for () {}
 
 /// Everything fixed for the whole run.
 #[derive(Debug)]
@@ -218,10 +217,10 @@ impl Setup {
             Dt::Auto(_) => dt_safe,
             Dt::Fixed(dt) => {
                 if dt > stable.gershgorin.max(estimate) && !force_dt {
-                    return Err(RunError::Input(format!(
-                        "time.dt = {dt:.4e} s is above the stable estimate {:.4e} s; use dt = \"auto\", a smaller dt, or --force-dt to run it anyway",
-                        stable.gershgorin
-                    )));
+                    return Err(RunError::DtAboveStable {
+                        dt,
+                        stable: stable.gershgorin,
+                    });
                 }
                 dt
             }
@@ -452,7 +451,7 @@ pub const CHECKPOINT: &str = "checkpoint.ckpt";
 pub fn run<L: FacetLaw>(
     inp: &RunInputs<'_, L>,
     resume: Option<Checkpoint<L::History>>,
-    progress: &mut dyn Progress,
+    observer: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
     let setup = inp.setup;
     let model = &setup.model;
@@ -583,7 +582,10 @@ pub fn run<L: FacetLaw>(
             snaps.write(dir, model, &s, (inp.extra_arrays)(&s))?;
         }
         if s.step % 256 == 0 {
-            progress.update((s.t / t_end).min(1.0), s.step);
+            observer.event(Event::Progress {
+                fraction: (s.t / t_end).min(1.0),
+                status: &format!("step {}", s.step),
+            });
         }
         let due_steps = cadence.0.is_some_and(|n| n > 0 && s.step % n == 0);
         let due_wall = checkpoint_wall.is_some_and(|d| last_ckpt.elapsed() >= d);
@@ -875,5 +877,5 @@ pub fn load_checkpoint<H: Serialize + serde::de::DeserializeOwned>(
     let p: PathBuf = dir.join(CHECKPOINT);
     load::<Checkpoint<H>>(&p)
         .map(|l| l.value)
-        .map_err(|e| RunError::Input(format!("--restart {}: {e}", dir.display())))
+        .map_err(|e| RunError::Input(format!("{}: {e}", dir.display())))
 }

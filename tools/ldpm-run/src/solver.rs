@@ -147,7 +147,7 @@ impl<H> State<H> {
 pub enum StepError {
     /// The state is no longer finite, or the energy grew far beyond what was put in.
     #[error(
-        "unstable time step: at step {step} (t = {t:.6e} s) {what}; reduce dt (the stable estimate is {dt_stable:.4e} s) or drop --force-dt"
+        "unstable time step: at step {step} (t = {t:.6e} s) {what}; reduce dt (the stable estimate is {dt_stable:.4e} s)"
     )]
     Unstable {
         /// Step.

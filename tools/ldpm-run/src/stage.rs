@@ -1,0 +1,433 @@
+//! The stage: a [`Job`] (where the run comes from, where it goes, how it is run) in,
+//! [`run`], an [`Outcome`] out; progress and warnings go to an [`Observer`].
+//!
+//! Everything between the command line and the step loop lives here: composing the config
+//! (preset, overrides), reading a restart directory, loading the tessellation, choosing the
+//! law and its post-processing, writing the run's inputs into its directory, and the
+//! kinetic-energy check at the end. The CLI only translates flags into a [`Job`] and
+//! [`StageError`]s into messages that name the flags.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use ldpm_formats::report::Analysis;
+use ldpm_formats::stage::{Event, Observer};
+use ldpm_formats::tessellation::Tessellation;
+
+use crate::config::{LawKind, OverrideError, RunConfig};
+use crate::law::FacetLaw;
+use crate::law::cusatis::{Cusatis, CusatisHistory};
+use crate::law::elastic::Elastic;
+use crate::run::{self, RunError, RunInputs, RunOptions, RunReport, Setup};
+use crate::solver::State;
+
+/// Where a run comes from.
+#[derive(Debug, Clone)]
+pub enum Start {
+    /// A new run.
+    Fresh(Fresh),
+    /// Continue the run whose checkpoint is in `dir`, under its recorded `config.toml`,
+    /// `tessellation.path` and `tags.json`.
+    Restart {
+        /// The run directory.
+        dir: PathBuf,
+        /// Tags of a run directory written before `tags.json` existed (ignored otherwise).
+        legacy_tags: BTreeMap<String, String>,
+    },
+}
+
+/// A new run's inputs.
+#[derive(Debug, Clone)]
+pub struct Fresh {
+    /// The `.tess` to run.
+    pub tess: PathBuf,
+    /// The run configuration (TOML).
+    pub config: PathBuf,
+    /// A material preset merged under the config's `[material]` table.
+    pub material: Option<PathBuf>,
+    /// `KEY=VALUE` overrides applied in order after the preset (recorded in the run's
+    /// `config.toml`, so a restart continues under them).
+    pub overrides: Vec<String>,
+    /// The run directory (created; outputs in it are replaced).
+    pub dir: PathBuf,
+    /// Tags for `mcstats` grouping (recorded in `tags.json` and `summary.json`).
+    pub tags: BTreeMap<String, String>,
+}
+
+/// One run: where from and how.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// New run or restart.
+    pub start: Start,
+    /// Options that are not physics (step forcing, checkpoints, the abort testing aid).
+    pub options: RunOptions,
+}
+
+/// What a finished run returns.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The run directory.
+    pub dir: PathBuf,
+    /// The report (steps, peak, stop reason, the summary written to `summary.json`).
+    pub report: RunReport,
+    /// The time step used, s.
+    pub dt: f64,
+}
+
+/// Why a stage did not complete. Input errors name the file (and the key or override);
+/// none names a command-line flag.
+#[derive(Debug, thiserror::Error)]
+pub enum StageError {
+    /// A file could not be read, or its contents are not a valid run configuration.
+    #[error("{file}: {problem}")]
+    Config {
+        /// The file (or `a + b` for a config merged with a preset).
+        file: String,
+        /// What is wrong.
+        problem: String,
+    },
+    /// An override was refused.
+    #[error("{0}")]
+    Override(OverrideError),
+    /// The restart directory lacks a file, or a file in it is unreadable.
+    #[error("{}: {file}: {problem}", dir.display())]
+    Restart {
+        /// The run directory.
+        dir: PathBuf,
+        /// The file in it.
+        file: String,
+        /// What is wrong.
+        problem: String,
+    },
+    /// The tessellation changed since the checkpoint.
+    #[error(
+        "{}: {} changed since the checkpoint (checksum differs); restart needs the same tessellation",
+        dir.display(),
+        tess.display()
+    )]
+    TessChanged {
+        /// The run directory.
+        dir: PathBuf,
+        /// The tessellation it records.
+        tess: PathBuf,
+    },
+    /// The tessellation could not be loaded (the message names the file).
+    #[error("{0}")]
+    Tessellation(String),
+    /// The checkpoint of a restart could not be loaded.
+    #[error("{0}")]
+    Checkpoint(RunError),
+    /// The configuration cannot be set up on this tessellation (node sets, time step).
+    #[error("{config}: {source}")]
+    Setup {
+        /// The configuration's file.
+        config: String,
+        /// What is wrong.
+        source: RunError,
+    },
+    /// The run itself failed (unstable step, I/O, the abort testing aid).
+    #[error("{0}")]
+    Run(RunError),
+    /// The run completed but was dynamic before its peak: kinetic energy above
+    /// `end.kinetic_error` of the external work. The outputs are kept.
+    #[error(
+        "{}: kinetic energy reached {:.1} % of the external work before the peak (end.kinetic_error = {:.1} %): the response is dynamic, not quasi-static; lower the loading rate (outputs kept)",
+        dir.display(),
+        100.0 * ratio,
+        100.0 * limit
+    )]
+    Dynamic {
+        /// The run directory.
+        dir: PathBuf,
+        /// Kinetic energy over external work before the peak.
+        ratio: f64,
+        /// `end.kinetic_error`.
+        limit: f64,
+    },
+}
+
+impl StageError {
+    /// Whether the error is the input's (exit status 2) rather than the run's (1).
+    pub fn is_input(&self) -> bool {
+        match self {
+            StageError::Config { .. }
+            | StageError::Override(_)
+            | StageError::Restart { .. }
+            | StageError::TessChanged { .. }
+            | StageError::Tessellation(_)
+            | StageError::Checkpoint(_) => true,
+            StageError::Setup { source, .. } | StageError::Run(source) => {
+                matches!(source, RunError::Input(_) | RunError::DtAboveStable { .. })
+            }
+            StageError::Dynamic { .. } => false,
+        }
+    }
+}
+
+/// A job's inputs once read: the config text as it will be recorded, and the rest.
+struct Resolved {
+    dir: PathBuf,
+    tess: PathBuf,
+    text: String,
+    name: String,
+    tags: BTreeMap<String, String>,
+    restart: bool,
+}
+
+fn read(path: &Path) -> Result<String, StageError> {
+    std::fs::read_to_string(path).map_err(|e| StageError::Config {
+        file: path.display().to_string(),
+        problem: e.to_string(),
+    })
+}
+
+/// The config text of a new run: the config, the preset merged under its `[material]`,
+/// then the overrides.
+pub fn compose(fresh: &Fresh) -> Result<String, StageError> {
+    let mut text = read(&fresh.config)?;
+    if let Some(m) = &fresh.material {
+        let preset = read(m)?;
+        text = crate::config::merge_material_preset(&text, &preset).map_err(|problem| {
+            StageError::Config {
+                file: format!("{} + {}", fresh.config.display(), m.display()),
+                problem,
+            }
+        })?;
+    }
+    crate::config::apply_overrides(&text, &fresh.overrides).map_err(|e| match e.set {
+        Some(_) => StageError::Override(e),
+        None => StageError::Config {
+            file: fresh.config.display().to_string(),
+            problem: e.problem,
+        },
+    })
+}
+
+fn resolve(start: &Start) -> Result<Resolved, StageError> {
+    match start {
+        Start::Fresh(f) => Ok(Resolved {
+            dir: f.dir.clone(),
+            tess: f.tess.clone(),
+            text: compose(f)?,
+            name: f.config.display().to_string(),
+            tags: f.tags.clone(),
+            restart: false,
+        }),
+        Start::Restart { dir, legacy_tags } => {
+            let file = |name: &str| {
+                std::fs::read_to_string(dir.join(name)).map_err(|e| StageError::Restart {
+                    dir: dir.clone(),
+                    file: name.into(),
+                    problem: e.to_string(),
+                })
+            };
+            let text = file("config.toml")?;
+            let tess = PathBuf::from(file("tessellation.path")?.trim_end());
+            let tags = if dir.join(TAGS).exists() {
+                serde_json::from_str(&file(TAGS)?).map_err(|e| StageError::Restart {
+                    dir: dir.clone(),
+                    file: TAGS.into(),
+                    problem: format!("{e}; it holds the run's tags as {{\"KEY\": \"VALUE\"}}"),
+                })?
+            } else {
+                legacy_tags.clone()
+            };
+            Ok(Resolved {
+                dir: dir.clone(),
+                tess,
+                text,
+                name: dir.join("config.toml").display().to_string(),
+                tags,
+                restart: true,
+            })
+        }
+    }
+}
+
+/// The run's tags, recorded at its start.
+pub const TAGS: &str = "tags.json";
+
+/// Runs a job to its end: reads and validates its inputs, runs or continues the
+/// simulation, writes the run directory, and checks that the run stayed quasi-static.
+pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, StageError> {
+    let r = resolve(&job.start)?;
+    let config = RunConfig::from_toml(&r.text).map_err(|problem| StageError::Config {
+        file: r.name.clone(),
+        problem,
+    })?;
+    let (mut tess, checksum) = run::load_tessellation(&r.tess).map_err(|e| match e {
+        RunError::Input(m) => StageError::Tessellation(m),
+        other => StageError::Run(other),
+    })?;
+    let ctx = Ctx {
+        job,
+        r: &r,
+        checksum,
+    };
+    match config.material.law {
+        LawKind::Elastic => {
+            let law = Elastic::new(config.material.e0, config.material.alpha);
+            let (setup, law) = build(&ctx, tess, config, |_| law)?;
+            let none = |_: &State<()>| Vec::new();
+            let null = |_: &State<()>| None;
+            drive(&ctx, &setup, &law, &none, &null, None, observer)
+        }
+        LawKind::Cusatis => {
+            let params = config
+                .material
+                .cusatis()
+                .map_err(|problem| StageError::Config {
+                    file: r.name.clone(),
+                    problem,
+                })?;
+            let beam = config.analysis.beam_crack;
+            let bbox = tess.specimen.bbox();
+            let d0 = tess.d0;
+            let mut unused = Vec::new();
+            let materials = std::mem::take(&mut tess.materials);
+            let (setup, law) = build(&ctx, tess, config, |model| {
+                let (law, u) = Cusatis::with_fields(params, &materials, model);
+                unused = u;
+                law
+            })?;
+            let model = &setup.model;
+            let arrays =
+                |s: &State<CusatisHistory>| crate::analysis::cusatis_arrays(model, &law, s);
+            let post = |s: &State<CusatisHistory>| {
+                let w = crate::analysis::crack_openings(model, &law, s);
+                let wmax = w.iter().copied().fold(0.0, f64::max);
+                Some(Analysis {
+                    dissipated_energy_nmm: crate::analysis::dissipated_energy(model, &law, s),
+                    max_crack_opening_mm: wmax,
+                    unused_material_fields: unused.clone(),
+                    beam_crack: beam.then(|| {
+                        crate::analysis::beam_crack(model, &w, bbox[2], bbox[0], d0.max(1.0))
+                    }),
+                })
+            };
+            let dissipation =
+                |s: &State<CusatisHistory>| crate::analysis::facet_dissipation(model, &law, s);
+            drive(
+                &ctx,
+                &setup,
+                &law,
+                &arrays,
+                &post,
+                Some(&dissipation),
+                observer,
+            )
+        }
+    }
+}
+
+struct Ctx<'a> {
+    job: &'a Job,
+    r: &'a Resolved,
+    checksum: u64,
+}
+
+/// Builds the setup (model, constraints, time step) and the law, then drops the
+/// tessellation: a run keeps only the model.
+fn build<L: FacetLaw>(
+    ctx: &Ctx<'_>,
+    tess: Tessellation,
+    config: RunConfig,
+    make_law: impl FnOnce(&crate::model::Model) -> L,
+) -> Result<(Setup, L), StageError> {
+    let vertices = (!config.output.no_vtk).then(|| crate::model::facet_vertices(&tess));
+    let r = Setup::with_law(
+        &tess,
+        vertices.as_deref(),
+        config,
+        make_law,
+        ctx.job.options.force_dt,
+    )
+    .map_err(|source| StageError::Setup {
+        config: ctx.r.name.clone(),
+        source,
+    });
+    drop(vertices);
+    drop(tess);
+    r
+}
+
+type Arrays<'a, H> = &'a (dyn Fn(&State<H>) -> crate::output::ExtraFacetArrays + Sync);
+type Post<'a, H> = &'a (dyn Fn(&State<H>) -> Option<Analysis> + Sync);
+type Dissipation<'a, H> = Option<crate::run::FacetEnergies<'a, H>>;
+
+fn drive<L: FacetLaw>(
+    ctx: &Ctx<'_>,
+    setup: &Setup,
+    law: &L,
+    arrays: Arrays<'_, L::History>,
+    post: Post<'_, L::History>,
+    dissipation: Dissipation<'_, L::History>,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, StageError> {
+    let r = ctx.r;
+    let dir = r.dir.as_path();
+    let resume = if r.restart {
+        let ck = run::load_checkpoint::<L::History>(dir).map_err(StageError::Checkpoint)?;
+        if ck.tess_checksum != ctx.checksum {
+            return Err(StageError::TessChanged {
+                dir: dir.to_path_buf(),
+                tess: r.tess.clone(),
+            });
+        }
+        Some(ck)
+    } else {
+        None
+    };
+    let io =
+        |e: std::io::Error| StageError::Run(RunError::Failed(format!("{}: {e}", dir.display())));
+    std::fs::create_dir_all(dir).map_err(io)?;
+    if !r.restart {
+        let write = |name: &str, text: &str| {
+            ldpm_formats::container::write_atomic(&dir.join(name), |w| {
+                std::io::Write::write_all(w, text.as_bytes())
+            })
+            .map_err(|e| StageError::Run(e.into()))
+        };
+        write("config.toml", &r.text)?;
+        let tags = serde_json::to_string_pretty(&r.tags)
+            .map_err(|e| StageError::Run(RunError::Failed(e.to_string())))?;
+        write(TAGS, &tags)?;
+        write("tessellation.path", &format!("{}\n", r.tess.display()))?;
+    }
+    let tess_str = r.tess.to_string_lossy().into_owned();
+    let inputs = RunInputs {
+        setup,
+        law,
+        dir,
+        tess: (&tess_str, ctx.checksum),
+        config_toml: &r.text,
+        options: &ctx.job.options,
+        extra_arrays: arrays,
+        analysis: post,
+        dissipation,
+        assumptions: setup.config.assumptions(&r.text),
+        tags: r.tags.clone(),
+    };
+    let report = run::run(&inputs, resume, observer).map_err(StageError::Run)?;
+    let ke = report.monitor.kinetic_ratio_prepeak;
+    let end = &setup.config.end;
+    if end.kinetic_error > 0.0 && ke > end.kinetic_error {
+        return Err(StageError::Dynamic {
+            dir: dir.to_path_buf(),
+            ratio: ke,
+            limit: end.kinetic_error,
+        });
+    }
+    if ke > end.kinetic_warning {
+        observer.event(Event::Warning(&format!(
+            "kinetic energy reached {:.1} % of the external work before the peak (limit {:.1} %); lower the loading rate or check the result",
+            100.0 * ke,
+            100.0 * end.kinetic_warning
+        )));
+    }
+    Ok(Outcome {
+        dir: dir.to_path_buf(),
+        report,
+        dt: setup.dt,
+    })
+}
