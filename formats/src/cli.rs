@@ -77,13 +77,15 @@ pub fn set_threads(n: usize) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The observer a CLI runs a stage with: a progress bar on stderr when stderr is a
-/// terminal and `-q` was not given, and warnings as `TOOL: warning: …` lines unless `-q`.
+/// The observer a CLI runs a stage with: a progress bar on stderr (drawn from the first
+/// progress event, when stderr is a terminal and `-q` was not given), and warnings and log
+/// lines as `TOOL: …` on stderr unless `-q`.
 #[derive(Debug)]
 pub struct Terminal {
     tool: &'static str,
-    bar: Option<indicatif::ProgressBar>,
     quiet: bool,
+    can_draw: bool,
+    bar: Option<indicatif::ProgressBar>,
 }
 
 /// Positions of [`Terminal`]'s bar (fractions are drawn to 0.1 %).
@@ -93,40 +95,41 @@ impl Terminal {
     /// The observer of `tool` (the name its messages start with) under the shared flags.
     pub fn new(tool: &'static str, shared: &Shared) -> Self {
         use std::io::IsTerminal;
-        let bar = (!shared.quiet && std::io::stderr().is_terminal()).then(|| {
-            let pb = indicatif::ProgressBar::new(BAR_STEPS);
-            if let Ok(st) =
-                indicatif::ProgressStyle::with_template("{bar:40} {percent}% {msg} ETA {eta}")
-            {
-                pb.set_style(st);
-            }
-            pb
-        });
         Self {
             tool,
-            bar,
             quiet: shared.quiet,
+            can_draw: !shared.quiet && std::io::stderr().is_terminal(),
+            bar: None,
+        }
+    }
+
+    fn line(&self, text: String) {
+        match &self.bar {
+            Some(b) => b.suspend(|| eprintln!("{text}")),
+            None => eprintln!("{text}"),
         }
     }
 }
 
 impl crate::stage::Observer for Terminal {
     fn event(&mut self, event: crate::stage::Event<'_>) {
+        use crate::stage::Event;
         match event {
-            crate::stage::Event::Progress { fraction, status } => {
-                if let Some(b) = &self.bar {
-                    b.set_position((fraction.clamp(0.0, 1.0) * BAR_STEPS as f64) as u64);
-                    b.set_message(status.to_string());
-                }
+            Event::Progress { fraction, status } if self.can_draw => {
+                let bar = self.bar.get_or_insert_with(|| {
+                    let pb = indicatif::ProgressBar::new(BAR_STEPS);
+                    let template = "{bar:40} {percent}% {msg} ETA {eta}";
+                    if let Ok(st) = indicatif::ProgressStyle::with_template(template) {
+                        pb.set_style(st);
+                    }
+                    pb
+                });
+                bar.set_position((fraction.clamp(0.0, 1.0) * BAR_STEPS as f64) as u64);
+                bar.set_message(status.to_string());
             }
-            crate::stage::Event::Warning(w) if !self.quiet => {
-                let line = format!("{}: warning: {w}", self.tool);
-                match &self.bar {
-                    Some(b) => b.suspend(|| eprintln!("{line}")),
-                    None => eprintln!("{line}"),
-                }
-            }
-            crate::stage::Event::Warning(_) => {}
+            Event::Warning(w) if !self.quiet => self.line(format!("{}: warning: {w}", self.tool)),
+            Event::Info(m) if !self.quiet => self.line(format!("{}: {m}", self.tool)),
+            _ => {}
         }
     }
 }

@@ -38,6 +38,8 @@ pub enum Event<'a> {
     },
     /// Something the user should read that does not stop the stage.
     Warning(&'a str),
+    /// A line of what was done (inputs read, outputs written), for a log.
+    Info(&'a str),
 }
 
 /// Receives a stage's events. Every method has a default that ignores the event, so an
@@ -48,3 +50,33 @@ pub trait Observer {
 }
 
 impl Observer for () {}
+
+/// A parameter a library refuses: its name as the library's config spells it (`density`,
+/// `surface_factor`), the value given and why it is refused. The CLI maps the name to its
+/// flag (`--density`); a library user reads it as it is.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{name} = {value}: {why}")]
+pub struct ParamError {
+    /// The parameter's name in the library's config.
+    pub name: &'static str,
+    /// The value given, as text.
+    pub value: String,
+    /// Why it is refused and what would be accepted.
+    pub why: String,
+}
+
+impl ParamError {
+    /// A refused `value` of `name`.
+    pub fn new(name: &'static str, value: impl ToString, why: impl Into<String>) -> Self {
+        Self {
+            name,
+            value: value.to_string(),
+            why: why.into(),
+        }
+    }
+
+    /// The message with the parameter shown as `flag` (`--density 0: must be …`).
+    pub fn with_flag(&self, flag: &str) -> String {
+        format!("{flag} {}: {}", self.value, self.why)
+    }
+}

@@ -1,19 +1,12 @@
 //! Command line of `tessellate`: parse (clap) → validate into library parameters → run →
 //! write the artifact, the VTK file and the report.
 
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::path::PathBuf;
 
 use clap::{Parser, ValueEnum};
-use ldpm_formats::cli::{CliError, Shared, input};
-use ldpm_formats::container::write_atomic;
-use ldpm_formats::field::Field;
-use ldpm_formats::particles::Particles;
-use ldpm_formats::{Provenance, load, save};
-use serde_json::json;
-use tessellate::{MaterialInput, MaterialSpec, Params, Report, Transform};
-
-const VERSION: &str = env!("CARGO_PKG_VERSION");
+use ldpm_formats::cli::{CliError, Shared, Terminal, input};
+use tessellate::stage::{self, Config, StageError};
+use tessellate::{MaterialSpec, Params, TessellateError, Transform};
 
 /// LDPM tessellation of a particle set (stage 3 of ldpmkit).
 ///
@@ -140,157 +133,64 @@ fn material_specs(cli: &Cli) -> Result<Vec<MaterialSpec>, CliError> {
         .collect())
 }
 
-fn log(quiet: bool, msg: &str) {
-    if !quiet {
-        eprintln!("tessellate: {msg}");
+/// The library's errors with the flags the parameters came from.
+fn map_err(e: StageError) -> CliError {
+    match e {
+        StageError::File(f) => f.into(),
+        StageError::Tessellate {
+            input: file,
+            source,
+        } => {
+            let m = match source {
+                TessellateError::Param(p) => {
+                    p.with_flag(&format!("--{}", p.name.replace('_', "-")))
+                }
+                TessellateError::NoD0(d0) => {
+                    format!(
+                        "d_0 = {d0} mm is not positive; give --d0 or fix the particles' grading"
+                    )
+                }
+                TessellateError::Orphan { .. } => {
+                    format!("{source}").replace("keep the face tets", "pass --keep-face-tets")
+                }
+                TessellateError::Internal(m) => return CliError::Run(m),
+                other => other.to_string(),
+            };
+            input(format!("{}: {m}", file.display()))
+        }
+        StageError::Report(m) => CliError::Run(m),
     }
-}
-
-fn path_str(p: &Path) -> String {
-    p.display().to_string()
-}
-
-fn summary_text(r: &Report, out: &Path) -> String {
-    format!(
-        "{}: {} nodes ({} surface), {} tets, {} facets, {} edges\n\
-         volume: cells {:.6e} mm³, specimen {:.6e} (rel {:+.2e}), kept tets {:.6e} (rel {:+.2e}); \
-         {} tets on one face removed ({:.3e} mm³, longest edge {:.1} mm)\n\
-         mass {:.6e} t; facets per node {}..{} (mean {:.1}); shortest edge {:.4} mm; \
-         smallest facet {:.3e} mm²\n\
-         quality: inverted facets {}, negative sub-volumes {}; construction points pulled inside \
-         {} tet, {} face; slivers {} ({} between surface nodes only, min quality {:.3})\n\
-         time: delaunay {:.3} s, facets {:.3} s, total {:.3} s",
-        out.display(),
-        r.nodes,
-        r.surface_nodes,
-        r.tets,
-        r.facets,
-        r.edges,
-        r.cell_volume,
-        r.specimen_volume,
-        r.cell_vs_specimen,
-        r.mesh_volume,
-        r.cell_vs_mesh,
-        r.face_tets.removed,
-        r.face_tets.volume,
-        r.face_tets.longest_edge,
-        r.total_mass,
-        r.facets_per_node.min,
-        r.facets_per_node.max,
-        r.facets_per_node.mean,
-        r.facet_quality.min_length,
-        r.facet_quality.min_area,
-        r.facet_quality.inverted,
-        r.facet_quality.negative_sub_volumes,
-        r.facet_quality.repaired_tet_points,
-        r.facet_quality.repaired_face_points,
-        r.slivers,
-        r.surface_slivers,
-        r.min_tet_quality,
-        r.timings.delaunay,
-        r.timings.facets,
-        r.timings.total,
-    )
 }
 
 /// Runs the command line.
 pub fn run() -> Result<(), CliError> {
     let cli = Cli::parse();
-    let t0 = Instant::now();
     cli.shared.start_threads()?;
-    let specs = material_specs(&cli)?;
-    let params = Params {
-        density: cli.density,
-        d0: cli.d0,
-        surface_factor: cli.surface_factor,
-        check: cli.check,
-        keep_face_tets: cli.keep_face_tets,
+    let cfg = Config {
+        materials: material_specs(&cli)?
+            .into_iter()
+            .zip(cli.material_field.iter().cloned())
+            .collect(),
+        params: Params {
+            density: cli.density,
+            d0: cli.d0,
+            surface_factor: cli.surface_factor,
+            check: cli.check,
+            keep_face_tets: cli.keep_face_tets,
+        },
+        input: cli.input,
+        output: cli.output,
+        vtk: cli.vtk,
+        report: cli.report,
     };
-
-    let particles = load::<Particles>(&cli.input)?;
-    let mut prov = Provenance::new("tessellate", VERSION, "", None).with_input(
-        &path_str(&cli.input),
-        "particles",
-        particles.checksum,
-    );
-    let mut materials = Vec::new();
-    for (spec, path) in specs.into_iter().zip(&cli.material_field) {
-        let f = load::<Field>(path)?;
-        prov = prov.with_input(&path_str(path), "field", f.checksum);
-        materials.push(MaterialInput {
-            spec,
-            field: f.value,
-            checksum: f.checksum,
-        });
-    }
-    prov.params_json = json!({
-        "params": params,
-        "materials": materials.iter().map(|m| json!({
-            "spec": m.spec, "field_checksum": m.checksum
-        })).collect::<Vec<_>>(),
-    })
-    .to_string();
-    log(
-        cli.shared.quiet,
-        &format!(
-            "{}: {} nodes ({} surface)",
-            cli.input.display(),
-            particles.value.len(),
-            particles.value.surface_count()
-        ),
-    );
-
-    let out =
-        tessellate::tessellate(&particles.value, &params, &materials).map_err(|e| match e {
-            tessellate::TessellateError::Input(m) => input(format!("{}: {m}", cli.input.display())),
-            tessellate::TessellateError::Internal(m) => CliError::Run(m),
-        })?;
-    let report = out.report;
-
-    let t = Instant::now();
-    save(&cli.output, &prov, &out.tess)?;
-    let t_save = t.elapsed().as_secs_f64();
-    let mut t_vtk = 0.0;
-    if let Some(v) = &cli.vtk {
-        let t = Instant::now();
-        tessellate::vtk::write_vtu(v, &out.tess, &out.points)?;
-        t_vtk = t.elapsed().as_secs_f64();
-    }
-    let process_s = t0.elapsed().as_secs_f64();
-    let doc = json!({
-        "input": path_str(&cli.input),
-        "output": path_str(&cli.output),
-        "vtk": cli.vtk.as_deref().map(path_str),
-        "report": report,
-        "write_s": t_save,
-        "vtk_s": t_vtk,
-        "process_s": process_s,
-    });
-    if let Some(r) = &cli.report {
-        let text = serde_json::to_string_pretty(&doc).map_err(|e| CliError::Run(e.to_string()))?;
-        write_atomic(r, |w| {
-            use std::io::Write;
-            w.write_all(text.as_bytes())?;
-            w.write_all(b"\n")
-        })?;
-    }
+    let mut term = Terminal::new("tessellate", &cli.shared);
+    let out = stage::run(&cfg, &mut term).map_err(map_err)?;
+    let doc = stage::write(&cfg, &out, &mut term).map_err(map_err)?;
     if cli.shared.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| CliError::Run(e.to_string()))?
-        );
+        let text = serde_json::to_string_pretty(&doc).map_err(|e| CliError::Run(e.to_string()))?;
+        println!("{text}");
     } else {
-        println!("{}", summary_text(&report, &cli.output));
+        println!("{}", out.output.report.summary(&cfg.output));
     }
-    log(
-        cli.shared.quiet,
-        &format!(
-            "wrote {} in {:.3} s (write {:.3} s, vtk {:.3} s)",
-            cli.output.display(),
-            process_s,
-            t_save,
-            t_vtk
-        ),
-    );
     Ok(())
 }

@@ -15,6 +15,7 @@
 //!   makes inadmissible (non-positive) values impossible.
 //! * [`vtk`]: the `.vtu` of tets, facets and surface triangles.
 //! * [`synthetic`]: seeded LDPM-like inputs for tests and benchmarks.
+//! * [`stage`]: the stage shape: a [`stage::Config`] in, [`stage::run`], [`stage::write`].
 //!
 //! ```
 //! use tessellate::{Params, tessellate, synthetic};
@@ -30,6 +31,7 @@ pub mod ldpm;
 pub mod material;
 pub mod predicates;
 pub mod sort;
+pub mod stage;
 pub mod synthetic;
 pub mod vtk;
 
@@ -204,7 +206,23 @@ pub struct MaterialInput {
 /// Why a tessellation could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum TessellateError {
-    /// The input or a parameter is unusable (exit status 2).
+    /// A parameter of [`Params`] or a [`MaterialSpec`] is out of range.
+    #[error(transparent)]
+    Param(#[from] ldpm_formats::stage::ParamError),
+    /// Neither the parameters nor the particles' grading give a positive d_0.
+    #[error("d_0 = {0} mm is not positive; give d_0 or fix the particles' grading")]
+    NoD0(f64),
+    /// Removing the tets on one face left a node in no tet.
+    #[error(
+        "node {node} belongs to no tet after removing the {removed} tets on one face; the surface nodes are too sparse for the particles (regenerate with place, or keep the face tets)"
+    )]
+    Orphan {
+        /// The node.
+        node: usize,
+        /// Tets removed.
+        removed: usize,
+    },
+    /// The input is unusable (exit status 2).
     #[error("{0}")]
     Input(String),
     /// The construction failed (exit status 1; a bug).
@@ -306,6 +324,53 @@ pub struct Output {
     pub report: Report,
 }
 
+impl Report {
+    /// The report as `tessellate` prints it for the `.tess` at `out`.
+    pub fn summary(&self, out: &std::path::Path) -> String {
+        let r = self;
+        format!(
+            "{}: {} nodes ({} surface), {} tets, {} facets, {} edges\n\
+             volume: cells {:.6e} mm³, specimen {:.6e} (rel {:+.2e}), kept tets {:.6e} (rel {:+.2e}); \
+             {} tets on one face removed ({:.3e} mm³, longest edge {:.1} mm)\n\
+             mass {:.6e} t; facets per node {}..{} (mean {:.1}); shortest edge {:.4} mm; \
+             smallest facet {:.3e} mm²\n\
+             quality: inverted facets {}, negative sub-volumes {}; construction points pulled inside \
+             {} tet, {} face; slivers {} ({} between surface nodes only, min quality {:.3})\n\
+             time: delaunay {:.3} s, facets {:.3} s, total {:.3} s",
+            out.display(),
+            r.nodes,
+            r.surface_nodes,
+            r.tets,
+            r.facets,
+            r.edges,
+            r.cell_volume,
+            r.specimen_volume,
+            r.cell_vs_specimen,
+            r.mesh_volume,
+            r.cell_vs_mesh,
+            r.face_tets.removed,
+            r.face_tets.volume,
+            r.face_tets.longest_edge,
+            r.total_mass,
+            r.facets_per_node.min,
+            r.facets_per_node.max,
+            r.facets_per_node.mean,
+            r.facet_quality.min_length,
+            r.facet_quality.min_area,
+            r.facet_quality.inverted,
+            r.facet_quality.negative_sub_volumes,
+            r.facet_quality.repaired_tet_points,
+            r.facet_quality.repaired_face_points,
+            r.slivers,
+            r.surface_slivers,
+            r.min_tet_quality,
+            r.timings.delaunay,
+            r.timings.facets,
+            r.timings.total,
+        )
+    }
+}
+
 /// Analytic volume of a specimen, mm³.
 pub fn specimen_volume(s: &Specimen) -> f64 {
     match *s {
@@ -334,26 +399,20 @@ pub fn tessellate(
 ) -> Result<Output, TessellateError> {
     let t_all = Instant::now();
     let input = |m: String| TessellateError::Input(m);
+    let param = ldpm_formats::stage::ParamError::new;
     if !(params.density.is_finite() && params.density > 0.0) {
-        return Err(input(format!(
-            "--density {} must be a positive number (t/mm³, e.g. 2.4e-9)",
-            params.density
-        )));
+        let why = "must be a positive number (t/mm³, e.g. 2.4e-9)";
+        return Err(param("density", params.density, why).into());
     }
     if !(params.surface_factor.is_finite() && params.surface_factor > 0.0) {
-        return Err(input(format!(
-            "--surface-factor {} must be positive",
-            params.surface_factor
-        )));
+        return Err(param("surface_factor", params.surface_factor, "must be positive").into());
     }
     let d0 = params.d0.unwrap_or(particles.grading.d0);
     if !(d0.is_finite() && d0 > 0.0) {
-        return Err(input(format!(
-            "d_0 = {d0} mm is not positive; give --d0 or fix the particles' grading"
-        )));
+        return Err(TessellateError::NoD0(d0));
     }
     for m in materials {
-        material::check_spec(&m.spec).map_err(input)?;
+        material::check_spec(&m.spec)?;
     }
     let surface_d = params.surface_factor * d0;
     let diameters: Vec<f64> = particles
@@ -398,10 +457,10 @@ pub fn tessellate(
     if face_tets.removed > 0
         && let Some(i) = unused_node(pos.len(), &dt.tets)
     {
-        return Err(input(format!(
-            "node {i} belongs to no tet after removing the {} tets on one face; the surface nodes are too sparse for the particles (regenerate with place, or pass --keep-face-tets)",
-            face_tets.removed
-        )));
+        return Err(TessellateError::Orphan {
+            node: i,
+            removed: face_tets.removed,
+        });
     }
 
     let t = Instant::now();
@@ -419,8 +478,11 @@ pub fn tessellate(
     let mut mats = Vec::new();
     let mut mat_stats = Vec::new();
     for m in materials {
-        let (values, stats) =
-            material::multipliers(&m.field, &built.facets.centroid, d, &m.spec).map_err(input)?;
+        let (values, stats) = material::multipliers(&m.field, &built.facets.centroid, d, &m.spec)
+            .map_err(|e| match e {
+            material::MaterialError::Param(p) => TessellateError::Param(p),
+            other => input(other.to_string()),
+        })?;
         mat_stats.push((m.spec.property.clone(), stats));
         mats.push(MaterialField {
             property: m.spec.property.clone(),

@@ -19,6 +19,7 @@
 //!   reported).
 
 use ldpm_formats::field::Field;
+use ldpm_formats::stage::ParamError;
 use statrs::distribution::{ContinuousCDF, Normal};
 
 /// How field values become admissible property values.
@@ -75,24 +76,38 @@ pub struct MaterialStats {
     pub shrink: f64,
 }
 
-/// Checks a spec; the message names the offending option.
-pub fn check_spec(s: &MaterialSpec) -> Result<(), String> {
+/// Checks a spec; the error names the offending field of [`MaterialSpec`].
+pub fn check_spec(s: &MaterialSpec) -> Result<(), ParamError> {
     if s.property.trim().is_empty() {
-        return Err("--property must name the property (e.g. tensile_strength)".into());
-    }
-    if !(s.mean.is_finite() && s.mean > 0.0) {
-        return Err(format!(
-            "--mean {} for '{}' must be a positive number",
-            s.mean, s.property
+        return Err(ParamError::new(
+            "property",
+            "''",
+            "name the property (e.g. tensile_strength)",
         ));
     }
+    if !(s.mean.is_finite() && s.mean > 0.0) {
+        let why = format!("the mean of '{}' must be a positive number", s.property);
+        return Err(ParamError::new("mean", s.mean, why));
+    }
     if !(s.cov.is_finite() && s.cov >= 0.0) {
-        return Err(format!("--cov {} for '{}' must be ≥ 0", s.cov, s.property));
+        let why = format!("the CoV of '{}' must be ≥ 0", s.property);
+        return Err(ParamError::new("cov", s.cov, why));
     }
     if !(s.floor > 0.0 && s.floor < 1.0) {
-        return Err(format!("--floor {} must lie in (0, 1)", s.floor));
+        return Err(ParamError::new("floor", s.floor, "must lie in (0, 1)"));
     }
     Ok(())
+}
+
+/// Why [`multipliers`] could not map a field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MaterialError {
+    /// A field of the spec is out of range.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// The field has no variation to map (std 0).
+    #[error("the field for '{0}' is constant (std 0); give a random or gradient field")]
+    Constant(String),
 }
 
 /// Per-facet multipliers of one property.
@@ -104,14 +119,11 @@ pub fn multipliers(
     centroids: &[[f64; 3]],
     d: f64,
     spec: &MaterialSpec,
-) -> Result<(Vec<f64>, MaterialStats), String> {
+) -> Result<(Vec<f64>, MaterialStats), MaterialError> {
     check_spec(spec)?;
     let (fm, fs) = (field.stats.mean, field.stats.std);
     if fs.is_nan() || fs <= 0.0 {
-        return Err(format!(
-            "the field for '{}' is constant (std 0); give a random or gradient field",
-            spec.property
-        ));
+        return Err(MaterialError::Constant(spec.property.clone()));
     }
     let z: Vec<f64> = centroids
         .iter()
@@ -262,25 +274,25 @@ mod tests {
     #[test]
     fn bad_specs_name_the_option() {
         let (f, c) = white(4);
+        let param = |s: &MaterialSpec| match multipliers(&f, &c, 100.0, s) {
+            Err(MaterialError::Param(p)) => (p.name, p.value),
+            other => panic!("{other:?}"),
+        };
         let mut s = spec(Transform::Lognormal, 0.2);
         s.mean = -1.0;
-        assert!(
-            multipliers(&f, &c, 100.0, &s)
-                .unwrap_err()
-                .contains("--mean")
-        );
+        assert_eq!(param(&s), ("mean", "-1".to_string()));
         let mut s = spec(Transform::Lognormal, 0.2);
         s.cov = f64::NAN;
-        assert!(
-            multipliers(&f, &c, 100.0, &s)
-                .unwrap_err()
-                .contains("--cov")
-        );
+        assert_eq!(param(&s), ("cov", "NaN".to_string()));
+        let mut s = spec(Transform::Lognormal, 0.2);
+        s.floor = 1.0;
+        assert_eq!(param(&s), ("floor", "1".to_string()));
         let flat = Field::from_fn([4, 4, 4], |_, _, _| 1.0);
+        let e = multipliers(&flat, &c, 100.0, &spec(Transform::Lognormal, 0.2)).unwrap_err();
         assert!(
-            multipliers(&flat, &c, 100.0, &spec(Transform::Lognormal, 0.2))
-                .unwrap_err()
-                .contains("constant")
+            matches!(&e, MaterialError::Constant(p) if p == "tensile_strength"),
+            "{e:?}"
         );
+        assert!(e.to_string().contains("constant"));
     }
 }

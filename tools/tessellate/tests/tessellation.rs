@@ -472,6 +472,6 @@ fn degenerate_particles_are_input_errors() {
         ..Params::default()
     };
     assert!(
-        matches!(tessellate(&p, &bad, &[]), Err(tessellate::TessellateError::Input(m)) if m.contains("--density"))
+        matches!(tessellate(&p, &bad, &[]), Err(tessellate::TessellateError::Param(e)) if e.name == "density" && e.value == "-1")
     );
 }
