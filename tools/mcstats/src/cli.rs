@@ -4,11 +4,11 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use ldpm_formats::cli::{CliError, Shared};
-
+use ldpm_formats::cli::{CliError, Shared, Terminal};
+use ldpm_formats::stage::ParamError;
 use mcstats::group::GroupParams;
 use mcstats::subsample::SubsampleParams;
-use mcstats::{Format, Params};
+use mcstats::{Config, Format, McError, Params};
 
 /// Monte Carlo statistics of ldpm-run run directories (stage 6 of ldpmkit).
 ///
@@ -109,104 +109,58 @@ pub struct Cli {
     shared: Shared,
 }
 
-fn keys(v: &[String], opt: &str) -> Result<Vec<String>, CliError> {
-    let out: Vec<String> = v
-        .iter()
-        .map(|s| s.trim().to_owned())
-        .filter(|s| !s.is_empty())
-        .collect();
-    if let Some(bad) = out.iter().find(|k| k.contains('=')) {
-        return Err(CliError::Input(format!(
-            "{opt} {bad}: give tag names only, e.g. {opt} geometry,scheme"
-        )));
+/// The flag each [`Params`] field comes from.
+fn flag(name: &str) -> String {
+    match name {
+        "match_keys" => "--match".into(),
+        "sweeps" => "--sweep".into(),
+        n => format!("--{}", n.replace('_', "-")),
     }
-    Ok(out)
+}
+
+/// The library's errors with the flags they came from.
+fn map_err(e: McError) -> CliError {
+    match e {
+        McError::Param(p) => CliError::Input(p.with_flag(&flag(p.name))),
+        McError::NoGauge { .. } => CliError::Input(format!("--measure: {e}")),
+        McError::Curve { file, problem } => CliError::Input(format!(
+            "{}: cannot read ({problem}); rerun the run, or pass --no-curves",
+            file.display()
+        )),
+        other => other.into(),
+    }
 }
 
 impl Cli {
-    /// Validates the options into parameters.
+    /// The options as the library's parameters (validated by the library).
     fn params(&self) -> Result<Params, CliError> {
-        let reference = match self.reference.trim() {
-            "none" | "" => None,
-            r => {
-                let (k, v) = r
-                    .split_once('=')
-                    .filter(|(k, v)| !k.is_empty() && !v.is_empty())
-                    .ok_or_else(|| {
-                        CliError::Input(format!(
-                            "--reference {r}: give KEY=VALUE (e.g. scheme=irpp) or none"
-                        ))
-                    })?;
-                Some((k.trim().to_owned(), v.trim().to_owned()))
-            }
+        let param = |e: ParamError| map_err(e.into());
+        let sub = SubsampleParams {
+            max_subsets: self.subsets,
+            confidence: self.confidence,
+            fractile: self.fractile,
+            seed: self.seed,
         };
-        let group_by = match &self.group_by {
-            Some(v) => {
-                let k = keys(v, "--group-by")?;
-                if k.is_empty() {
-                    return Err(CliError::Input(
-                        "--group-by: give at least one tag name".into(),
-                    ));
-                }
-                Some(k)
-            }
-            None => None,
-        };
-        let mut formats = Vec::new();
-        for f in &self.formats {
-            match f.trim().to_ascii_lowercase().as_str() {
-                "png" => formats.push(Format::Png),
-                "svg" => formats.push(Format::Svg),
-                "" => {}
-                other => {
-                    return Err(CliError::Input(format!(
-                        "--formats {other}: use png, svg or png,svg"
-                    )));
-                }
-            }
-        }
-        formats.dedup();
-        if !(self.confidence > 0.0 && self.confidence < 1.0) {
-            return Err(CliError::Input(format!(
-                "--confidence {}: give a level between 0 and 1 (exclusive), e.g. 0.95",
-                self.confidence
-            )));
-        }
-        if !(0.0..=1.0).contains(&self.fractile) {
-            return Err(CliError::Input(format!(
-                "--fractile {}: give a probability between 0 and 1, e.g. 0.05",
-                self.fractile
-            )));
-        }
-        if self.subsets == 0 {
-            return Err(CliError::Input(
-                "--subsets 0: give at least 1 (the seed used 700)".into(),
-            ));
-        }
-        if self.grid < 2 {
-            return Err(CliError::Input(format!(
-                "--grid {}: give at least 2 points",
-                self.grid
-            )));
-        }
-        Ok(Params {
+        let params = Params {
             group: GroupParams {
-                group_by,
-                ignore: keys(&self.ignore, "--ignore")?,
-                reference,
-                match_keys: keys(&self.match_keys, "--match")?,
+                group_by: self.group_by.as_deref().map(mcstats::tag_names),
+                ignore: mcstats::tag_names(&self.ignore),
+                reference: mcstats::parse_reference(&self.reference).map_err(param)?,
+                match_keys: mcstats::tag_names(&self.match_keys),
             },
-            sweeps: keys(&self.sweep, "--sweep")?,
-            subsample: self.subsample.then_some(SubsampleParams {
-                max_subsets: self.subsets,
-                confidence: self.confidence,
-                fractile: self.fractile,
-                seed: self.seed,
-            }),
+            sweeps: mcstats::tag_names(&self.sweep),
+            subsample: self.subsample.then_some(sub.clone()),
             curves: !self.no_curves,
             grid: self.grid,
-            formats,
-        })
+            formats: Format::parse_list(&self.formats).map_err(param)?,
+        };
+        // the subsampling options are checked even when --subsample is off
+        let check = Params {
+            subsample: Some(sub),
+            ..params.clone()
+        };
+        check.validate().map_err(param)?;
+        Ok(params)
     }
 }
 
@@ -214,109 +168,21 @@ impl Cli {
 pub fn run() -> Result<(), CliError> {
     let cli = Cli::parse();
     cli.shared.start_threads()?;
-    let params = cli.params()?;
-    let log = |s: &str| {
-        if !cli.shared.quiet {
-            eprintln!("mcstats: {s}");
-        }
+    let cfg = Config {
+        params: cli.params()?,
+        inputs: cli.runs.clone(),
+        output: cli.output.clone(),
+        measure: cli.measure.clone(),
     };
-    let dirs = mcstats::input::discover(&cli.runs)?;
-    log(&format!("reading {} run directories", dirs.len()));
-    let runs = mcstats::read_runs(&dirs, params.curves, cli.measure.as_deref())?;
-    let analysis = mcstats::analyze(runs, params)?;
-    log(&format!(
-        "{} runs in {} groups, {} sweep families",
-        analysis.runs.len(),
-        analysis.groups.len(),
-        analysis.families.len()
-    ));
-    let written = mcstats::write_outputs(&analysis, &cli.output)?;
-    for (f, why) in &written.skipped {
-        log(&format!("warning: chart {f} skipped: {why}"));
-    }
-    let files = written.files;
-    let charts = files
-        .iter()
-        .filter(|f| f.ends_with(".png") || f.ends_with(".svg"))
-        .count();
-    log(&format!(
-        "wrote {} files ({charts} charts) to {}",
-        files.len(),
-        cli.output.display()
-    ));
+    let out = mcstats::run(&cfg, &mut Terminal::new("mcstats", &cli.shared)).map_err(map_err)?;
     if cli.shared.json {
-        let text = std::fs::read_to_string(cli.output.join("stats.json")).map_err(|e| {
-            CliError::Run(format!("{}: {e}", cli.output.join("stats.json").display()))
-        })?;
-        print!("{text}");
+        print!("{}", out.written.stats_json);
     } else {
-        print!("{}", mcstats::report::table_md(&analysis));
+        print!("{}", mcstats::report::table_md(&out.analysis));
     }
     Ok(())
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn parse(args: &[&str]) -> Result<Params, CliError> {
-        let mut v = vec!["mcstats", "runs", "-o", "out"];
-        v.extend_from_slice(args);
-        Cli::try_parse_from(v)
-            .map_err(|e| CliError::Input(e.to_string()))?
-            .params()
-    }
-
-    #[test]
-    fn defaults() {
-        let p = parse(&[]).unwrap();
-        assert_eq!(p, Params::default());
-    }
-
-    #[test]
-    fn options_parse_and_validate() {
-        let p = parse(&[
-            "--group-by",
-            "geometry,scheme",
-            "--reference",
-            "none",
-            "--subsample",
-            "--subsets",
-            "50",
-            "--formats",
-            "svg",
-            "--seed",
-            "9",
-        ])
-        .unwrap();
-        assert_eq!(
-            p.group.group_by,
-            Some(vec!["geometry".to_string(), "scheme".to_string()])
-        );
-        assert_eq!(p.group.reference, None);
-        let s = p.subsample.unwrap();
-        assert_eq!((s.max_subsets, s.seed), (50, 9));
-        assert_eq!(p.formats, vec![Format::Svg]);
-        let p = parse(&["--reference", "scheme=ref", "--match", "geometry,size"]).unwrap();
-        assert_eq!(p.group.reference, Some(("scheme".into(), "ref".into())));
-        assert_eq!(
-            p.group.match_keys,
-            vec!["geometry".to_string(), "size".to_string()]
-        );
-        for bad in [
-            vec!["--reference", "irpp"],
-            vec!["--formats", "jpg"],
-            vec!["--confidence", "1.5"],
-            vec!["--fractile", "-0.1"],
-            vec!["--subsets", "0"],
-            vec!["--grid", "1"],
-            vec!["--group-by", "geometry=cube"],
-        ] {
-            let e = parse(&bad)
-                .err()
-                .unwrap_or_else(|| panic!("{bad:?} accepted"));
-            assert_eq!(e.code(), 2);
-            assert!(e.to_string().contains(bad[0]), "{e}");
-        }
-    }
-}
+#[path = "cli_tests.rs"]
+mod tests;

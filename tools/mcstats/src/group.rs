@@ -203,7 +203,7 @@ pub fn group_runs(runs: &[Run], p: &GroupParams) -> Result<(Vec<String>, Vec<Gro
         });
         if members.len() < 2 {
             return Err(McError::Input(format!(
-                "group {label} has only one run ({}): statistics need at least two; add realizations, or change --group-by",
+                "group {label} has only one run ({}): statistics need at least two; add realizations, or group by other keys",
                 runs[members[0]].dir.join("summary.json").display()
             )));
         }
@@ -289,7 +289,7 @@ pub fn group_runs(runs: &[Run], p: &GroupParams) -> Result<(Vec<String>, Vec<Gro
                 .as_ref()
                 .expect("reference groups need a selector");
             return Err(McError::Input(format!(
-                "--reference {k}={v} matches {} groups for {} ({}, {}); add keys to --match so that each group has one reference",
+                "the reference {k}={v} matches {} groups for {} ({}, {}); add keys a group must share with its reference (the match keys) so that each group has one reference",
                 cands.len(),
                 groups[i].label,
                 groups[cands[0]].label,

@@ -175,7 +175,7 @@ pub fn parse_summary_measure(
             && let Some(tag) = path.strip_prefix("tags.")
         {
             return McError::Input(format!(
-                "{}: tag '{tag}' must be a string; tags come from ldpm-run --tag KEY=VALUE",
+                "{}: tag '{tag}' must be a string; tags are the KEY=VALUE strings a run was tagged with",
                 file.display()
             ));
         }
@@ -254,11 +254,10 @@ pub fn parse_summary_measure(
                 .get(m)
                 .copied()
                 .filter(|x| x.is_finite())
-                .ok_or_else(|| {
-                    McError::Input(format!(
-                        "{}: --measure {m}: the run has no gauge '{m}' in peak.gauges (it has {known:?}); add a [[gauge]] named {m} to the run config or drop --measure",
-                        file.display()
-                    ))
+                .ok_or_else(|| McError::NoGauge {
+                    file: file.to_path_buf(),
+                    gauge: m.to_string(),
+                    known: known.iter().map(|k| k.to_string()).collect(),
                 })?
         }
     };
@@ -441,11 +440,9 @@ pub fn read_run_measure(
     let mut run = parse_summary_measure(&text, dir, &file, measure)?;
     if with_curve {
         let cf = dir.join("curve.csv");
-        let text = std::fs::read_to_string(&cf).map_err(|e| {
-            McError::Input(format!(
-                "{}: cannot read ({e}); rerun the run, or pass --no-curves",
-                cf.display()
-            ))
+        let text = std::fs::read_to_string(&cf).map_err(|e| McError::Curve {
+            file: cf.clone(),
+            problem: e.to_string(),
         })?;
         run.curve = Some(parse_curve_measure(&text, run.test, &cf, measure)?);
     }

@@ -58,7 +58,31 @@ use sweep::Family;
 /// Errors of mcstats.
 #[derive(Debug, thiserror::Error)]
 pub enum McError {
-    /// Bad input (a missing or malformed run, a group of one run, a bad option): exit 2.
+    /// A parameter out of range (its [`Params`] name: `subsets`, `confidence`, …).
+    #[error(transparent)]
+    Param(#[from] ldpm_formats::stage::ParamError),
+    /// A run has no gauge of the measure asked for.
+    #[error(
+        "{}: the run has no gauge '{gauge}' in peak.gauges (it has {known:?}); add a [[gauge]] named {gauge} to the run config or measure D another way",
+        file.display()
+    )]
+    NoGauge {
+        /// The run's summary.json.
+        file: PathBuf,
+        /// The gauge asked for.
+        gauge: String,
+        /// The gauges the run has.
+        known: Vec<String>,
+    },
+    /// A run's curve.csv cannot be read.
+    #[error("{}: cannot read ({problem}); rerun the run, or analyze without curves", file.display())]
+    Curve {
+        /// The curve file.
+        file: PathBuf,
+        /// Why.
+        problem: String,
+    },
+    /// Bad input (a missing or malformed run, a group of one run): exit 2.
     #[error("{0}")]
     Input(String),
     /// An output could not be written: exit 1.
@@ -70,8 +94,8 @@ impl From<McError> for ldpm_formats::cli::CliError {
     /// Input errors exit with status 2, output errors with 1.
     fn from(e: McError) -> Self {
         match e {
-            McError::Input(m) => Self::Input(m),
             McError::Output(m) => Self::Run(m),
+            other => Self::Input(other.to_string()),
         }
     }
 }
@@ -87,6 +111,25 @@ pub enum Format {
 }
 
 impl Format {
+    /// Chart formats from their names (`png`, `svg`; case and blanks ignored, duplicates
+    /// dropped).
+    pub fn parse_list(names: &[String]) -> Result<Vec<Format>, ldpm_formats::stage::ParamError> {
+        let mut out = Vec::new();
+        for f in names {
+            match f.trim().to_ascii_lowercase().as_str() {
+                "png" => out.push(Format::Png),
+                "svg" => out.push(Format::Svg),
+                "" => {}
+                other => {
+                    let why = "use png, svg or png,svg";
+                    return Err(ldpm_formats::stage::ParamError::new("formats", other, why));
+                }
+            }
+        }
+        out.dedup();
+        Ok(out)
+    }
+
     fn ext(self) -> &'static str {
         match self {
             Format::Png => "png",
@@ -123,6 +166,141 @@ impl Default for Params {
             formats: vec![Format::Png, Format::Svg],
         }
     }
+}
+
+impl Params {
+    /// Checks every parameter; the error names the parameter.
+    pub fn validate(&self) -> Result<(), ldpm_formats::stage::ParamError> {
+        use ldpm_formats::stage::ParamError;
+        if let Some(s) = &self.subsample {
+            if s.max_subsets == 0 {
+                return Err(ParamError::new(
+                    "subsets",
+                    0,
+                    "give at least 1 (the seed used 700)",
+                ));
+            }
+            if !(s.confidence > 0.0 && s.confidence < 1.0) {
+                let why = "give a level between 0 and 1 (exclusive), e.g. 0.95";
+                return Err(ParamError::new("confidence", s.confidence, why));
+            }
+            if !(0.0..=1.0).contains(&s.fractile) {
+                let why = "give a probability between 0 and 1, e.g. 0.05";
+                return Err(ParamError::new("fractile", s.fractile, why));
+            }
+        }
+        if self.grid < 2 {
+            return Err(ParamError::new("grid", self.grid, "give at least 2 points"));
+        }
+        let g = &self.group;
+        if g.group_by.as_ref().is_some_and(|k| k.is_empty()) {
+            return Err(ParamError::new(
+                "group_by",
+                "''",
+                "give at least one tag name",
+            ));
+        }
+        let lists = [
+            ("group_by", g.group_by.as_deref().unwrap_or_default()),
+            ("ignore", &g.ignore[..]),
+            ("match_keys", &g.match_keys[..]),
+            ("sweeps", &self.sweeps[..]),
+        ];
+        for (name, keys) in lists {
+            if let Some(bad) = keys.iter().find(|k| k.contains('=') || k.trim().is_empty()) {
+                return Err(ParamError::new(
+                    name,
+                    bad,
+                    "give tag names only, e.g. geometry,scheme",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Tag names from a list as typed (`geometry, scheme,`): trimmed, blanks dropped.
+pub fn tag_names(list: &[String]) -> Vec<String> {
+    list.iter()
+        .map(|s| s.trim().to_owned())
+        .filter(|s| !s.is_empty())
+        .collect()
+}
+
+/// The reference configuration from `KEY=VALUE` (`none` or nothing: no reference).
+pub fn parse_reference(
+    r: &str,
+) -> Result<Option<(String, String)>, ldpm_formats::stage::ParamError> {
+    match r.trim() {
+        "none" | "" => Ok(None),
+        r => r
+            .split_once('=')
+            .filter(|(k, v)| !k.trim().is_empty() && !v.trim().is_empty())
+            .map(|(k, v)| Some((k.trim().to_owned(), v.trim().to_owned())))
+            .ok_or_else(|| {
+                let why = "give KEY=VALUE (e.g. scheme=irpp) or none";
+                ldpm_formats::stage::ParamError::new("reference", r, why)
+            }),
+    }
+}
+
+/// One analysis: the runs, the parameters and where the folder goes.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// Run directories, or folders searched for them.
+    pub inputs: Vec<PathBuf>,
+    /// The statistics folder.
+    pub output: PathBuf,
+    /// The analysis.
+    pub params: Params,
+    /// The gauge D@P and the curves' D come from (`None`: the load-point measure).
+    pub measure: Option<String>,
+}
+
+/// What [`run`] made: the analysis and the files written.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The analysis.
+    pub analysis: Analysis,
+    /// The files written.
+    pub written: Written,
+}
+
+/// The stage: finds and reads the runs, analyzes them and writes the statistics folder.
+pub fn run(
+    cfg: &Config,
+    observer: &mut dyn ldpm_formats::stage::Observer,
+) -> Result<Outcome, McError> {
+    use ldpm_formats::stage::Event;
+    cfg.params.validate()?;
+    let dirs = input::discover(&cfg.inputs)?;
+    observer.event(Event::Info(&format!(
+        "reading {} run directories",
+        dirs.len()
+    )));
+    let runs = read_runs(&dirs, cfg.params.curves, cfg.measure.as_deref())?;
+    let analysis = analyze(runs, cfg.params.clone())?;
+    observer.event(Event::Info(&format!(
+        "{} runs in {} groups, {} sweep families",
+        analysis.runs.len(),
+        analysis.groups.len(),
+        analysis.families.len()
+    )));
+    let written = write_outputs(&analysis, &cfg.output)?;
+    for (f, why) in &written.skipped {
+        observer.event(Event::Warning(&format!("chart {f} skipped: {why}")));
+    }
+    let charts = written
+        .files
+        .iter()
+        .filter(|f| f.ends_with(".png") || f.ends_with(".svg"))
+        .count();
+    observer.event(Event::Info(&format!(
+        "wrote {} files ({charts} charts) to {}",
+        written.files.len(),
+        cfg.output.display()
+    )));
+    Ok(Outcome { analysis, written })
 }
 
 /// The result of an analysis (all of it; [`write_outputs`] turns it into files).
@@ -183,26 +361,7 @@ pub fn analyze(runs: Vec<Run>, params: Params) -> Result<Analysis, McError> {
     if runs.is_empty() {
         return Err(McError::Input("no runs given".into()));
     }
-    if let Some(s) = &params.subsample {
-        if s.max_subsets == 0 {
-            return Err(McError::Input("--subsets must be at least 1".into()));
-        }
-        if !(s.confidence > 0.0 && s.confidence < 1.0) {
-            return Err(McError::Input(format!(
-                "--confidence {}: give a level between 0 and 1, e.g. 0.95",
-                s.confidence
-            )));
-        }
-        if !(0.0..=1.0).contains(&s.fractile) {
-            return Err(McError::Input(format!(
-                "--fractile {}: give a probability between 0 and 1, e.g. 0.05",
-                s.fractile
-            )));
-        }
-    }
-    if params.grid < 2 {
-        return Err(McError::Input("--grid must be at least 2".into()));
-    }
+    params.validate()?;
     let (keys, groups) = group::group_runs(&runs, &params.group)?;
     let stats = group::group_stats(&runs, &groups);
     let envelopes: Vec<Option<Envelope>> = groups
@@ -380,8 +539,13 @@ pub fn write_outputs(a: &Analysis, dir: &Path) -> Result<Written, McError> {
     );
     let text = serde_json::to_string_pretty(&doc)
         .map_err(|e| McError::Output(format!("stats.json: {e}")))?;
-    write_text(dir, "stats.json", &format!("{text}\n"), &mut files)?;
-    Ok(Written { files, skipped })
+    let stats_json = format!("{text}\n");
+    write_text(dir, "stats.json", &stats_json, &mut files)?;
+    Ok(Written {
+        files,
+        skipped,
+        stats_json,
+    })
 }
 
 /// What [`write_outputs`] wrote.
@@ -392,4 +556,6 @@ pub struct Written {
     /// Charts left out because their data cannot be drawn (a NaN, e.g. the COV of a zero
     /// mean), with the reason; also listed in `stats.json` under `skipped_charts`.
     pub skipped: Vec<(String, String)>,
+    /// The text of `stats.json`.
+    pub stats_json: String,
 }
