@@ -1,6 +1,7 @@
 //! Directional (gradient) fields for the casting-direction effect (PGGF-G).
 
 use ldpm_formats::field::{Field, Generator};
+use ldpm_formats::stage::ParamError;
 use serde::{Deserialize, Serialize};
 
 use crate::{RfgenError, check_shape};
@@ -18,16 +19,15 @@ pub enum Profile {
 
 impl Profile {
     /// Parses `linear` or `power:P`.
-    pub fn parse(s: &str) -> Result<Self, String> {
+    pub fn parse(s: &str) -> Result<Self, ParamError> {
+        let bad = |why: &str| ParamError::new("profile", s, why);
         match s.split_once(':') {
             None if s == "linear" => Ok(Profile::Linear),
             Some(("power", p)) => match p.parse::<f64>() {
                 Ok(p) if p.is_finite() && p > 0.0 => Ok(Profile::Power(p)),
-                _ => Err(format!(
-                    "--profile {s}: the exponent P must be a number > 0"
-                )),
+                _ => Err(bad("the exponent P must be a number > 0")),
             },
-            _ => Err(format!("--profile {s}: use linear or power:P")),
+            _ => Err(bad("use linear or power:P")),
         }
     }
 

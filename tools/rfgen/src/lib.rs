@@ -50,6 +50,7 @@ mod fft;
 pub mod gradient;
 pub mod random;
 pub mod spectrum;
+pub mod stage;
 
 pub use fft::RealFft3;
 

@@ -1,5 +1,6 @@
 //! `rfgen`: random and gradient fields (ldpmkit stage 1). All logic is in the library.
 
+mod args;
 mod cli;
 
 use std::process::ExitCode;

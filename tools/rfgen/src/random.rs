@@ -11,6 +11,7 @@ use std::time::Instant;
 
 use ldpm_formats::field::{Field, Generator};
 use ldpm_formats::seed::derive;
+use ldpm_formats::stage::ParamError;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
@@ -55,14 +56,15 @@ pub enum MarginalMap {
 
 impl MarginalMap {
     /// Parses `gaussian`, `uniform`, `lognormal:MEAN:COV`, `truncated:MIN:MAX`.
-    pub fn parse(s: &str) -> Result<Self, String> {
+    pub fn parse(s: &str) -> Result<Self, ParamError> {
+        let bad = |why: String| ParamError::new("map", s, why);
         let parts: Vec<&str> = s.split(':').collect();
-        let num = |i: usize, what: &str| -> Result<f64, String> {
+        let num = |i: usize, what: &str| -> Result<f64, ParamError> {
             parts
                 .get(i)
                 .and_then(|p| p.parse::<f64>().ok())
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("--map {s}: {what} is missing or not a number"))
+                .ok_or_else(|| bad(format!("{what} is missing or not a number")))
         };
         let m = match (parts[0], parts.len()) {
             ("gaussian", 1) => MarginalMap::Gaussian,
@@ -76,12 +78,12 @@ impl MarginalMap {
                 max: num(2, "MAX")?,
             },
             _ => {
-                return Err(format!(
-                    "--map {s}: use gaussian, uniform, lognormal:MEAN:COV or truncated:MIN:MAX"
+                return Err(bad(
+                    "use gaussian, uniform, lognormal:MEAN:COV or truncated:MIN:MAX".into(),
                 ));
             }
         };
-        m.check().map_err(|e| format!("--map {s}: {e}"))?;
+        m.check().map_err(bad)?;
         Ok(m)
     }
 
@@ -386,6 +388,7 @@ mod tests {
         assert!(
             MarginalMap::parse("lognormal:x:0.2")
                 .unwrap_err()
+                .why
                 .contains("MEAN")
         );
     }
