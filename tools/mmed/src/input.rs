@@ -123,7 +123,7 @@ impl Slice {
     fn from_field_2d_named(field: &Field, name: &str) -> Result<Self, MmedError> {
         if field.shape[2] != 1 {
             return Err(MmedError::BadInput(format!(
-                "{name}: a 3D field ({:?}); give --slice AXIS:POS (e.g. z:0.5) or --slices AXIS",
+                "{name}: a 3D field ({:?}); measure one slice AXIS:POS (e.g. z:0.5) or every slice along an AXIS",
                 field.shape
             )));
         }
@@ -207,7 +207,7 @@ impl Slice {
         match (field.dim, spec) {
             (2, None) => Self::from_field_2d_named(field, name),
             (2, Some(_)) => Err(MmedError::BadInput(format!(
-                "{name}: --slice/--slices apply to 3D fields; this field is 2D ({:?}), drop the option",
+                "{name}: slices apply to 3D fields; this field is 2D ({:?}), measure it whole",
                 field.shape
             ))),
             (_, None) => Self::from_field_2d_named(field, name),
@@ -222,7 +222,7 @@ impl Slice {
     pub fn all_planes(field: &Field, axis: Axis, name: &str) -> Result<Vec<Self>, MmedError> {
         if field.dim != 3 {
             return Err(MmedError::BadInput(format!(
-                "{name}: --slices applies to 3D fields; this field is 2D ({:?})",
+                "{name}: slices apply to 3D fields; this field is 2D ({:?})",
                 field.shape
             )));
         }

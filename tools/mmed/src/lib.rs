@@ -61,6 +61,7 @@ pub mod label;
 pub mod measure;
 pub mod nn;
 pub mod overlay;
+pub mod stage;
 pub mod surf;
 pub mod sweep;
 pub mod threshold;
@@ -84,7 +85,7 @@ pub enum MmedError {
     },
     /// Fewer than two components survived the filters: no nearest-neighbour distance.
     #[error(
-        "{source_desc}: only {kept} blob(s) left after the filters ({total} components, {boundary} touching the boundary or winding around the torus, {small} smaller than {min_area} px, {fit_failed} without a circle); MMED needs at least {needed}: lower --min-area, use the other --phase, --boundary periodic for a periodic field, or a field with more blobs (smaller a or larger n)"
+        "{source_desc}: only {kept} blob(s) left after the filters ({total} components, {boundary} touching the boundary or winding around the torus, {small} smaller than {min_area} px, {fit_failed} without a circle); MMED needs at least {needed}: lower min_area, use the other phase, boundary periodic for a periodic field, or a field with more blobs (smaller a or larger n)"
     )]
     TooFewBlobs {
         /// What was measured.
@@ -106,7 +107,7 @@ pub enum MmedError {
     },
     /// Fewer than two SURF blobs: no nearest-neighbour distance.
     #[error(
-        "{source_desc}: SURF found {kept} blob(s) ({maxima} scale-space maxima above the response threshold {threshold}, {background} of them dark) on the {components} components left after the filters; MMED needs at least {needed}: lower --surf-threshold or --min-area, use the other --phase, --boundary periodic for a periodic field, or a field with more blobs (smaller a or larger n)"
+        "{source_desc}: SURF found {kept} blob(s) ({maxima} scale-space maxima above the response threshold {threshold}, {background} of them dark) on the {components} components left after the filters; MMED needs at least {needed}: lower surf_threshold or min_area, use the other phase, boundary periodic for a periodic field, or a field with more blobs (smaller a or larger n)"
     )]
     TooFewSurfBlobs {
         /// What was measured.
@@ -130,13 +131,33 @@ pub enum MmedError {
     /// A parameter is out of range.
     #[error("invalid {name} = {value}: {why}")]
     BadParameter {
-        /// The option.
+        /// The parameter, as [`measure::MmedParams`], [`surf::SurfParams`] or
+        /// [`sweep::SweepParams`] name it (`surf_scales` for `SurfParams::scales`).
         name: &'static str,
         /// Its value.
         value: String,
         /// The admissible range or the fix.
         why: String,
     },
+    /// A 3D field measured without saying which slice.
+    #[error(
+        "{source_desc}: a 3D field {shape:?}; measure one slice AXIS:POS (e.g. z:0.5) or every slice along an AXIS"
+    )]
+    NeedsSlice {
+        /// The input.
+        source_desc: String,
+        /// Its shape.
+        shape: [usize; 3],
+    },
+    /// Slices asked of an image.
+    #[error("{0}: slices apply to 3D fields, not to images")]
+    SliceOfImage(String),
+    /// An overlay or circle table asked of pooled slices.
+    #[error("an overlay and a circle table need one slice, not every slice along an axis")]
+    PooledOutputs,
+    /// A chart file that is neither `.png` nor `.svg`.
+    #[error("{}: the chart file must end in .png or .svg", .0.display())]
+    ChartName(std::path::PathBuf),
     /// Reading or writing a file failed.
     #[error("{0}")]
     Io(String),

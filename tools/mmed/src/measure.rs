@@ -347,14 +347,14 @@ pub fn check_params(p: &MmedParams) -> Result<(), MmedError> {
         && !(d.is_finite() && d > 0.0)
     {
         return Err(MmedError::BadParameter {
-            name: "--size",
+            name: "size",
             value: d.to_string(),
             why: "the specimen side must be a positive length in mm".into(),
         });
     }
     if !(2..=65536).contains(&p.bins) {
         return Err(MmedError::BadParameter {
-            name: "--bins",
+            name: "bins",
             value: p.bins.to_string(),
             why: "the Otsu histogram needs 2..=65536 bins (default 256)".into(),
         });

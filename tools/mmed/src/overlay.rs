@@ -40,7 +40,7 @@ pub fn render_overlay(slice: &Slice, m: &Measurement, scale: u32) -> Result<RgbI
         || slice.height * scale as usize > 16384
     {
         return Err(MmedError::BadParameter {
-            name: "--overlay-scale",
+            name: "overlay_scale",
             value: scale.to_string(),
             why: "use 1..=16 with the overlay at most 16384 px on a side".into(),
         });

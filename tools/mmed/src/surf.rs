@@ -164,7 +164,7 @@ impl SurfParams {
         let upsample = match self.upsample {
             Some(u) if !(1..=16).contains(&u) || u * n0 > 16384 => {
                 return Err(MmedError::BadParameter {
-                    name: "--surf-upsample",
+                    name: "surf_upsample",
                     value: u.to_string(),
                     why: "use a magnification 1..=16 with the magnified image at most 16384 px on a side".into(),
                 });
@@ -181,14 +181,14 @@ impl SurfParams {
         };
         if !(3..=16).contains(&self.scales) {
             return Err(bad(
-                "--surf-scales",
+                "surf_scales",
                 self.scales.to_string(),
                 "use 3..=16 layers per octave (default 4)",
             ));
         }
         if !(self.threshold.is_finite() && self.threshold >= 0.0) {
             return Err(bad(
-                "--surf-threshold",
+                "surf_threshold",
                 self.threshold.to_string(),
                 "the response threshold must be a number >= 0",
             ));
@@ -197,7 +197,7 @@ impl SurfParams {
             Some(l) => {
                 if l < 9 || l % 3 != 0 || (l / 3) % 2 == 0 || l > 3 * n.max(3) {
                     return Err(bad(
-                        "--surf-initial",
+                        "surf_initial",
                         l.to_string(),
                         "the first filter side must be 3 × an odd lobe, at least 9 (9, 15, 21, …) and at most 3 × the image side",
                     ));
@@ -210,7 +210,7 @@ impl SurfParams {
             Some(s) => {
                 if s == 0 || s > n {
                     return Err(bad(
-                        "--surf-sample",
+                        "surf_sample",
                         s.to_string(),
                         "the sampling step must be 1 .. the image side (px)",
                     ));
@@ -223,7 +223,7 @@ impl SurfParams {
         let octaves = match self.octaves {
             Some(o) => {
                 if !(1..=12).contains(&o) {
-                    return Err(bad("--surf-octaves", o.to_string(), "use 1..=12 octaves"));
+                    return Err(bad("surf_octaves", o.to_string(), "use 1..=12 octaves"));
                 }
                 o
             }

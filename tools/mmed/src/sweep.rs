@@ -129,40 +129,36 @@ pub fn check_sweep(p: &SweepParams) -> Result<(), MmedError> {
     };
     if p.exponents.is_empty() {
         return bad(
-            "--a",
+            "a",
             String::new(),
-            "give at least one exponent, e.g. --a 1,1.5,2",
+            "give at least one exponent, e.g. 1,1.5,2",
         );
     }
     if let Some(a) = p.exponents.iter().find(|a| !(a.is_finite() && **a >= 0.0)) {
-        return bad("--a", a.to_string(), "exponents must be finite and >= 0");
+        return bad("a", a.to_string(), "exponents must be finite and >= 0");
     }
     if p.realizations == 0 {
-        return bad("--realizations", "0".into(), "need at least 1");
+        return bad("realizations", "0".into(), "need at least 1");
     }
     if p.n < 8 {
         return bad(
-            "--n",
+            "n",
             p.n.to_string(),
             "fields need at least 8 points per side",
         );
     }
     if p.dim != 2 && p.dim != 3 {
-        return bad("--dim", p.dim.to_string(), "use 2 or 3");
+        return bad("dim", p.dim.to_string(), "use 2 or 3");
     }
     if p.dim == 3 && p.n > 512 {
         return bad(
-            "--n",
+            "n",
             p.n.to_string(),
             "3D sweeps are limited to n <= 512 (memory)",
         );
     }
     if p.dim == 2 && p.n > 16384 {
-        return bad(
-            "--n",
-            p.n.to_string(),
-            "2D sweeps are limited to n <= 16384",
-        );
+        return bad("n", p.n.to_string(), "2D sweeps are limited to n <= 16384");
     }
     crate::measure::check_params(&p.mmed)
 }
@@ -191,7 +187,7 @@ pub fn run_sweep(
             },
         )
         .map_err(|e| MmedError::BadParameter {
-            name: "--a",
+            name: "a",
             value: a.to_string(),
             why: e.to_string(),
         })?;

@@ -219,7 +219,7 @@ pub fn binarize(
 ) -> Result<(Threshold, Vec<u8>), MmedError> {
     if !(2..=65536).contains(&bins) {
         return Err(MmedError::BadParameter {
-            name: "--bins",
+            name: "bins",
             value: bins.to_string(),
             why: "the Otsu histogram needs 2..=65536 bins (default 256)".into(),
         });
