@@ -202,7 +202,7 @@ impl Resolved {
 pub fn load_layer(path: &Path) -> Result<ConfigLayer, PlaceError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         input(format!(
-            "{}: cannot read the config file: {e}; check the --config path",
+            "{}: cannot read the config file: {e}; check the path",
             path.display()
         ))
     })?;
@@ -289,8 +289,8 @@ impl ConfigLayer {
         let s = &self.specimen;
         let Some(shape) = s.shape else {
             return Err(input(
-                "no specimen: give --config pipelines/configs/specimens/cube150.toml (or another \
-                 specimen file) or --shape cube --edge 150",
+                "no specimen: give a specimen config (e.g. pipelines/configs/specimens/cube150.toml) \
+                 or set specimen.shape and its sizes (shape = \"cube\", edge = 150)",
             ));
         };
         let need = |name: &str, v: Option<f64>| {
@@ -385,7 +385,7 @@ impl ConfigLayer {
         };
         if !(c.gap_factor.is_finite() && (0.0..1.0).contains(&c.gap_factor)) {
             return Err(input(format!(
-                "placement.gap_factor = {} must lie in [0, 1) (the seed uses 0.1); fix it or --gap-factor",
+                "placement.gap_factor = {} must lie in [0, 1) (the seed uses 0.1)",
                 c.gap_factor
             )));
         }
@@ -408,7 +408,7 @@ impl ConfigLayer {
         }
         if c.max_attempts == 0 {
             return Err(input(
-                "placement.max_attempts must be at least 1 (default 1000000); fix it or --max-attempts",
+                "placement.max_attempts must be at least 1 (default 1000000)",
             ));
         }
         Ok(c)
@@ -436,7 +436,7 @@ impl ConfigLayer {
         let n = target / grading.mean_particle_volume();
         if n > 5.0e7 {
             return Err(input(format!(
-                "about {n:.2e} particles for d0 = {} mm in {}: too many (limit 5e7); raise --d0",
+                "about {n:.2e} particles for d0 = {} mm in {}: too many (limit 5e7); raise grading.d0",
                 grading.d0,
                 g.describe()
             )));

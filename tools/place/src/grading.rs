@@ -41,7 +41,7 @@ impl Fuller {
         }
         if d0 >= da {
             return Err(format!(
-                "grading.d0 = {d0} mm must be below grading.da = {da} mm; lower --d0 or raise --da"
+                "grading.d0 = {d0} mm must be below grading.da = {da} mm; lower d0 or raise da"
             ));
         }
         if !(n.is_finite() && n > 0.0 && n < 3.0) {

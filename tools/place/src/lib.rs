@@ -56,6 +56,7 @@ pub mod output;
 pub mod placement;
 pub mod report;
 pub mod run;
+pub mod stage;
 pub mod surface;
 pub mod verify;
 

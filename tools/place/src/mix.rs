@@ -164,8 +164,7 @@ impl MixDesign {
             MixRoute::AbsoluteVolume => absolute,
             MixRoute::Ac => ac,
             MixRoute::Direct => self.aggregate_fraction.ok_or_else(|| {
-                "mix.route = \"direct\" needs mix.aggregate_fraction (e.g. 0.7) or --aggregate-fraction"
-                    .to_string()
+                "mix.route = \"direct\" needs mix.aggregate_fraction (e.g. 0.7)".to_string()
             })?,
         };
         if !(va.is_finite() && va > 0.0 && va < 1.0) {

@@ -119,9 +119,7 @@ pub fn generate(
     }
     let scheme = cfg.placement.scheme;
     if scheme == Scheme::Pggf && field.is_none() {
-        return Err(input(
-            "--scheme pggf needs a governing field: pass --field FILE.field (from rfgen random or rfgen gradient)",
-        ));
+        return Err(PlaceError::NoField);
     }
     let seed = cfg.placement.seed;
     let target = geom.volume() * mix.aggregate_fraction * cfg.grading.simulated_share();
@@ -181,7 +179,7 @@ pub fn generate(
             return Err(PlaceError::Jammed(Box::new(j.clone())));
         }
         warnings.push(format!(
-            "partial placement kept (--allow-partial): {} of {} particles, aggregate fraction {:.4} of the target {:.4}",
+            "partial placement kept (partial placements allowed): {} of {} particles, aggregate fraction {:.4} of the target {:.4}",
             j.placed, j.total, j.fraction_reached, j.fraction_target
         ));
     }
@@ -398,10 +396,9 @@ pub fn import_particles(
     let g = &out.report.gaps;
     let violations = g.pair_violations + g.surface_node_violations + g.boundary_violations;
     if strict && violations > 0 {
-        return Err(input(format!(
+        return Err(PlaceError::Strict(format!(
             "{csv_path}: {} pairs closer than the gap rule (δ_s = {}), {} particles too close to surface \
-             nodes, {} too close to the boundary ({} overlapping pairs, {} crossing the boundary); \
-             drop --strict to keep the list, or fix it",
+             nodes, {} too close to the boundary ({} overlapping pairs, {} crossing the boundary)",
             g.pair_violations,
             cfg.placement.gap_factor,
             g.surface_node_violations,
