@@ -10,6 +10,11 @@
 //! `#[serde(default)]` (a missing number reads as NaN), so reports of earlier versions and
 //! hand-made test fixtures that carry only what a reader needs remain readable.
 
+pub mod field;
+pub mod mmed;
+pub mod place;
+pub mod tess;
+
 use std::collections::BTreeMap;
 use std::fmt;
 use std::path::Path;

@@ -36,7 +36,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use ldpm_formats::chart::{Chart, LegendPosition, Series};
-use ldpm_formats::report::{CaseRecord, RunSummary, check_version, parse_json};
+use ldpm_formats::report::{CaseRecord, RunSummary, parse_json};
 
 use crate::{McError, write_text};
 
@@ -192,26 +192,35 @@ pub struct StudyResult {
 /// The parsed JSON files of one case directory, each read once.
 type Files = BTreeMap<PathBuf, Value>;
 
+/// Parses `text` as the report type `T` and returns it as JSON for the spec's pointers: a
+/// file that is not a valid `T` (or of a newer format) is refused with its path and field.
+fn typed<T: ldpm_formats::report::Report>(text: &str, path: &Path) -> Result<Value, McError> {
+    let r: T = parse_json(text, path).map_err(|e| input(e.to_string()))?;
+    let v = serde_json::to_value(&r).map_err(|e| input(format!("{}: {e}", path.display())))?;
+    Ok(v)
+}
+
+/// Reads a case file once. The files the studies address are typed reports, known by name
+/// (`case.json`, `summary.json`, `place.json`, `mmed.json`, `spectrum.json`, the names
+/// `pipelines/configs/accuracy/studies.toml` gives them); any other file is read as plain
+/// JSON.
 fn read_json<'a>(path: &Path, cache: &'a mut Files) -> Result<&'a Value, McError> {
+    use ldpm_formats::report::field::SpectrumReport;
+    use ldpm_formats::report::mmed::MmedReportFile;
+    use ldpm_formats::report::place::PlaceReport;
     if !cache.contains_key(path) {
         let text =
             std::fs::read_to_string(path).map_err(|e| input(format!("{}: {e}", path.display())))?;
-        let v: Value = if path.file_name().is_some_and(|n| n == "case.json") {
-            let c: CaseRecord = parse_json(&text, path).map_err(|e| input(e.to_string()))?;
-            serde_json::to_value(c).map_err(|e| input(format!("{}: {e}", path.display())))?
-        } else {
-            serde_json::from_str(&text)
-                .map_err(|e| input(format!("{}: not JSON: {e}", path.display())))?
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let v = match name {
+            "case.json" => typed::<CaseRecord>(&text, path)?,
+            "summary.json" => typed::<RunSummary>(&text, path)?,
+            "place.json" => typed::<PlaceReport>(&text, path)?,
+            "mmed.json" => typed::<MmedReportFile>(&text, path)?,
+            "spectrum.json" => typed::<SpectrumReport>(&text, path)?,
+            _ => serde_json::from_str(&text)
+                .map_err(|e| input(format!("{}: not JSON: {e}", path.display())))?,
         };
-        // Values of a run summary are addressed in its JSON (the study spec's pointers),
-        // but a summary of a newer format than this build knows is refused.
-        if path.file_name().is_some_and(|n| n == "summary.json") {
-            let found = v
-                .get("format_version")
-                .and_then(Value::as_u64)
-                .map(|x| u32::try_from(x).unwrap_or(u32::MAX));
-            check_version::<RunSummary>(found, path).map_err(|e| input(e.to_string()))?;
-        }
         cache.insert(path.to_path_buf(), v);
     }
     Ok(&cache[path])

@@ -1,5 +1,7 @@
 //! The speed-against-accuracy aggregation on hand-made case folders: errors against the
 //! finest setting and against exact values, realizations, failed settings, outputs, bytes.
+//! The aggregation fixtures address a plain `result.json`; the typed reports a study reads
+//! by name (`summary.json`, `case.json`, …) are refused when they are not of their type.
 
 use std::path::Path;
 
@@ -17,7 +19,7 @@ fn case(root: &Path, name: &str, x: f64, series: &str, real: i64, exit: i64, pea
     .unwrap();
     if exit == 0 {
         std::fs::write(
-            d.join("summary.json"),
+            d.join("result.json"),
             format!(
                 r#"{{"peak": {{"stress_MPa": {peak}, "slope": {}}}, "timings": {{"wall_to_peak_s": {cost}}}, "exact": -2.0}}"#,
                 peak - 40.0
@@ -32,12 +34,12 @@ const SPEC: &str = r#"
 name = "ts"
 title = "time step"
 x_label = "safety"
-cost = "summary.json#/timings/wall_to_peak_s"
+cost = "result.json#/timings/wall_to_peak_s"
 reference = "min"
 metrics = [
-  { name = "F@P", value = "summary.json#/peak/stress_MPa" },
-  { name = "slope", value = "summary.json#/peak/slope", exact = "summary.json#/exact" },
-  { name = "raw", value = "summary.json#/peak/stress_MPa", error = false },
+  { name = "F@P", value = "result.json#/peak/stress_MPa" },
+  { name = "slope", value = "result.json#/peak/slope", exact = "result.json#/exact" },
+  { name = "raw", value = "result.json#/peak/stress_MPa", error = false },
 ]
 "#;
 
@@ -121,22 +123,35 @@ fn bad_inputs_are_clear_errors() {
     )
     .unwrap();
     std::fs::write(
-        ts.join("a/summary.json"),
+        ts.join("a/result.json"),
         r#"{"timings": {"wall_to_peak_s": 1}}"#,
     )
     .unwrap();
     let e = study(&spec.study[0], &root).unwrap_err().to_string();
     assert!(
-        e.contains("summary.json") && e.contains("/peak/stress_MPa"),
+        e.contains("result.json") && e.contains("/peak/stress_MPa"),
         "{e}"
     );
-    // a summary of a newer format is refused, naming the file
+    // a run's summary.json is read through RunSummary: a missing field is named, and a
+    // summary of a newer format is refused, naming the file
+    let on_summary = SPEC.replace("result.json", "summary.json");
+    let sspec: Spec = toml::from_str(&on_summary).unwrap();
+    std::fs::write(
+        ts.join("a/summary.json"),
+        r#"{"peak": {"stress_MPa": 1}, "timings": {"wall_to_peak_s": 1}}"#,
+    )
+    .unwrap();
+    let e = study(&sspec.study[0], &root).unwrap_err().to_string();
+    assert!(
+        e.contains("summary.json") && e.contains("missing field 'peak.force_N'"),
+        "{e}"
+    );
     std::fs::write(
         ts.join("a/summary.json"),
         r#"{"format_version": 99, "peak": {"stress_MPa": 1}, "timings": {"wall_to_peak_s": 1}}"#,
     )
     .unwrap();
-    let e = study(&spec.study[0], &root).unwrap_err().to_string();
+    let e = study(&sspec.study[0], &root).unwrap_err().to_string();
     assert!(
         e.contains("summary.json") && e.contains("format_version 99"),
         "{e}"

@@ -17,18 +17,9 @@
 //! box (holes are excluded), i.e. points on the digitised outline itself rather than pixel
 //! centres half a pixel inside it.
 
-use serde::Serialize;
+pub use ldpm_formats::report::mmed::{Circle, FitMethod};
 
 use crate::label::{Component, Connectivity, Labels};
-
-/// A fitted circle, pixel units.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Circle {
-    /// Centre `[x, y]`.
-    pub center: [f64; 2],
-    /// Radius.
-    pub radius: f64,
-}
 
 /// A component and the labelled image it lives in, handed to a [`CircleFit`].
 #[derive(Debug, Clone, Copy)]
@@ -184,40 +175,18 @@ impl CircleFit for TaubinFit {
     }
 }
 
-/// The fit to use, as chosen on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum FitMethod {
-    /// [`AreaFit`].
-    #[default]
-    Area,
-    /// [`KasaFit`].
-    Kasa,
-    /// [`TaubinFit`] (`lsq` on the command line).
-    Taubin,
+/// The fitter of a [`FitMethod`].
+pub trait Fitter {
+    /// The fitter.
+    fn fitter(self) -> &'static dyn CircleFit;
 }
 
-impl FitMethod {
-    /// The fitter.
-    pub fn fitter(self) -> &'static dyn CircleFit {
+impl Fitter for FitMethod {
+    fn fitter(self) -> &'static dyn CircleFit {
         match self {
             FitMethod::Area => &AreaFit,
             FitMethod::Kasa => &KasaFit,
             FitMethod::Taubin => &TaubinFit,
-        }
-    }
-}
-
-impl std::str::FromStr for FitMethod {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "area" => Ok(FitMethod::Area),
-            "kasa" => Ok(FitMethod::Kasa),
-            "lsq" | "taubin" => Ok(FitMethod::Taubin),
-            _ => Err(format!(
-                "unknown fit '{s}': use area, lsq (= taubin) or kasa"
-            )),
         }
     }
 }

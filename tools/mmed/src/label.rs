@@ -12,37 +12,7 @@
 //! edge is measured whole, with its centroid taken on the lift. A component that meets
 //! itself at two different lifts winds around the torus (it percolates) and has no centre.
 
-use serde::Serialize;
-
-/// Pixel connectivity of the foreground.
-///
-/// The default is 4: Otsu's threshold of a symmetric field sits near the median, so about
-/// half the pixels are foreground, above the site-percolation threshold of the 8-connected
-/// square lattice (0.407) but below that of the 4-connected one (0.593). With 8-connectivity
-/// the blobs of rough fields merge through single diagonal contacts into one spanning
-/// cluster; 4-connectivity keeps them apart, as the blobs of the seed's Figure 3a, which
-/// touch only at corners, are separate circles there.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub enum Connectivity {
-    /// Edge neighbours only (N, S, E, W); the default.
-    #[default]
-    #[serde(rename = "4")]
-    Four,
-    /// Edge and corner neighbours.
-    #[serde(rename = "8")]
-    Eight,
-}
-
-impl std::str::FromStr for Connectivity {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "4" => Ok(Connectivity::Four),
-            "8" => Ok(Connectivity::Eight),
-            _ => Err(format!("connectivity must be 4 or 8, not '{s}'")),
-        }
-    }
-}
+pub use ldpm_formats::report::mmed::Connectivity;
 
 /// One connected component.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,16 +1,20 @@
 //! The MMED measurement: threshold → label → filter → fit → nearest neighbours → statistics.
 
+pub use ldpm_formats::report::mmed::{
+    Boundary, CircleRecord, Detector, DistanceStats, MmedCounts as Counts, MmedParams, MmedReport,
+    MmedTimings as Timings, PooledReport, SliceResult, SurfReport,
+};
+
 use std::time::Instant;
 
 use serde::Serialize;
 
 use crate::MmedError;
-use crate::fit::{Blob, Circle, FitMethod};
+use crate::fit::{Blob, Circle, Fitter};
 use crate::input::Slice;
-use crate::label::{Connectivity, Labels, label_components, label_components_periodic};
+use crate::label::{Labels, label_components, label_components_periodic};
 use crate::nn::{Neighbour, nearest_neighbours, nearest_neighbours_periodic};
-use crate::surf::{ResolvedSurf, SurfCounts, SurfParams};
-use crate::threshold::{Phase, Threshold, binarize};
+use crate::threshold::binarize;
 
 /// The automatic `min_area` of a `width × height` image, pixels: the area of a square of
 /// 1/128 of the side, `max(1, round(width · height / 128²))` (16 px at 512², 4 px at 256²,
@@ -26,270 +30,6 @@ use crate::threshold::{Phase, Threshold, binarize};
 /// gives 0.072 and 0.073.
 pub fn auto_min_area(width: usize, height: usize) -> usize {
     (((width * height) as f64 / 16384.0).round() as usize).max(1)
-}
-
-/// How the image boundary is treated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Boundary {
-    /// The seed's method (default): blobs that touch the image boundary are cut by it and
-    /// removed.
-    #[default]
-    Remove,
-    /// For periodic fields (rfgen's are): the image is a torus, blobs cut by the edge are
-    /// joined with their other part, blobs that wind around the torus are removed, and
-    /// distances are minimum-image distances (a blob's own image one period away counts as
-    /// a neighbour, so one blob suffices).
-    Periodic,
-}
-
-impl std::str::FromStr for Boundary {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "remove" => Ok(Boundary::Remove),
-            "periodic" => Ok(Boundary::Periodic),
-            _ => Err(format!("unknown boundary '{s}': use remove or periodic")),
-        }
-    }
-}
-
-/// How circles are found in the binarised image once the boundary and small components are
-/// removed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Detector {
-    /// One circle per remaining connected component ([`FitMethod`]).
-    #[default]
-    Components,
-    /// The seed's: SURF's Fast-Hessian blob detector on the remaining foreground
-    /// ([`crate::surf`]); a component can hold several blobs.
-    Surf,
-}
-
-impl Detector {
-    /// The CLI name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Detector::Components => "components",
-            Detector::Surf => "surf",
-        }
-    }
-}
-
-impl std::str::FromStr for Detector {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "components" => Ok(Detector::Components),
-            "surf" => Ok(Detector::Surf),
-            _ => Err(format!("unknown detector '{s}': use surf or components")),
-        }
-    }
-}
-
-/// Parameters of a measurement.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct MmedParams {
-    /// Which side of the threshold is foreground. Default `high`.
-    pub phase: Phase,
-    /// Foreground connectivity. Default 4 (see [`Connectivity`]).
-    pub connectivity: Connectivity,
-    /// Image boundary treatment. Default `remove` (the seed's method).
-    pub boundary: Boundary,
-    /// Components smaller than this many pixels are removed; `None` (default) is
-    /// [`auto_min_area`] of the image.
-    pub min_area: Option<usize>,
-    /// Circle detector. Default `components`.
-    pub detector: Detector,
-    /// SURF parameters (`detector = surf`).
-    pub surf: SurfParams,
-    /// Circle fit of the components detector. Default `area`.
-    pub fit: FitMethod,
-    /// Histogram bins of the float Otsu threshold (8-bit images always use their 256
-    /// levels). Default 256.
-    pub bins: usize,
-    /// Side of the specimen, mm, to convert the RAL to an absolute length. Default none.
-    pub size_mm: Option<f64>,
-}
-
-impl Default for MmedParams {
-    fn default() -> Self {
-        Self {
-            phase: Phase::High,
-            connectivity: Connectivity::Four,
-            boundary: Boundary::Remove,
-            min_area: None,
-            detector: Detector::Components,
-            surf: SurfParams::default(),
-            fit: FitMethod::Area,
-            bins: 256,
-            size_mm: None,
-        }
-    }
-}
-
-/// Component counts through the filters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub struct Counts {
-    /// Components of the binarised image.
-    pub total: usize,
-    /// Removed: touching the image boundary (`remove`).
-    pub touching_boundary: usize,
-    /// Removed: winding around the torus (`periodic`).
-    pub wrapping: usize,
-    /// Left after the boundary filter.
-    pub after_boundary: usize,
-    /// Removed: smaller than `min_area` (among those not touching the boundary).
-    pub small: usize,
-    /// Left after the area filter.
-    pub after_min_area: usize,
-    /// Removed: no circle could be fitted (least-squares fits on degenerate outlines;
-    /// components detector).
-    pub fit_failed: usize,
-    /// Circles measured.
-    pub kept: usize,
-}
-
-/// Summary statistics of a set of distances, pixels.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct DistanceStats {
-    /// Number of distances.
-    pub count: usize,
-    /// Mean (this is the MMED).
-    pub mean: f64,
-    /// Median.
-    pub median: f64,
-    /// Sample standard deviation (divides by n − 1; 0 for one value).
-    pub std: f64,
-    /// Smallest.
-    pub min: f64,
-    /// Largest.
-    pub max: f64,
-}
-
-impl DistanceStats {
-    /// Statistics of `d` (summed in the given order).
-    pub fn of(d: &[f64]) -> Self {
-        if d.is_empty() {
-            return Self::default();
-        }
-        let n = d.len() as f64;
-        let mean = d.iter().sum::<f64>() / n;
-        let var = if d.len() > 1 {
-            d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
-        } else {
-            0.0
-        };
-        let mut s = d.to_vec();
-        s.sort_by(f64::total_cmp);
-        let m = s.len() / 2;
-        let median = if s.len() % 2 == 1 {
-            s[m]
-        } else {
-            0.5 * (s[m - 1] + s[m])
-        };
-        Self {
-            count: d.len(),
-            mean,
-            median,
-            std: var.sqrt(),
-            min: s[0],
-            max: s[s.len() - 1],
-        }
-    }
-}
-
-/// One measured circle.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct CircleRecord {
-    /// Component label in the labelled image (SURF: the component under the centre, 0 if
-    /// the centre falls on background).
-    pub label: u32,
-    /// Component area, pixels (SURF: of that component, 0 on background).
-    pub area: usize,
-    /// The fitted circle, pixels.
-    pub circle: Circle,
-    /// Index (in the circle list) of the nearest other circle.
-    pub nn: usize,
-    /// Distance to it, pixels.
-    pub nn_distance: f64,
-    /// Period shift of the neighbour's image (`periodic`; `[0, 0]` otherwise).
-    pub nn_image: [i32; 2],
-    /// SURF: the det response of the blob.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub response: Option<f64>,
-    /// SURF: the blob's scale σ, pixels (radius = 2.5 σ − ½).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub scale: Option<f64>,
-}
-
-/// Wall time of the stages, milliseconds.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct Timings {
-    /// Otsu threshold and mask.
-    pub threshold: f64,
-    /// Connected components.
-    pub label: f64,
-    /// Boundary and area filters.
-    pub filter: f64,
-    /// Circle fits, or the SURF detection.
-    pub fit: f64,
-    /// Delaunay nearest neighbours.
-    pub nn: f64,
-    /// Everything.
-    pub total: f64,
-}
-
-/// The report of one measurement.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct MmedReport {
-    /// What was measured.
-    pub source: String,
-    /// Pixels along x.
-    pub width: usize,
-    /// Pixels along y.
-    pub height: usize,
-    /// The length the RAL is relative to, pixels.
-    pub side_px: usize,
-    /// The parameters.
-    pub params: MmedParams,
-    /// The `min_area` applied, pixels (resolved when automatic).
-    pub min_area_px: usize,
-    /// The detector used.
-    pub detector: &'static str,
-    /// The circle fit used (components detector; `"none"` with SURF).
-    pub fit: &'static str,
-    /// SURF: the resolved parameters and what the detector did.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub surf: Option<SurfReport>,
-    /// The threshold.
-    pub threshold: Threshold,
-    /// Component counts.
-    pub components: Counts,
-    /// Nearest-neighbour distances, pixels.
-    pub nn_px: DistanceStats,
-    /// MMED, pixels (= `nn_px.mean`).
-    pub mmed_px: f64,
-    /// Relative autocorrelation length: MMED / side.
-    pub ral: f64,
-    /// MMED in mm (RAL × size) when a size was given.
-    pub length_mm: Option<f64>,
-    /// Mean fitted radius, pixels.
-    pub mean_radius_px: f64,
-    /// Stage timings.
-    pub timings_ms: Timings,
-}
-
-/// The SURF part of a report.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SurfReport {
-    /// Parameters with the automatic ones resolved for this image.
-    pub resolved: ResolvedSurf,
-    /// The response threshold.
-    pub threshold: f64,
-    /// What the detector did.
-    pub counts: SurfCounts,
 }
 
 /// A measurement: the report plus the intermediate images for the overlay.
@@ -536,11 +276,11 @@ pub fn measure_mmed(slice: &Slice, params: &MmedParams) -> Result<Measurement, M
         side_px: slice.side_px,
         params: *params,
         min_area_px: min_area,
-        detector: params.detector.name(),
+        detector: params.detector.name().into(),
         fit: if params.detector == Detector::Surf {
-            "none"
+            "none".into()
         } else {
-            fitter.name()
+            fitter.name().into()
         },
         surf: surf_report,
         threshold,
@@ -566,47 +306,6 @@ pub fn measure_mmed(slice: &Slice, params: &MmedParams) -> Result<Measurement, M
         labels,
         status,
     })
-}
-
-/// The pooled result of many slices (`--slices AXIS`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PooledReport {
-    /// What was measured.
-    pub source: String,
-    /// Slices measured.
-    pub slices: usize,
-    /// Slices skipped because fewer than 2 circles survived.
-    pub skipped: usize,
-    /// All nearest-neighbour distances of all measured slices (each slice's neighbours
-    /// found within the slice), pixels.
-    pub nn_px: DistanceStats,
-    /// Pooled MMED, pixels.
-    pub mmed_px: f64,
-    /// Pooled RAL.
-    pub ral: f64,
-    /// Mean and sample standard deviation of the per-slice RALs.
-    pub ral_per_slice_mean: f64,
-    /// Sample standard deviation of the per-slice RALs.
-    pub ral_per_slice_std: f64,
-    /// Pooled MMED in mm, when a size was given.
-    pub length_mm: Option<f64>,
-    /// Circles in all slices.
-    pub circles: usize,
-    /// Per slice: plane index and its report (`None` when skipped).
-    pub per_slice: Vec<SliceResult>,
-}
-
-/// One slice of a pooled measurement.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SliceResult {
-    /// Plane index along the axis.
-    pub plane: usize,
-    /// Its RAL, when measured.
-    pub ral: Option<f64>,
-    /// Circles measured.
-    pub circles: usize,
-    /// Why it was skipped.
-    pub skipped: Option<String>,
 }
 
 /// Measures every slice (in parallel, results in plane order) and pools the distances.

@@ -102,7 +102,8 @@ pub fn measure(job: &MeasureJob, observer: &mut dyn Observer) -> Result<MeasureO
             axis.name()
         )));
         let rep = measure_pooled(&slices, params, &name)?;
-        let json = serde_json::to_string_pretty(&rep).map_err(|e| MmedError::Io(e.to_string()))?;
+        let json =
+            ldpm_formats::report::to_json_text(&rep).map_err(|e| MmedError::Io(e.to_string()))?;
         if let Some(o) = &job.output {
             write_text(o, &(json.clone() + "\n"))?;
         }
@@ -211,17 +212,11 @@ pub fn sweep(
 
 /// The JSON report of one measurement: the report and its circles.
 pub fn report_json(m: &Measurement) -> Result<String, MmedError> {
-    #[derive(serde::Serialize)]
-    struct Out<'a> {
-        #[serde(flatten)]
-        report: &'a crate::MmedReport,
-        circles: &'a [crate::measure::CircleRecord],
-    }
-    serde_json::to_string_pretty(&Out {
-        report: &m.report,
-        circles: &m.circles,
-    })
-    .map_err(|e| MmedError::Io(e.to_string()))
+    let file = ldpm_formats::report::mmed::MmedReportFile {
+        report: m.report.clone(),
+        circles: m.circles.clone(),
+    };
+    ldpm_formats::report::to_json_text(&file).map_err(|e| MmedError::Io(e.to_string()))
 }
 
 /// The circles as CSV (x, y, r, area, label, nearest neighbour, distance, SURF response and scale).

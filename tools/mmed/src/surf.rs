@@ -62,6 +62,10 @@
 //! Periodic images (`--boundary periodic`) are read as tori: box sums wrap, and so does the
 //! sample grid.
 
+pub use ldpm_formats::report::mmed::{
+    DEFAULT_THRESHOLD, DISK_RESPONSE, ResolvedSurf, SurfCounts, SurfParams,
+};
+
 use imageproc::integral_image::integral_image;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -86,80 +90,14 @@ pub const MAX_MOVES: usize = 3;
 /// Relative weight of D_xy in the determinant (Bay et al. 2008, eq. 4).
 const W_XY: f64 = 0.9;
 
-/// Detector parameters. `None` values are resolved from the image size by
-/// [`SurfParams::resolve`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SurfParams {
-    /// Octaves; `None` (auto): enough for the largest inner scale's radius to reach a
-    /// quarter of the image's longer side.
-    pub octaves: Option<usize>,
-    /// Layers per octave (≥ 3; the inner `scales − 2` are searched). Default 4 (SURF).
-    pub scales: usize,
-    /// Side of the first filter, px (9, 15, 21, …: 3 × an odd lobe); `None` (auto):
-    /// `3 (1 + 2 round(n/512))` with n the longer side (9 up to 767 px, 15 at 1024, 27 at
-    /// 2048), so the ladder of scales is the same fraction of the image at every
-    /// resolution, as `--min-area auto` is.
-    pub initial: Option<usize>,
-    /// Sampling step of the first octave, px; `None` (auto): `max(1, round(n/512))`.
-    pub sample: Option<usize>,
-    /// Response threshold on the area-normalised det of a 0/1 image (resolution
-    /// independent). Default [`DEFAULT_THRESHOLD`].
-    pub threshold: f64,
-    /// Integer magnification of the mask before detection (each pixel becomes u × u);
-    /// `None` (auto): `round(512/n)` clamped to 1..=[`MAX_AUTO_UPSAMPLE`]. Why: the
-    /// smallest inner filter sees blobs of radius 4.5 px and more, 1/114 of a 512 px image
-    /// but 1/57 of a 256 px one; doubling a 256 px image (as SIFT doubles its input, Lowe
-    /// 2004) keeps the smallest detectable blob the same fraction of the image.
-    /// Replicating pixels of a 0/1 image is exact (its box sums are the continuous ones),
-    /// but it cannot add detail: beyond ×2 the filters find the corners of the magnified
-    /// pixels (on a 64 px disk image ×8 found 24 such "blobs" of radius 0.6 px), so the
-    /// automatic value stops at 2 and images under 256 px lose their smallest blobs.
-    pub upsample: Option<usize>,
-}
-
-/// Default response threshold: a fifth of a disk's response ([`DISK_RESPONSE`]), 0.0167.
-/// Why: on pixel disks of radius 4–40 px the disk's own response is 0.073–0.084 and the
-/// largest spurious response (the staircase of a digitised rim, at σ ≈ 2) is 0.0094
-/// (docs/mmed.md); the threshold lies between them with a margin of 1.8 above the rim.
-pub const DEFAULT_THRESHOLD: f64 = 0.2 * DISK_RESPONSE;
-
-/// The det response at the centre of a 0/1 disk at its best scale in the continuum limit:
-/// D_yy = (disk in the column − 3 · disk in the middle lobe)/9l² at l = r (the middle lobe
-/// a 2r × r rectangle inside the disk) is −(πr² − 3·(area of the disk's band |y| < r/2))/9r²
-/// = −1/(2√3), so det = D_yy² = 1/12.
-pub const DISK_RESPONSE: f64 = 1.0 / 12.0;
-
-impl Default for SurfParams {
-    fn default() -> Self {
-        Self {
-            octaves: None,
-            scales: 4,
-            initial: None,
-            sample: None,
-            threshold: DEFAULT_THRESHOLD,
-            upsample: None,
-        }
-    }
-}
-
-/// Parameters with every automatic value resolved for one image.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub struct ResolvedSurf {
-    /// Octaves.
-    pub octaves: usize,
-    /// Layers per octave.
-    pub scales: usize,
-    /// First filter side, px.
-    pub initial: usize,
-    /// First octave's sampling step, px (of the magnified image).
-    pub sample: usize,
-    /// Magnification of the mask.
-    pub upsample: usize,
-}
-
-impl SurfParams {
+/// Resolving a [`SurfParams`] for one image.
+pub trait Resolve {
     /// Checks the parameters and resolves the automatic ones for a `width × height` image.
-    pub fn resolve(&self, width: usize, height: usize) -> Result<ResolvedSurf, MmedError> {
+    fn resolve(&self, width: usize, height: usize) -> Result<ResolvedSurf, MmedError>;
+}
+
+impl Resolve for SurfParams {
+    fn resolve(&self, width: usize, height: usize) -> Result<ResolvedSurf, MmedError> {
         let n0 = width.max(height).max(1);
         let upsample = match self.upsample {
             Some(u) if !(1..=16).contains(&u) || u * n0 > 16384 => {
@@ -264,22 +202,6 @@ pub struct SurfBlob {
     pub response: f64,
     /// Octave it was found in.
     pub octave: usize,
-}
-
-/// What the detector did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub struct SurfCounts {
-    /// Scale-space maxima above the threshold.
-    pub maxima: usize,
-    /// Kept at their sample: the interpolation was singular or did not settle within
-    /// [`MAX_MOVES`] moves (the refinement then starts from the sample).
-    pub unsettled: usize,
-    /// Dropped: a dark blob (positive trace: the background between foreground blobs).
-    pub background: usize,
-    /// Dropped: the same blob found in two octaves.
-    pub duplicates: usize,
-    /// Blobs kept.
-    pub kept: usize,
 }
 
 /// The integral image read as an unbounded plane: zero outside (`remove`), or the image

@@ -13,8 +13,9 @@
 //! The low class is the bins `0..=k*`, the high class the bins above; ties between splits go
 //! to the first (lowest) split, as in imageproc.
 
+pub use ldpm_formats::report::mmed::{Phase, Threshold};
+
 use rayon::prelude::*;
-use serde::Serialize;
 
 use crate::MmedError;
 
@@ -130,50 +131,6 @@ fn min_max(values: &[f32]) -> (f32, f32) {
         )
 }
 use crate::input::Slice;
-
-/// Which class of the threshold is foreground (the blobs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Phase {
-    /// Values above the threshold (default).
-    #[default]
-    High,
-    /// Values at or below the threshold.
-    Low,
-}
-
-impl std::str::FromStr for Phase {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "high" => Ok(Phase::High),
-            "low" => Ok(Phase::Low),
-            _ => Err(format!("unknown phase '{s}': use high or low")),
-        }
-    }
-}
-
-/// The threshold found, for the report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Threshold {
-    /// How it was computed (human-readable).
-    pub method: String,
-    /// Histogram bins.
-    pub bins: usize,
-    /// The last bin of the low class (k*).
-    pub split_bin: usize,
-    /// The threshold in value units: the upper edge of bin k* (for 8-bit images the level
-    /// k* itself; pixels `> level` are high).
-    pub value: f64,
-    /// Smallest value.
-    pub min: f64,
-    /// Largest value.
-    pub max: f64,
-    /// The foreground class.
-    pub phase: Phase,
-    /// Fraction of pixels in the foreground.
-    pub foreground_fraction: f64,
-}
 
 /// The Otsu split of a histogram: the last bin of the low class, or `None` when fewer than
 /// two bins are occupied (the split is undefined).

@@ -56,8 +56,8 @@ fn job(
 
 fn print_report(c: &CommonArgs, o: &run::Outcome) -> Result<(), CliError> {
     if c.shared.json {
-        let text =
-            serde_json::to_string_pretty(&o.report).map_err(|e| CliError::Run(e.to_string()))?;
+        let text = ldpm_formats::report::to_json_text(&o.report)
+            .map_err(|e| CliError::Run(e.to_string()))?;
         println!("{text}");
     } else {
         print!("{}", o.report.summary());

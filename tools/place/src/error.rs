@@ -1,5 +1,7 @@
 //! The library's error type.
 
+pub use ldpm_formats::report::place::JamInfo;
+
 /// Why a placement could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum PlaceError {
@@ -22,48 +24,6 @@ pub enum PlaceError {
     /// An output could not be written (exit status 1).
     #[error("{0}")]
     Output(String),
-}
-
-/// Where and how a placement jammed.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct JamInfo {
-    /// Particles placed before the jam.
-    pub placed: usize,
-    /// Particles that were to be placed.
-    pub total: usize,
-    /// Diameter of the particle that could not be placed, mm.
-    pub diameter: f64,
-    /// Consecutive attempts spent on it (the budget `max_attempts`).
-    pub attempts: u64,
-    /// Simulated aggregate volume fraction reached (of the specimen volume).
-    pub fraction_reached: f64,
-    /// Target simulated aggregate volume fraction.
-    pub fraction_target: f64,
-}
-
-impl JamInfo {
-    /// What jammed, then `fix` (what the user can change, in the caller's words).
-    pub fn describe(&self, fix: &str) -> String {
-        format!(
-            "placement jammed: placed {} of {} particles (aggregate volume fraction {:.4} of the \
-             target {:.4}); a particle of d = {:.3} mm found no free position in {} attempts; {fix}",
-            self.placed,
-            self.total,
-            self.fraction_reached,
-            self.fraction_target,
-            self.diameter,
-            self.attempts
-        )
-    }
-}
-
-impl std::fmt::Display for JamInfo {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.describe(
-            "lower the aggregate fraction, raise d0, raise placement.max_attempts, or allow a \
-             partial placement to keep the partial set",
-        ))
-    }
 }
 
 /// Shorthand for an input error.

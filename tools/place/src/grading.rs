@@ -11,6 +11,8 @@
 //! `P(d) = (1 − (d_0/d)^q) / (1 − (d_0/d_a)^q)` and inverse
 //! `d = d_0 · (1 − P·(1 − (d_0/d_a)^q))^(-1/q)`.
 
+pub use ldpm_formats::report::place::SievePoint;
+
 use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -138,18 +140,6 @@ pub fn ks_statistic(sample: &[f64], cdf: impl Fn(f64) -> f64) -> f64 {
 /// The asymptotic critical value of the KS statistic at the 1 % level: `1.628 / √n`.
 pub fn ks_critical_1pct(n: usize) -> f64 {
     1.628 / (n as f64).sqrt()
-}
-
-/// One point of a sieve curve.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SievePoint {
-    /// Sieve size, mm.
-    pub size: f64,
-    /// Target volume fraction passing (Fuller, all aggregate).
-    pub target: f64,
-    /// Reached volume fraction passing: the lumped fine share `F(d_0)` plus the placed
-    /// particles up to `size`, scaled to the simulated share.
-    pub reached: f64,
 }
 
 /// The sieve curve of placed particles against the target Fuller curve at `points` sieve

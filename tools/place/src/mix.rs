@@ -15,6 +15,8 @@
 //! Contents and densities are in kg/m³, the unit of mix design tables (1 kg/m³ =
 //! 1e-12 t/mm³); only ratios enter `v_a`, so the unit cancels.
 
+pub use ldpm_formats::report::place::MixReport;
+
 use serde::{Deserialize, Serialize};
 
 /// Which route turns the mix into `v_a`.
@@ -79,29 +81,6 @@ impl Default for MixDesign {
             aggregate_fraction: None,
         }
     }
-}
-
-/// Both routes evaluated, and the one used.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct MixReport {
-    /// Route used.
-    pub route: String,
-    /// `v_a` used for the placement.
-    pub aggregate_fraction: f64,
-    /// `v_a` by the absolute-volume route.
-    pub absolute_volume_fraction: f64,
-    /// `v_a` by the a/c route.
-    pub ac_fraction: f64,
-    /// Volume of cement + water + air + a/c aggregate per unit volume (1 if consistent).
-    pub ac_volume_sum: f64,
-    /// Cement volume fraction c/ρ_c.
-    pub cement_volume: f64,
-    /// Water volume fraction w/ρ_w.
-    pub water_volume: f64,
-    /// Aggregate mass per m³ of concrete by the a/c route, kg/m³.
-    pub ac_aggregate_mass: f64,
-    /// a/c implied by the absolute-volume route with ρ_agg.
-    pub implied_aggregate_cement: f64,
 }
 
 fn positive(name: &str, v: f64, example: &str) -> Result<(), String> {

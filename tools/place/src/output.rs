@@ -27,9 +27,9 @@ pub fn write_vtp(path: &Path, o: &Outcome) -> Result<(), PlaceError> {
     ldpm_formats::vtk::points::write_particles_vtk(path, &o.particles).map_err(out_err)
 }
 
-/// Writes the report as pretty JSON.
+/// Writes the report as pretty JSON (with its `format_version`, keys in alphabetical order).
 pub fn write_report(path: &Path, r: &Report) -> Result<(), PlaceError> {
-    let text = serde_json::to_string_pretty(r).map_err(out_err)?;
+    let text = ldpm_formats::report::to_json_text(r).map_err(out_err)?;
     write_atomic(path, |w| {
         w.write_all(text.as_bytes())?;
         w.write_all(b"\n")

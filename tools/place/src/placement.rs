@@ -49,6 +49,8 @@
 //! The placement is sequential by nature (each particle sees the ones before it) and runs on
 //! one thread; its random streams are tied to the run seed, not to threads.
 
+pub use ldpm_formats::report::place::AttemptStats;
+
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -123,29 +125,6 @@ impl Sampler {
             Sampler::Uniform => "uniform",
         }
     }
-}
-
-/// What the placement tried.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct AttemptStats {
-    /// Positions tested.
-    pub total: u64,
-    /// Positions rejected by the boundary rule.
-    pub rejected_boundary: u64,
-    /// Positions rejected by the grid test for a placed particle.
-    pub rejected_particle: u64,
-    /// Positions rejected by the grid test for a surface node.
-    pub rejected_surface_node: u64,
-    /// Positions rejected by the dead-voxel pre-test (for a particle or a surface node).
-    pub rejected_dead_voxel: u64,
-    /// Most positions one particle needed.
-    pub max_for_one_particle: u64,
-    /// PGGF: random positions generated (the initial N_0 plus one per discard).
-    pub candidates_generated: u64,
-    /// IRPP: positions drawn from the live voxels (the `voxel` sampler).
-    pub drawn_from_live_voxels: u64,
-    /// Fraction of the dead-voxel map marked at the end.
-    pub dead_voxel_fraction: f64,
 }
 
 /// Result of a placement.

@@ -1,45 +1,12 @@
 //! Checks of a particle set: clear gaps between particles, to surface nodes and to the
 //! boundary, on a uniform grid (O(N)); a brute-force O(N²) version is the test oracle.
 
+pub use ldpm_formats::report::place::GapReport;
+
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use crate::geometry::Geometry;
 use crate::grid::SphereGrid;
-
-/// Smallest gaps and rule violations of a particle set.
-///
-/// Gap *ratios* are the clear gap divided by the sum of the radii (particles: `r_1 + r_2`;
-/// surface nodes: `r + r_s`; boundary: `r`), the quantity the gap factor δ_s bounds from
-/// below. Pairs are searched up to a ratio of `search_ratio`; when no pair is closer the
-/// minima are reported as `None`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct GapReport {
-    /// Smallest clear gap between two particles, mm.
-    pub min_gap: Option<f64>,
-    /// The pair (particle indices, 0 = first particle) with the smallest gap ratio.
-    pub min_ratio_pair: Option<(usize, usize)>,
-    /// Smallest gap ratio between two particles.
-    pub min_ratio: Option<f64>,
-    /// Pairs whose gap ratio is below δ_s.
-    pub pair_violations: usize,
-    /// Pairs that overlap (negative clear gap).
-    pub overlaps: usize,
-    /// Smallest clear gap to a surface node's sphere (radius r_s) over `r + r_s`.
-    pub min_surface_node_ratio: Option<f64>,
-    /// Particles closer to a surface node than the gap rule allows.
-    pub surface_node_violations: usize,
-    /// Smallest clear gap to the boundary over `r` (−1 or less: centre outside).
-    pub min_boundary_ratio: Option<f64>,
-    /// Particles closer to the boundary than `(1 + δ_s)·r`.
-    pub boundary_violations: usize,
-    /// Particles whose sphere crosses the boundary.
-    pub crossing_boundary: usize,
-    /// Particles whose centre lies outside the specimen.
-    pub centres_outside: usize,
-    /// The gap ratio up to which pairs were searched.
-    pub search_ratio: f64,
-}
 
 /// Relative tolerance of the violation counts (rounding of the accepted distances).
 const TOL: f64 = 1e-9;

@@ -83,11 +83,12 @@ pub fn run() -> Result<(), CliError> {
             (c.common.shared.json, doc)
         }
         Command::Info(i) => {
-            let doc = stage::info(&i.file).map_err(map_err("info"))?;
+            let info = stage::info(&i.file).map_err(map_err("info"))?;
+            let text = ldpm_formats::report::to_json_text(&info).unwrap_or_default();
             if i.json {
-                println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+                println!("{text}");
             } else {
-                print_text(&doc, 0);
+                print_text(&serde_json::from_str(&text).unwrap_or_default(), 0);
             }
             return Ok(());
         }
@@ -148,9 +149,8 @@ fn spectrum(s: crate::args::SpectrumArgs) -> Result<(), CliError> {
     }
     let (lo, hi) = sp.k_range;
     if s.json {
-        let doc = serde_json::json!({ "path": s.file, "k_range": [lo, hi], "slope": sp.slope,
-                          "expected_slope": sp.expected, "shells": sp.shells.len() });
-        println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+        let text = ldpm_formats::report::to_json_text(&sp.report(&s.file)).unwrap_or_default();
+        println!("{text}");
         return Ok(());
     }
     let Some(v) = sp.slope else {

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use ldpm_formats::field::{Field, Generator};
+use ldpm_formats::report::field::{ArtifactInfo, FieldSummary, InputInfo, SpectrumReport};
 use ldpm_formats::stage::{Event, Observer};
 use ldpm_formats::{Provenance, load, save, vtk};
 use serde_json::{Value, json};
@@ -259,7 +260,7 @@ fn known_kind(kind: &str) -> Option<Option<u32>> {
 }
 
 /// Header, provenance and (for a field) statistics of any ldpmkit artifact.
-pub fn info(file: &Path) -> Result<Value, StageError> {
+pub fn info(file: &Path) -> Result<ArtifactInfo, StageError> {
     let (header, prov) = ldpm_formats::container::load_provenance(file)?;
     let unreadable = |why: String| StageError::Unreadable {
         file: file.to_path_buf(),
@@ -280,29 +281,40 @@ pub fn info(file: &Path) -> Result<Value, StageError> {
         }
         _ => {}
     }
-    let mut doc = json!({
-        "path": file,
-        "kind": header.kind,
-        "format_version": header.version,
-        "payload_bytes": header.payload_len,
-        "checksum": format!("{:016x}", header.checksum),
-        "producer": prov.producer,
-        "producer_version": prov.producer_version,
-        "seed": prov.seed,
-        "params": serde_json::from_str::<Value>(&prov.params_json)
-            .unwrap_or(Value::String(prov.params_json.clone())),
-        "inputs": prov.inputs.iter().map(|r| json!({"path": r.path, "kind": r.kind,
-            "checksum": format!("{:016x}", r.checksum)})).collect::<Vec<_>>(),
-    });
-    if header.kind == "field" {
+    let field = if header.kind == "field" {
         let f = load::<Field>(file)?.value;
-        doc["field"] = json!({
-            "dim": f.dim, "shape": f.shape, "spacing": f.spacing(),
-            "stats": { "min": f.stats.min, "max": f.stats.max, "mean": f.stats.mean, "std": f.stats.std },
-            "generator": format!("{:?}", f.generator),
-        });
-    }
-    Ok(doc)
+        Some(FieldSummary {
+            dim: f.dim,
+            shape: f.shape,
+            spacing: f.spacing(),
+            stats: f.stats,
+            generator: format!("{:?}", f.generator),
+        })
+    } else {
+        None
+    };
+    Ok(ArtifactInfo {
+        path: file.display().to_string(),
+        kind: header.kind,
+        artifact_version: header.version,
+        payload_bytes: header.payload_len,
+        checksum: format!("{:016x}", header.checksum),
+        producer: prov.producer,
+        producer_version: prov.producer_version,
+        seed: prov.seed,
+        params: serde_json::from_str::<Value>(&prov.params_json)
+            .unwrap_or(Value::String(prov.params_json.clone())),
+        inputs: prov
+            .inputs
+            .iter()
+            .map(|r| InputInfo {
+                path: r.path.clone(),
+                kind: r.kind.clone(),
+                checksum: format!("{:016x}", r.checksum),
+            })
+            .collect(),
+        field,
+    })
 }
 
 /// The radially averaged power spectrum of a field and its log-log slope.
@@ -316,6 +328,19 @@ pub struct Spectrum {
     pub slope: Option<f64>,
     /// The slope the generator's spectrum has (random fields only).
     pub expected: Option<f64>,
+}
+
+impl Spectrum {
+    /// The report `rfgen spectrum --json` prints for the field at `path`.
+    pub fn report(&self, path: &Path) -> SpectrumReport {
+        SpectrumReport {
+            path: path.display().to_string(),
+            k_range: [self.k_range.0, self.k_range.1],
+            slope: self.slope,
+            expected_slope: self.expected,
+            shells: self.shells.len(),
+        }
+    }
 }
 
 /// The spectrum of `file`, its slope fitted over `k_range` (default: 1 to the Nyquist

@@ -187,7 +187,8 @@ pub fn run() -> Result<(), CliError> {
     let out = stage::run(&cfg, &mut term).map_err(map_err)?;
     let doc = stage::write(&cfg, &out, &mut term).map_err(map_err)?;
     if cli.shared.json {
-        let text = serde_json::to_string_pretty(&doc).map_err(|e| CliError::Run(e.to_string()))?;
+        let text =
+            ldpm_formats::report::to_json_text(&doc).map_err(|e| CliError::Run(e.to_string()))?;
         println!("{text}");
     } else {
         println!("{}", out.output.report.summary(&cfg.output));

@@ -28,6 +28,8 @@
 //! oriented (`det[b − a, c − a, d − a] > 0`); [`Delaunay::neighbors`]`[t][i]` is the tet
 //! across the face opposite vertex `i` of `t`, or [`NO_NEIGHBOR`] on the convex hull.
 
+pub use ldpm_formats::report::tess::{CheckReport, DelaunayStats};
+
 use crate::predicates::{
     StaticBounds, det6, in_sphere_exact, in_sphere_sos, in_sphere_static, orient, orient_static,
 };
@@ -73,23 +75,6 @@ pub enum DelaunayError {
     /// The triangulation failed an internal consistency check (a bug).
     #[error("internal error in the Delaunay construction: {0}")]
     Internal(String),
-}
-
-/// Counters of one construction.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
-pub struct DelaunayStats {
-    /// Points inserted.
-    pub points: usize,
-    /// Finite tets in the result.
-    pub tets: usize,
-    /// Faces on the convex hull.
-    pub hull_faces: usize,
-    /// Tets visited by the point-location walks.
-    pub walk_steps: u64,
-    /// Tets destroyed by cavities (all insertions).
-    pub conflict_tets: u64,
-    /// In-sphere tests decided by the symbolic perturbation (exactly cospherical points).
-    pub sos_decisions: u64,
 }
 
 /// A Delaunay tetrahedralization.
@@ -635,21 +620,6 @@ pub fn tetrahedralize(points: &[[f64; 3]]) -> Result<Delaunay, DelaunayError> {
         neighbors,
         stats,
     })
-}
-
-/// What [`check`] found.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
-pub struct CheckReport {
-    /// Tets checked.
-    pub tets: usize,
-    /// Interior faces checked with the exact (perturbed) empty-sphere test.
-    pub interior_faces: usize,
-    /// Hull faces.
-    pub hull_faces: usize,
-    /// Edges.
-    pub edges: usize,
-    /// Vertices used by some tet.
-    pub vertices: usize,
 }
 
 /// Full verification of a tetrahedralization of `points` (O(T), exact predicates):

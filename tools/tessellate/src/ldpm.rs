@@ -31,6 +31,8 @@
 //! `S = m Σp_k / 4`, `Q = m/20 (Σ p_k p_kᵀ + (Σp_k)(Σp_k)ᵀ)`; summed per node in tet order
 //! (deterministic for any thread count); inertia `I = tr(Q)𝟙 − Q` about the node.
 
+pub use ldpm_formats::report::tess::FacetQuality;
+
 use ldpm_formats::vec3::{add, cross, dot, scale, sub};
 
 use rayon::prelude::*;
@@ -56,25 +58,6 @@ fn sub_tet_moments(apex: &[f64; 3], tri: &[[f64; 3]; 3], vol: f64) -> ([f64; 3],
         q[c] = vol / 20.0 * sum;
     }
     (first, q)
-}
-
-/// Quality counters of the facets.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
-pub struct FacetQuality {
-    /// Facets whose true normal makes an angle ≥ 90° with the edge (badly shaped).
-    pub inverted: usize,
-    /// Sub-tets with a negative volume.
-    pub negative_sub_volumes: usize,
-    /// Tets whose tet point was pulled inside ([`REPAIR_MARGIN`]).
-    pub repaired_tet_points: usize,
-    /// Face points pulled inside their face, counted once per tet that uses them.
-    pub repaired_face_points: usize,
-    /// Smallest projected area, mm².
-    pub min_area: f64,
-    /// Smallest true area, mm².
-    pub min_true_area: f64,
-    /// Shortest edge, mm.
-    pub min_length: f64,
 }
 
 /// Everything the facet pass computes.

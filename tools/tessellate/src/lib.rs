@@ -43,18 +43,10 @@ use ldpm_formats::tessellation::{BoundarySet, MaterialField, NO_NEIGHBOR, Nodes,
 
 pub use delaunay::{CheckReport, DelaunayError, DelaunayStats};
 pub use ldpm::FacetQuality;
+pub use ldpm_formats::report::tess::{
+    FaceTets, PerNode, TessReport as Report, TessReportFile, TessTimings as Timings,
+};
 pub use material::{MaterialSpec, MaterialStats, Transform};
-
-/// Tets removed by [`remove_face_tets`].
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
-pub struct FaceTets {
-    /// Tets removed.
-    pub removed: usize,
-    /// Their volume, mm³.
-    pub volume: f64,
-    /// The longest edge among them, mm.
-    pub longest_edge: f64,
-}
 
 /// Removes the tets whose four nodes all lie on one face of the specimen.
 ///
@@ -230,89 +222,6 @@ pub enum TessellateError {
     Internal(String),
 }
 
-/// Distribution of the number of facets per node.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
-pub struct PerNode {
-    /// Fewest.
-    pub min: usize,
-    /// Mean.
-    pub mean: f64,
-    /// Most.
-    pub max: usize,
-}
-
-/// Wall-clock seconds of each stage.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
-pub struct Timings {
-    /// Delaunay tetrahedralization.
-    pub delaunay: f64,
-    /// Optional exact Delaunay check.
-    pub check: f64,
-    /// Construction points, facets and cells.
-    pub facets: f64,
-    /// Material fields.
-    pub materials: f64,
-    /// Everything in [`tessellate`].
-    pub total: f64,
-}
-
-/// The quality report of a tessellation.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Report {
-    /// Nodes (tet vertices).
-    pub nodes: usize,
-    /// Surface nodes among them.
-    pub surface_nodes: usize,
-    /// Tets.
-    pub tets: usize,
-    /// Facets (12 per tet).
-    pub facets: usize,
-    /// Tet edges.
-    pub edges: usize,
-    /// Faces on the convex hull.
-    pub hull_faces: usize,
-    /// Volume of the specimen geometry (analytic), mm³.
-    pub specimen_volume: f64,
-    /// Volume of the convex hull of the nodes (sum of tet volumes), mm³.
-    pub hull_volume: f64,
-    /// Sum of the cell volumes, mm³.
-    pub cell_volume: f64,
-    /// (cell volume − specimen volume) / specimen volume.
-    pub cell_vs_specimen: f64,
-    /// (cell volume − hull volume) / hull volume.
-    pub cell_vs_hull: f64,
-    /// Sum of the cell masses, t.
-    pub total_mass: f64,
-    /// Facets per node.
-    pub facets_per_node: PerNode,
-    /// Facet quality (shortest edge, smallest facet, inverted facets).
-    pub facet_quality: FacetQuality,
-    /// Smallest tet shape quality 6√2 V / ℓ_rms³ (1 for a regular tet).
-    pub min_tet_quality: f64,
-    /// Tets with shape quality below 0.1 (slivers).
-    pub slivers: usize,
-    /// The tets removed because their four nodes lie on one (curved) face.
-    pub face_tets: FaceTets,
-    /// Volume of the kept tets, mm³ (the hull less the removed tets).
-    pub mesh_volume: f64,
-    /// (cell volume − mesh volume) / mesh volume.
-    pub cell_vs_mesh: f64,
-    /// Volume enclosed by the surface triangulation of `place` (divergence theorem), mm³;
-    /// 0 when the particles carry no triangles.
-    pub surface_mesh_volume: f64,
-    /// Slivers whose four nodes are all surface nodes (on a curved face they are thin by
-    /// construction, about h²/8R thick).
-    pub surface_slivers: usize,
-    /// Delaunay counters.
-    pub delaunay: DelaunayStats,
-    /// Result of the exact Delaunay check, when asked for.
-    pub check: Option<CheckReport>,
-    /// Statistics of each material field's multipliers.
-    pub materials: Vec<(String, MaterialStats)>,
-    /// Stage timings, s.
-    pub timings: Timings,
-}
-
 /// A finished tessellation.
 #[derive(Debug, Clone)]
 pub struct Output {
@@ -322,53 +231,6 @@ pub struct Output {
     pub points: Vec<ldpm::TetPoints>,
     /// The quality report.
     pub report: Report,
-}
-
-impl Report {
-    /// The report as `tessellate` prints it for the `.tess` at `out`.
-    pub fn summary(&self, out: &std::path::Path) -> String {
-        let r = self;
-        format!(
-            "{}: {} nodes ({} surface), {} tets, {} facets, {} edges\n\
-             volume: cells {:.6e} mm³, specimen {:.6e} (rel {:+.2e}), kept tets {:.6e} (rel {:+.2e}); \
-             {} tets on one face removed ({:.3e} mm³, longest edge {:.1} mm)\n\
-             mass {:.6e} t; facets per node {}..{} (mean {:.1}); shortest edge {:.4} mm; \
-             smallest facet {:.3e} mm²\n\
-             quality: inverted facets {}, negative sub-volumes {}; construction points pulled inside \
-             {} tet, {} face; slivers {} ({} between surface nodes only, min quality {:.3})\n\
-             time: delaunay {:.3} s, facets {:.3} s, total {:.3} s",
-            out.display(),
-            r.nodes,
-            r.surface_nodes,
-            r.tets,
-            r.facets,
-            r.edges,
-            r.cell_volume,
-            r.specimen_volume,
-            r.cell_vs_specimen,
-            r.mesh_volume,
-            r.cell_vs_mesh,
-            r.face_tets.removed,
-            r.face_tets.volume,
-            r.face_tets.longest_edge,
-            r.total_mass,
-            r.facets_per_node.min,
-            r.facets_per_node.max,
-            r.facets_per_node.mean,
-            r.facet_quality.min_length,
-            r.facet_quality.min_area,
-            r.facet_quality.inverted,
-            r.facet_quality.negative_sub_volumes,
-            r.facet_quality.repaired_tet_points,
-            r.facet_quality.repaired_face_points,
-            r.slivers,
-            r.surface_slivers,
-            r.min_tet_quality,
-            r.timings.delaunay,
-            r.timings.facets,
-            r.timings.total,
-        )
-    }
 }
 
 /// Analytic volume of a specimen, mm³.

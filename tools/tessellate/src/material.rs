@@ -18,6 +18,8 @@
 //!   minimum is exactly `floor·M` (linear, so correlations are kept; the realized CoV is
 //!   reported).
 
+pub use ldpm_formats::report::tess::MaterialStats;
+
 use ldpm_formats::field::Field;
 use ldpm_formats::stage::ParamError;
 use statrs::distribution::{ContinuousCDF, Normal};
@@ -59,21 +61,6 @@ pub struct MaterialSpec {
     /// Smallest admissible value as a fraction of the mean (truncated, rescale), in (0, 1).
     /// Default 0.05.
     pub floor: f64,
-}
-
-/// Statistics of the multipliers of one property (fixed-order sums).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct MaterialStats {
-    /// Mean multiplier.
-    pub mean: f64,
-    /// Coefficient of variation of the multipliers.
-    pub cov: f64,
-    /// Smallest multiplier.
-    pub min: f64,
-    /// Largest multiplier.
-    pub max: f64,
-    /// Factor applied to the deviations by `rescale` (1 when no shrinking was needed).
-    pub shrink: f64,
 }
 
 /// Checks a spec; the error names the offending field of [`MaterialSpec`].

@@ -11,7 +11,7 @@ use ldpm_formats::stage::{Event, Observer};
 use ldpm_formats::{Provenance, load, save};
 use serde_json::json;
 
-use crate::{MaterialInput, MaterialSpec, Output, Params, TessellateError};
+use crate::{MaterialInput, MaterialSpec, Output, Params, TessReportFile, TessellateError};
 
 const VERSION: &str = env!("CARGO_PKG_VERSION");
 
@@ -108,13 +108,13 @@ pub fn run(cfg: &Config, observer: &mut dyn Observer) -> Result<Outcome, StageEr
     })
 }
 
-/// Writes the `.tess`, the VTK file and the report; returns the report document (the
-/// quality report with the paths and the write times), as `--json` prints it.
+/// Writes the `.tess`, the VTK file and the report; returns the report file (the quality
+/// report with the paths and the write times), as `--json` prints it.
 pub fn write(
     cfg: &Config,
     out: &Outcome,
     observer: &mut dyn Observer,
-) -> Result<serde_json::Value, StageError> {
+) -> Result<TessReportFile, StageError> {
     let path_str = |p: &std::path::Path| p.display().to_string();
     let t = Instant::now();
     save(&cfg.output, &out.provenance, &out.output.tess)?;
@@ -126,18 +126,18 @@ pub fn write(
         t_vtk = t.elapsed().as_secs_f64();
     }
     let process_s = out.started.elapsed().as_secs_f64();
-    let doc = json!({
-        "input": path_str(&cfg.input),
-        "output": path_str(&cfg.output),
-        "vtk": cfg.vtk.as_deref().map(path_str),
-        "report": out.output.report,
-        "write_s": t_save,
-        "vtk_s": t_vtk,
-        "process_s": process_s,
-    });
+    let doc = TessReportFile {
+        input: path_str(&cfg.input),
+        output: path_str(&cfg.output),
+        vtk: cfg.vtk.as_deref().map(path_str),
+        report: out.output.report.clone(),
+        write_s: t_save,
+        vtk_s: t_vtk,
+        process_s,
+    };
     if let Some(r) = &cfg.report {
-        let text =
-            serde_json::to_string_pretty(&doc).map_err(|e| StageError::Report(e.to_string()))?;
+        let text = ldpm_formats::report::to_json_text(&doc)
+            .map_err(|e| StageError::Report(e.to_string()))?;
         write_atomic(r, |w| {
             use std::io::Write;
             w.write_all(text.as_bytes())?;
