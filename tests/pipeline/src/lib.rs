@@ -1,4 +1,5 @@
-//! Cross-tool tests of ldpmkit live in `tests/`; this library only locates the binaries.
+//! Cross-tool tests of ldpmkit live in `tests/`; this library locates the binaries and holds
+//! the small seeded case several of them chain.
 
 use std::path::PathBuf;
 
@@ -30,4 +31,63 @@ pub fn run_tool(name: &str, args: &[&str]) {
         "{name} {args:?} failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+/// The run configuration of the small case: a 32 mm cube between two contact platens with
+/// the cube's friction, loaded for 40 µs (quasi-static at this size).
+pub const SMALL_RUN: &str = r#"
+[time]
+t_end = 4e-5
+
+[output]
+curve_every = 20
+no_vtk = true
+
+[[plate]]
+name = "bottom"
+set = "z-"
+axis = "z"
+mode = "contact"
+mu_s = 0.13
+mu_d = 0.015
+s0 = 1.3
+
+[[plate]]
+name = "top"
+set = "z+"
+axis = "z"
+mode = "contact"
+velocity = -100.0
+ramp = 1e-5
+mu_s = 0.13
+mu_d = 0.015
+s0 = 1.3
+"#;
+
+/// `place` arguments of the small case: a 32 mm PGGF cube governed by `field`, seed 4,
+/// written to `out`; `extra` is appended (`--threads`, `--report`).
+pub fn small_cube_place<'a>(field: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec![
+        "--shape",
+        "cube",
+        "--edge",
+        "32",
+        "--d0",
+        "4",
+        "--da",
+        "8",
+        "--aggregate-fraction",
+        "0.5",
+        "--scheme",
+        "pggf",
+        "--field",
+        field,
+        "--seed",
+        "4",
+        "-q",
+        "-o",
+        out,
+    ];
+    a.extend_from_slice(extra);
+    a
 }

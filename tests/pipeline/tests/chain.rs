@@ -4,42 +4,13 @@
 use std::path::Path;
 use std::process::Command;
 
-use pipeline_tests::{run_tool as run, tool};
-
-const RUN: &str = r#"
-[time]
-t_end = 4e-5
-
-[output]
-curve_every = 20
-no_vtk = true
-
-[[plate]]
-name = "bottom"
-set = "z-"
-axis = "z"
-mode = "contact"
-mu_s = 0.13
-mu_d = 0.015
-s0 = 1.3
-
-[[plate]]
-name = "top"
-set = "z+"
-axis = "z"
-mode = "contact"
-velocity = -100.0
-ramp = 1e-5
-mu_s = 0.13
-mu_d = 0.015
-s0 = 1.3
-"#;
+use pipeline_tests::{SMALL_RUN, run_tool as run, small_cube_place, tool};
 
 fn chain(dir: &Path, threads: &str) {
     let p = |n: &str| dir.join(n).to_string_lossy().into_owned();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mat = root.join("pipelines/configs/materials/seed.toml");
-    std::fs::write(dir.join("run.toml"), RUN).unwrap();
+    std::fs::write(dir.join("run.toml"), SMALL_RUN).unwrap();
     run(
         "rfgen",
         &[
@@ -59,31 +30,10 @@ fn chain(dir: &Path, threads: &str) {
             &p("f.field"),
         ],
     );
+    let (field, particles) = (p("f.field"), p("c.particles"));
     run(
         "place",
-        &[
-            "--shape",
-            "cube",
-            "--edge",
-            "32",
-            "--d0",
-            "4",
-            "--da",
-            "8",
-            "--aggregate-fraction",
-            "0.5",
-            "--scheme",
-            "pggf",
-            "--field",
-            &p("f.field"),
-            "--seed",
-            "4",
-            "-q",
-            "--threads",
-            threads,
-            "-o",
-            &p("c.particles"),
-        ],
+        &small_cube_place(&field, &particles, &["--threads", threads]),
     );
     run(
         "tessellate",

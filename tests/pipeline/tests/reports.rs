@@ -12,7 +12,7 @@ use ldpm_formats::report::mmed::MmedReportFile;
 use ldpm_formats::report::place::PlaceReport;
 use ldpm_formats::report::tess::TessReportFile;
 use ldpm_formats::report::{Report, RunSummary, parse_json, read_json};
-use pipeline_tests::{run_tool as run, tool};
+use pipeline_tests::{SMALL_RUN, run_tool as run, small_cube_place, tool};
 
 fn stdout(name: &str, args: &[&str]) -> String {
     let o = Command::new(tool(name)).args(args).output().unwrap();
@@ -95,31 +95,10 @@ fn reports_read_back_through_their_types() {
         u64::from(SpectrumReport::VERSION)
     );
 
+    let (field, particles, place_json) = (p("f.field"), p("c.particles"), p("place.json"));
     run(
         "place",
-        &[
-            "--shape",
-            "cube",
-            "--edge",
-            "32",
-            "--d0",
-            "4",
-            "--da",
-            "8",
-            "--aggregate-fraction",
-            "0.5",
-            "--scheme",
-            "pggf",
-            "--field",
-            &p("f.field"),
-            "--seed",
-            "4",
-            "-q",
-            "-o",
-            &p("c.particles"),
-            "--report",
-            &p("place.json"),
-        ],
+        &small_cube_place(&field, &particles, &["--report", &place_json]),
     );
     let place: PlaceReport = read_json(Path::new(&p("place.json"))).unwrap();
     check_version::<PlaceReport>(Path::new(&p("place.json")));
@@ -153,13 +132,7 @@ fn reports_read_back_through_their_types() {
 
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mat = root.join("pipelines/configs/materials/seed.toml");
-    // the chain's run (tests/chain.rs): quasi-static at this size
-    let run_toml = "[time]\nt_end = 4e-5\n[output]\ncurve_every = 20\nno_vtk = true\n\
-        [[plate]]\nname = \"bottom\"\nset = \"z-\"\naxis = \"z\"\nmode = \"contact\"\n\
-        mu_s = 0.13\nmu_d = 0.015\ns0 = 1.3\n\
-        [[plate]]\nname = \"top\"\nset = \"z+\"\naxis = \"z\"\nmode = \"contact\"\n\
-        velocity = -100.0\nramp = 1e-5\nmu_s = 0.13\nmu_d = 0.015\ns0 = 1.3\n";
-    std::fs::write(dir.path().join("run.toml"), run_toml).unwrap();
+    std::fs::write(dir.path().join("run.toml"), SMALL_RUN).unwrap();
     run(
         "ldpm-run",
         &[
