@@ -14,8 +14,16 @@ sed 's/^law = "cusatis"/law = "elastic"/' pipelines/configs/materials/seed.toml 
 row() { # law-file threads
   local out="$tmp/r_$1_$2"
   local rss
-  rss=$( { /usr/bin/time -f '%M' "$BIN/ldpm-run" "$tmp/cube.tess" --material "$3" --config "$tmp/run.toml" \
-           -o "$out" --threads "$2" -q --json > "$out.json"; } 2>&1 | tail -1)
+  # A few hundred steps into the ramp the kinetic energy is still a large share of the
+  # external work: the quasi-static end check means nothing for a throughput probe.
+  if ! /usr/bin/time -o "$out.rss" -f '%M' "$BIN/ldpm-run" "$tmp/cube.tess" --material "$3" \
+       --config "$tmp/run.toml" -o "$out" --threads "$2" -q --json \
+       --set end.kinetic_error=0 --set end.kinetic_warning=1 > "$out.json" 2> "$out.err"; then
+    echo "bench/ldpm-run.sh: ldpm-run ($1, $2 threads) failed:" >&2
+    cat "$out.err" >&2
+    exit 1
+  fi
+  rss=$(tail -1 "$out.rss")
   python3 - "$1" "$2" "$rss" "$out.json" <<'PY'
 import json, sys
 law, threads, rss, path = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
@@ -25,7 +33,7 @@ t = d["timings"]
 print(f"| {law} | {threads} | {f} | {d['steps']} | {t['per_step_s']*1e3:.1f} | {t['ns_per_facet_step']:.1f} | {rss/1024:.0f} | {rss*1024/f:.0f} |")
 PY
 }
-DT=$("$BIN/ldpm-run" "$tmp/cube.tess" --material "$tmp/elastic.toml" --config "$tmp/run.toml" -o "$tmp/probe" --t-end 1e-9 -q --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["time_step"]["dt_s"])')
+DT=$("$BIN/ldpm-run" "$tmp/cube.tess" --material "$tmp/elastic.toml" --config "$tmp/run.toml" -o "$tmp/probe" --set time.max_steps=1 -q --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["time_step"]["dt_s"])')
 TEND=$(python3 -c "print($DT * $STEPS)")
 sed -i "s/^t_end = .*/t_end = $TEND/" "$tmp/run.toml"
 echo "### ldpm-run facet throughput (seed cube 150 mm, d0 = 4, IRPP; $STEPS steps)"

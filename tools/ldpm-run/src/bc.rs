@@ -40,6 +40,23 @@ impl Motion {
         }
     }
 
+    /// The largest speed of the motion, mm/s (a displacement over a zero ramp: infinite).
+    pub fn top_speed(&self) -> f64 {
+        match *self {
+            Motion::Fixed => 0.0,
+            Motion::Velocity { v, .. } => v.abs(),
+            Motion::Displacement { d, ramp } => {
+                if ramp > 0.0 {
+                    d.abs() / ramp
+                } else if d == 0.0 {
+                    0.0
+                } else {
+                    f64::INFINITY
+                }
+            }
+        }
+    }
+
     /// Velocity at time t.
     pub fn velocity(&self, t: f64) -> f64 {
         match *self {

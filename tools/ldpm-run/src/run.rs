@@ -103,6 +103,52 @@ pub struct Setup {
     pub largest_particle: f64,
 }
 
+/// Fewest steps a run may take to its nearest end (`time.t_end`, or `end.max_displacement` at
+/// the fastest prescribed motion). Below this the run cannot resolve its own loading (one
+/// step of 0.9 s went 72 mm past a 3 mm limit to "a peak" of 1.9e6 MPa), and no criterion
+/// that reads the response (peak, kinetic energy) means anything.
+pub const MIN_STEPS: f64 = 100.0;
+
+/// Refuses a time step that leaves fewer than [`MIN_STEPS`] steps to the run's end (not
+/// checked when the step is forced: `RunOptions::force_dt`).
+fn check_resolution(
+    config: &RunConfig,
+    constraints: &Constraints,
+    dt: f64,
+) -> Result<(), RunError> {
+    let t = &config.time;
+    let cause = if t.target_dt > 0.0 {
+        format!("time.target_dt = {:e} s", t.target_dt)
+    } else if t.mass_scaling > 1.0 {
+        format!("time.mass_scaling = {}", t.mass_scaling)
+    } else {
+        "time.safety (or a fixed time.dt)".into()
+    };
+    let by_time = t.t_end / dt;
+    if by_time < MIN_STEPS {
+        return Err(RunError::Input(format!(
+            "dt = {dt:.4e} s leaves {by_time:.1} steps to time.t_end = {:e} s (at least {MIN_STEPS} are needed to resolve the loading); lower {cause} or raise time.t_end",
+            t.t_end
+        )));
+    }
+    let speed = constraints
+        .plates
+        .iter()
+        .map(|p| p.motion.top_speed())
+        .chain(constraints.dofs.iter().map(|d| d.motion.top_speed()))
+        .fold(0.0, f64::max); // the motions are already scaled by loading.rate_scale
+    let max_disp = config.end.max_displacement;
+    if max_disp > 0.0 && speed > 0.0 {
+        let by_disp = max_disp / (speed * dt);
+        if by_disp < MIN_STEPS {
+            return Err(RunError::Input(format!(
+                "dt = {dt:.4e} s at {speed:e} mm/s leaves {by_disp:.1} steps to end.max_displacement = {max_disp} mm (at least {MIN_STEPS} are needed to resolve the loading); lower {cause} or the loading rate"
+            )));
+        }
+    }
+    Ok(())
+}
+
 fn largest_particle(tess: &Tessellation) -> f64 {
     tess.nodes.diameters.iter().copied().fold(0.0, f64::max)
 }
@@ -225,6 +271,9 @@ impl Setup {
                 dt
             }
         };
+        if !force_dt {
+            check_resolution(&config, &constraints, dt)?;
+        }
         let loading = config.loading_plate();
         let axis = loading.map_or(2, |k| constraints.plates[k].axis);
         let (area, height) = nominal_section(specimen, axis);

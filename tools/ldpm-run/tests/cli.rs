@@ -310,6 +310,23 @@ fn bad_inputs_exit_2_naming_the_problem() {
             RUN.to_string(),
             "expected a 'tessellation' file",
         ),
+        // a step that cannot resolve the loading (one 0.9 s step went 72 mm past a 3 mm
+        // limit to a peak of 1.9e6 MPa, exit 0): fewer than 100 steps to the run's end
+        (
+            tess.clone(),
+            RUN.replace("t_end = 6e-5", "t_end = 6e-5\ntarget_dt = 1.0"),
+            "lower time.target_dt",
+        ),
+        (
+            tess.clone(),
+            RUN.replace("t_end = 6e-5", "t_end = 6e-5\nmass_scaling = 1e6"),
+            "lower time.mass_scaling",
+        ),
+        (
+            tess.clone(),
+            RUN.replace("[output]", "[end]\nmax_displacement = 1e-6\n\n[output]"),
+            "steps to end.max_displacement",
+        ),
     ];
     for (k, (input, text, needle)) in cases.into_iter().enumerate() {
         let cfg = d.path().join(format!("c{k}.toml"));

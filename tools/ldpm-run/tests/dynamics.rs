@@ -42,6 +42,22 @@ fn setup(extra: &str, dt_factor: Option<f64>) -> (Setup, Elastic) {
     )
 }
 
+/// The setup with a run long enough for any scaled step here (the stable-step tests do not
+/// step; a 1e-4 s run is refused once a scaled step leaves fewer than 100 steps to it).
+fn setup_long(extra: &str) -> Setup {
+    let tess = common::box_tess([30.0, 30.0, 30.0], 5.0, 11);
+    let law = Elastic::new(60000.0, 0.25);
+    let text = common::ELASTIC_CONFIG.replace("t_end = 1e-4", &format!("t_end = 1e-1\n{extra}"));
+    Setup::new(
+        &tess,
+        None,
+        RunConfig::from_toml(&text).unwrap(),
+        &law,
+        false,
+    )
+    .unwrap()
+}
+
 /// Random initial velocities (a free vibration with no constraints).
 fn kick(s: &mut State<()>) {
     for (k, v) in s.v.iter_mut().enumerate() {
@@ -176,16 +192,16 @@ fn throughput_probe() {
 
 #[test]
 fn uniform_and_selective_mass_scaling_raise_the_stable_step() {
-    let (base, _) = setup("", None);
+    let base = setup_long("");
     let g0 = base.stable.gershgorin;
-    let (uni, _) = setup("mass_scaling = 4.0\n", None);
+    let uni = setup_long("mass_scaling = 4.0\n");
     assert!(
         (uni.stable.gershgorin / g0 - 2.0).abs() < 1e-9,
         "×4 mass doubles the step"
     );
     assert!((uni.added_mass - 3.0).abs() < 1e-12);
     let target = 3.0 * g0;
-    let (sel, _) = setup(&format!("target_dt = {target:e}\n"), None);
+    let sel = setup_long(&format!("target_dt = {target:e}\n"));
     assert!(
         sel.stable.gershgorin >= target * (1.0 - 1e-9),
         "{} vs {target}",
@@ -206,7 +222,7 @@ fn uniform_and_selective_mass_scaling_raise_the_stable_step() {
     }
     assert!(scaled > 0, "no node scaled");
     // A target just above the bound scales only the nodes that need it.
-    let (mild, _) = setup(&format!("target_dt = {:e}\n", 1.1 * g0), None);
+    let mild = setup_long(&format!("target_dt = {:e}\n", 1.1 * g0));
     let n = base.model.mass.len();
     let some = base
         .model
