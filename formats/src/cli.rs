@@ -160,6 +160,23 @@ pub struct Shared {
     pub threads: usize,
 }
 
+/// `--seed`, declared once (`#[command(flatten)]` in each CLI that draws random numbers).
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct Seed {
+    /// Run seed: every random stream derives from it by `seed::derive` (realization r,
+    /// particle k, subset j), so one seed gives the same bytes for any --threads
+    /// [default: 1; place: placement.seed of the config, else 1].
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+}
+
+impl Seed {
+    /// The seed given, or 1.
+    pub fn value(&self) -> u64 {
+        self.seed.unwrap_or(1)
+    }
+}
+
 impl Shared {
     /// Configures the thread pool from `--threads` ([`set_threads`]).
     pub fn start_threads(&self) -> Result<(), CliError> {

@@ -82,9 +82,8 @@ pub struct Cli {
         allow_negative_numbers = true
     )]
     fractile: f64,
-    /// Seed of the subset draws.
-    #[arg(long, value_name = "N", default_value_t = 1)]
-    seed: u64,
+    #[command(flatten)]
+    seed: ldpm_formats::cli::Seed,
     /// Take D@P and the curves' D from this gauge of the runs (a `[[gauge]]` name of the run
     /// config, e.g. `deflection_mm` for the net mid-span deflection of a beam, `gauge_strain`
     /// for an extensometer); default: the loading displacement of a beam (the seed's D@P)
@@ -139,7 +138,7 @@ impl Cli {
             max_subsets: self.subsets,
             confidence: self.confidence,
             fractile: self.fractile,
-            seed: self.seed,
+            seed: self.seed.value(),
         };
         let params = Params {
             group: GroupParams {

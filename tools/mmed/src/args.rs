@@ -126,7 +126,8 @@ pub(crate) struct SweepArgs {
         default_value = "1.0,1.5,2.0,2.5,3.0,3.5"
     )]
     pub(crate) exponents: Vec<f64>,
-    /// Realizations per exponent.
+    /// Realizations per exponent; realization r uses rfgen's realization seed (seed, r) for
+    /// every a.
     #[arg(short = 'R', long, default_value_t = 8)]
     pub(crate) realizations: usize,
     /// Lattice points per side [-].
@@ -144,9 +145,8 @@ pub(crate) struct SweepArgs {
     /// rfgen spectrum convention: amplitude (|F(k)| = k^-a) or power (|F(k)|² = k^-a).
     #[arg(long, default_value = "amplitude", value_parser = parse::<rfgen::spectrum::Convention>)]
     pub(crate) convention: rfgen::spectrum::Convention,
-    /// Run seed; realization r uses rfgen's realization seed (seed, r) for every a.
-    #[arg(long, default_value_t = 1)]
-    pub(crate) seed: u64,
+    #[command(flatten)]
+    pub(crate) seed: ldpm_formats::cli::Seed,
     /// Write the chart of RAL against a (.png or .svg; repeat for both).
     #[arg(long, value_name = "PNG|SVG")]
     pub(crate) chart: Vec<PathBuf>,

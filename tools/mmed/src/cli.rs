@@ -125,7 +125,7 @@ fn sweep(a: SweepArgs) -> Result<(), CliError> {
                 None => SliceMode::Single(a.slice),
             },
             convention: a.convention,
-            seed: a.seed,
+            seed: a.seed.value(),
             mmed: method_params(m),
         },
         charts: a.chart.clone(),

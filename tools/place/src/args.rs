@@ -101,9 +101,8 @@ pub(crate) struct CommonArgs {
     pub(crate) field: Option<PathBuf>,
     #[command(flatten)]
     pub(crate) shared: Shared,
-    /// Run seed [default: 1, or placement.seed].
-    #[arg(long, value_name = "N")]
-    pub(crate) seed: Option<u64>,
+    #[command(flatten)]
+    pub(crate) seed: ldpm_formats::cli::Seed,
     /// Specimen shape (replaces the [specimen] of the configs) [cube: --edge; prism: --lx
     /// --ly --lz; cylinder: --diameter --height, axis z].
     #[arg(long, value_enum)]
@@ -235,7 +234,7 @@ impl CommonArgs {
             self.gap_factor,
             self.surface_spacing,
             self.surface_node_diameter,
-            self.seed,
+            self.seed.seed,
         );
         l
     }

@@ -92,10 +92,10 @@ pub(crate) struct RandomArgs {
     /// truncated:MIN:MAX (standard normal truncated to [MIN, MAX]).
     #[arg(long, default_value = "gaussian")]
     pub(crate) map: String,
-    /// Run seed; realization r uses the derived seed splitmix64(seed ^ splitmix64(r)).
-    #[arg(long, default_value_t = 1)]
-    pub(crate) seed: u64,
-    /// Number of realizations (one file each; plans and buffers are reused).
+    #[command(flatten)]
+    pub(crate) seed: ldpm_formats::cli::Seed,
+    /// Number of realizations (one file each; plans and buffers are reused); realization r
+    /// draws its noise from splitmix64(seed ^ splitmix64(r)).
     #[arg(long, default_value_t = 1)]
     pub(crate) realizations: u64,
     #[command(flatten)]

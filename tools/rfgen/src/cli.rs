@@ -46,7 +46,7 @@ pub fn run() -> Result<(), CliError> {
                     convention: a.convention,
                     map: MarginalMap::parse(&a.map).map_err(param)?,
                 },
-                seed: a.seed,
+                seed: a.seed.value(),
                 realizations: a.realizations,
                 out: outputs(&a.common),
             };
