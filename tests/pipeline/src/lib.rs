@@ -34,10 +34,10 @@ pub fn run_tool(name: &str, args: &[&str]) {
 }
 
 /// The run configuration of the small case: a 32 mm cube between two contact platens with
-/// the cube's friction, loaded for 40 µs (quasi-static at this size).
+/// the cube's friction, loaded for 60 µs (about 150 steps: quasi-static at this size, and above the 100 steps ldpm-run demands to its end).
 pub const SMALL_RUN: &str = r#"
 [time]
-t_end = 4e-5
+t_end = 6e-5
 
 [output]
 curve_every = 20
