@@ -141,7 +141,24 @@ fn slug_part(key: &str, value: &str) -> String {
 /// runs, or a reference selector that matches several groups for one geometry.
 pub fn group_runs(runs: &[Run], p: &GroupParams) -> Result<(Vec<String>, Vec<Group>), McError> {
     let mut keys: Vec<String> = match &p.group_by {
-        Some(k) => k.clone(),
+        Some(k) => {
+            // a key no run carries groups nothing: a typo, or the wrong runs
+            if let Some(missing) = k
+                .iter()
+                .find(|k| runs.iter().all(|r| !r.tags.contains_key(*k)))
+            {
+                let mut found: Vec<&str> = runs
+                    .iter()
+                    .flat_map(|r| r.tags.keys().map(String::as_str))
+                    .collect();
+                found.sort_unstable();
+                found.dedup();
+                return Err(McError::Input(format!(
+                    "no run has the tag '{missing}' to group by (the runs have {found:?})"
+                )));
+            }
+            k.clone()
+        }
         None => {
             let mut all: Vec<String> = runs
                 .iter()

@@ -357,6 +357,14 @@ pub fn parse_curve_measure(
             }
         }
     };
+    // ldpm-run ends every row with a newline: a file without one was cut mid-row (a killed
+    // run, a full disk), and its last row may parse as a number it never wrote
+    if !text.ends_with('\n') {
+        return Err(McError::Input(format!(
+            "{}: the last line is cut (no newline at its end); rerun the run",
+            file.display()
+        )));
+    }
     let cols: Vec<&str> = header.split(',').map(str::trim).collect();
     let mut idx = [0usize; 4];
     for (j, name) in columns.iter().enumerate() {
@@ -373,6 +381,15 @@ pub fn parse_curve_measure(
             continue;
         }
         let cells: Vec<&str> = line.split(',').collect();
+        if cells.len() != cols.len() {
+            return Err(McError::Input(format!(
+                "{}: line {}: {} cells under a header of {}; rerun the run",
+                file.display(),
+                i + 1,
+                cells.len(),
+                cols.len()
+            )));
+        }
         let mut val = [0.0f64; 4];
         for (j, &k) in idx.iter().enumerate() {
             let cell = cells.get(k).map(|s| s.trim()).ok_or_else(|| {

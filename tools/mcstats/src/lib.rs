@@ -279,6 +279,13 @@ pub fn run(
         dirs.len()
     )));
     let runs = read_runs(&dirs, cfg.params.curves, cfg.measure.as_deref())?;
+    if let Some((k, v)) = &cfg.params.group.reference
+        && !runs.iter().any(|r| r.tags.get(k) == Some(v))
+    {
+        observer.event(Event::Warning(&format!(
+            "no run is tagged {k}={v}: no group has a reference, so nothing is normalized"
+        )));
+    }
     let analysis = analyze(runs, cfg.params.clone())?;
     observer.event(Event::Info(&format!(
         "{} runs in {} groups, {} sweep families",

@@ -680,3 +680,52 @@ fn charts_of_undefined_values_are_skipped_not_fatal() {
         "{md}"
     );
 }
+
+#[test]
+fn a_cut_curve_an_unknown_grouping_tag_and_an_absent_reference_are_not_silent() {
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = tmp.path().join("runs");
+    let dirs = campaign(&runs);
+    let out = tmp.path().join("stats");
+    // a curve.csv cut mid-row (a killed run): its last row would parse as "1.2"
+    let cf = dirs[2].join("curve.csv");
+    let text = fs::read_to_string(&cf).unwrap();
+    let cut = &text[..text.len() - 3];
+    fs::write(&cf, cut).unwrap();
+    let o = run(&[&runs, &"-o", &out, &"-q"]);
+    one_line_error(&o, 2, &[&cf.display().to_string(), "the last line is cut"]);
+    // a row with a cell too few, even when the file ends in a newline
+    let mut rows: Vec<&str> = text.lines().collect();
+    let last = rows.pop().unwrap();
+    let short = last.rsplit_once(',').unwrap().0.to_string();
+    let mut fixed = rows.join("\n");
+    fixed.push('\n');
+    fixed.push_str(&short);
+    fixed.push('\n');
+    fs::write(&cf, fixed).unwrap();
+    let o = run(&[&runs, &"-o", &out, &"-q"]);
+    one_line_error(
+        &o,
+        2,
+        &[&cf.display().to_string(), "cells under a header of"],
+    );
+    fs::write(&cf, &text).unwrap();
+    // a grouping tag no run carries
+    let o = run(&[
+        &runs,
+        &"-o",
+        &out,
+        &"--group-by",
+        &"geometry,nonexist",
+        &"-q",
+    ]);
+    one_line_error(&o, 2, &["no run has the tag 'nonexist'", "geometry"]);
+    // a reference no run matches: the analysis runs, and says nothing is normalized
+    let o = run(&[&runs, &"-o", &out, &"--reference", &"nope=1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: no run is tagged nope=1"),
+        "{}",
+        stderr(&o)
+    );
+}
