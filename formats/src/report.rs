@@ -442,7 +442,9 @@ pub struct GaugeInfo {
     pub nodes_at: Vec<u64>,
     /// Nodes of each `from` anchor.
     pub nodes_from: Vec<u64>,
-    /// How far each anchor's fit reads from its point, mm.
+    /// How far each anchor's fit reads from its point, mm (empty in summaries written
+    /// before it was recorded).
+    #[serde(default)]
     pub fit_offset_mm: Vec<f64>,
 }
 
@@ -507,11 +509,13 @@ pub struct PrepeakDissipation {
     #[serde(rename = "total_Nmm")]
     #[serde(deserialize_with = "f64_or_null")]
     pub total_nmm: f64,
-    /// Sum of the negative facet energies, N·mm (bounds how far each share is from exact).
+    /// Sum of the negative facet energies, N·mm (bounds how far each share is from exact;
+    /// NaN in summaries written before it was recorded).
     #[serde(rename = "negative_Nmm")]
-    #[serde(deserialize_with = "f64_or_null")]
+    #[serde(default = "nan", deserialize_with = "f64_or_null")]
     pub negative_nmm: f64,
-    /// Facets with a negative energy.
+    /// Facets with a negative energy (0 in summaries written before it was recorded).
+    #[serde(default)]
     pub negative_facets: u64,
     /// Energy per region, N·mm.
     #[serde(rename = "regions_Nmm")]
@@ -716,6 +720,21 @@ mod tests {
         let back: RunSummary = parse_json(&text, Path::new("x")).unwrap();
         // NaN != NaN: compare the texts
         assert_eq!(to_json_text(&back).unwrap(), text);
+    }
+
+    #[test]
+    fn a_summary_written_before_the_negative_energies_were_recorded_reads() {
+        // summary.json of 2026-12-17 morning runs: prepeak_dissipation without
+        // negative_Nmm / negative_facets (the sensitivity example refused them)
+        let mut v = serde_json::to_value(sample()).unwrap();
+        v["prepeak_dissipation"] = serde_json::json!({
+            "step": 10, "reaction_N": 1.0, "contact_zone_mm": 36.0, "midspan_band_mm": 20.0,
+            "total_Nmm": 3.0, "regions_Nmm": {"midspan": 2.0, "rest": 1.0}
+        });
+        let s: RunSummary = parse_json(&v.to_string(), Path::new("old/summary.json")).unwrap();
+        let p = s.prepeak_dissipation.unwrap();
+        assert!(p.negative_nmm.is_nan());
+        assert_eq!((p.negative_facets, p.total_nmm), (0, 3.0));
     }
 
     #[test]
