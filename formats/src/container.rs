@@ -431,6 +431,56 @@ pub fn checksum_file(path: impl AsRef<Path>) -> Result<u64, Error> {
     Ok(peek_header(path)?.checksum)
 }
 
+/// Checks, before any work, that a file can be written at `path`: its folder exists and is a
+/// folder. The message names the path and the fix.
+pub fn check_file_output(path: &Path) -> Result<(), String> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if dir.is_dir() {
+        return Ok(());
+    }
+    Err(match first_existing(dir) {
+        Some(f) if !f.is_dir() => format!(
+            "{}: {} is a file, not a folder; choose another path",
+            path.display(),
+            f.display()
+        ),
+        _ => format!(
+            "{}: the folder {} does not exist; create it first",
+            path.display(),
+            dir.display()
+        ),
+    })
+}
+
+/// Checks, before any work, that a folder can be made at `path` (with its parents): `path`
+/// is a folder or absent, and the nearest existing ancestor is a folder.
+pub fn check_dir_output(path: &Path) -> Result<(), String> {
+    match first_existing(path) {
+        Some(f) if !f.is_dir() => Err(if f == path {
+            format!(
+                "{}: is a file, not a folder; choose another path",
+                path.display()
+            )
+        } else {
+            format!(
+                "{}: {} is a file, not a folder; choose another path",
+                path.display(),
+                f.display()
+            )
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// `path` or its nearest ancestor that exists.
+fn first_existing(path: &Path) -> Option<&Path> {
+    path.ancestors()
+        .find(|a| !a.as_os_str().is_empty() && a.exists())
+}
+
 /// Writes a file atomically: `write` fills a temporary file in the same folder, which is
 /// synced and renamed onto `path` only when `write` succeeded. On failure nothing is left
 /// under `path` (an older file there is kept) and the temporary file is removed.
@@ -597,6 +647,24 @@ mod tests {
         .unwrap();
         let e = from_bytes::<Thing>(Path::new("n"), &bytes).unwrap_err();
         assert!(matches!(e.kind, ErrorKind::Corrupt(ref s) if s == "NaN"));
+    }
+
+    #[test]
+    fn outputs_are_checked_before_any_work() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("a_file");
+        std::fs::write(&file, b"x").unwrap();
+        assert!(check_file_output(&dir.path().join("out.json")).is_ok());
+        assert!(check_file_output(Path::new("relative.json")).is_ok());
+        let e = check_file_output(&dir.path().join("missing/out.json")).unwrap_err();
+        assert!(e.contains("does not exist; create it first"), "{e}");
+        let e = check_file_output(&file.join("out.json")).unwrap_err();
+        assert!(e.contains("is a file, not a folder"), "{e}");
+        assert!(check_dir_output(&dir.path().join("new/run")).is_ok());
+        let e = check_dir_output(&file.join("run")).unwrap_err();
+        assert!(e.contains("is a file, not a folder"), "{e}");
+        let e = check_dir_output(&file).unwrap_err();
+        assert!(e.contains("is a file, not a folder"), "{e}");
     }
 
     #[test]

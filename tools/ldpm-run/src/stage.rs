@@ -89,6 +89,9 @@ pub enum StageError {
     /// An override was refused.
     #[error("{0}")]
     Override(OverrideError),
+    /// The run directory cannot be made where asked (checked before any work).
+    #[error("{0}")]
+    Output(String),
     /// The restart directory lacks a file, or a file in it is unreadable.
     #[error("{}: {file}: {problem}", dir.display())]
     Restart {
@@ -151,6 +154,7 @@ impl StageError {
     pub fn is_input(&self) -> bool {
         match self {
             StageError::Config { .. }
+            | StageError::Output(_)
             | StageError::Override(_)
             | StageError::Restart { .. }
             | StageError::TessChanged { .. }
@@ -206,7 +210,11 @@ pub fn compose(fresh: &Fresh) -> Result<String, StageError> {
 fn resolve(start: &Start) -> Result<Resolved, StageError> {
     match start {
         Start::Fresh(f) => Ok(Resolved {
-            dir: f.dir.clone(),
+            // before any work: a run directory under a file fails only after the setup
+            dir: {
+                ldpm_formats::container::check_dir_output(&f.dir).map_err(StageError::Output)?;
+                f.dir.clone()
+            },
             tess: f.tess.clone(),
             text: compose(f)?,
             name: f.config.display().to_string(),

@@ -273,6 +273,7 @@ pub fn run(
 ) -> Result<Outcome, McError> {
     use ldpm_formats::stage::Event;
     cfg.params.validate()?;
+    ldpm_formats::container::check_dir_output(&cfg.output).map_err(McError::Input)?;
     let dirs = input::discover(&cfg.inputs)?;
     observer.event(Event::Info(&format!(
         "reading {} run directories",

@@ -561,11 +561,12 @@ fn bad_inputs_and_options() {
         &"-q",
     ]);
     one_line_error(&o, 2, &["mixes bending", "compression"]);
-    // an output folder that cannot be created: a run failure (exit 1)
+    // an output folder that cannot be created: an input error found before any work
+    // (issue 17: it was exit 1 after the analysis)
     let file = tmp.path().join("a_file");
     fs::write(&file, "x").unwrap();
     let o = run(&[&runs, &"-o", &file.join("stats"), &"-q"]);
-    one_line_error(&o, 1, &["cannot create the folder"]);
+    one_line_error(&o, 2, &["a_file is a file, not a folder"]);
     // --help lists every option with its default
     let o = run(&[&"--help"]);
     let h = String::from_utf8(o.stdout).unwrap();

@@ -82,6 +82,12 @@ fn is_png(path: &Path) -> Result<bool, MmedError> {
 pub fn measure(job: &MeasureJob, observer: &mut dyn Observer) -> Result<MeasureOutcome, MmedError> {
     let params = &job.params;
     crate::measure::check_params(params)?;
+    for p in [&job.overlay, &job.circles, &job.output]
+        .into_iter()
+        .flatten()
+    {
+        ldpm_formats::container::check_file_output(p).map_err(MmedError::BadInput)?;
+    }
     let name = job.input.display().to_string();
     let sliced = job.slice.is_some() || job.slices.is_some();
     if is_png(&job.input)? {
@@ -176,6 +182,9 @@ pub fn sweep(
         }
     }
     crate::sweep::check_sweep(&job.params)?;
+    for p in job.charts.iter().chain(&job.csv).chain(&job.output) {
+        ldpm_formats::container::check_file_output(p).map_err(MmedError::BadInput)?;
+    }
     let rep = run_sweep(&job.params, &mut |done, total| {
         observer.event(Event::Progress {
             fraction: done as f64 / total.max(1) as f64,

@@ -47,17 +47,7 @@ impl Outputs {
             self.report.as_ref(),
         ];
         for p in all.into_iter().chain([self.sieve_plot.as_ref()]).flatten() {
-            let dir = p
-                .parent()
-                .filter(|d| !d.as_os_str().is_empty())
-                .unwrap_or(Path::new("."));
-            if !dir.is_dir() {
-                return Err(input(format!(
-                    "{}: the folder {} does not exist; create it first",
-                    p.display(),
-                    dir.display()
-                )));
-            }
+            ldpm_formats::container::check_file_output(p).map_err(input)?;
         }
         Ok(())
     }

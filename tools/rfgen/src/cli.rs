@@ -22,7 +22,7 @@ fn map_err(cmd: &'static str) -> impl Fn(StageError) -> CliError {
         StageError::Rfgen(e) => input(format!("rfgen {cmd}: {e}")),
         StageError::Combine { .. } => input(format!("rfgen {cmd}: {e}")),
         StageError::File(f) => f.into(),
-        StageError::Unreadable { .. } => input(e.to_string()),
+        StageError::Unreadable { .. } | StageError::Output(_) => input(e.to_string()),
     }
 }
 

@@ -87,6 +87,9 @@ pub enum StageError {
     /// A file could not be read or written.
     #[error(transparent)]
     File(#[from] ldpm_formats::Error),
+    /// An output cannot be written where asked (checked before any work).
+    #[error("{0}")]
+    Output(String),
     /// An artifact `info` does not read (unknown kind or version).
     #[error("{}: {why}", file.display())]
     Unreadable {
@@ -117,6 +120,15 @@ pub fn realization_path(p: &Path, r: u64, count: u64) -> PathBuf {
     p.with_file_name(name)
 }
 
+/// Checks, before any work, that the field (and its `.vti`) can be written.
+fn check_outputs(out: &Outputs) -> Result<(), StageError> {
+    for p in std::iter::once(&out.field).chain(&out.vtk) {
+        ldpm_formats::container::check_file_output(&realization_path(p, 0, 1))
+            .map_err(StageError::Output)?;
+    }
+    Ok(())
+}
+
 fn write_field(
     out: &Outputs,
     r: u64,
@@ -142,6 +154,7 @@ fn write_field(
 
 /// Generates and writes the realizations; returns the report (`files`: one entry each).
 pub fn random(job: &RandomJob, observer: &mut dyn Observer) -> Result<Value, StageError> {
+    check_outputs(&job.out)?;
     if job.realizations == 0 {
         let why = "must be at least 1";
         return Err(ldpm_formats::stage::ParamError::new("realizations", 0, why).into());
@@ -191,6 +204,7 @@ pub fn random(job: &RandomJob, observer: &mut dyn Observer) -> Result<Value, Sta
 
 /// Writes the gradient field; returns the report.
 pub fn gradient(job: &GradientJob) -> Result<Value, StageError> {
+    check_outputs(&job.out)?;
     let field = gradient_field(job.shape, &job.params)?;
     let p = &job.params;
     let axis = ["x", "y", "z"][p.axis];
@@ -205,6 +219,7 @@ pub fn gradient(job: &GradientJob) -> Result<Value, StageError> {
 
 /// Writes the weighted sum; returns the report.
 pub fn combine(job: &CombineJob) -> Result<Value, StageError> {
+    check_outputs(&job.out)?;
     let loaded = job
         .inputs
         .iter()

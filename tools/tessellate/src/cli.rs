@@ -159,6 +159,7 @@ fn map_err(e: StageError) -> CliError {
             input(format!("{}: {m}", file.display()))
         }
         StageError::Report(m) => CliError::Run(m),
+        StageError::Output(m) => input(m),
     }
 }
 

@@ -56,6 +56,9 @@ pub enum StageError {
         /// What went wrong.
         source: TessellateError,
     },
+    /// An output cannot be written where asked (checked before any work).
+    #[error("{0}")]
+    Output(String),
     /// The report could not be encoded.
     #[error("report: {0}")]
     Report(String),
@@ -64,6 +67,12 @@ pub enum StageError {
 /// Reads the inputs and tessellates.
 pub fn run(cfg: &Config, observer: &mut dyn Observer) -> Result<Outcome, StageError> {
     let started = Instant::now();
+    for p in [Some(&cfg.output), cfg.vtk.as_ref(), cfg.report.as_ref()]
+        .into_iter()
+        .flatten()
+    {
+        ldpm_formats::container::check_file_output(p).map_err(StageError::Output)?;
+    }
     let path_str = |p: &std::path::Path| p.display().to_string();
     let particles = load::<Particles>(&cfg.input)?;
     let mut prov = Provenance::new("tessellate", VERSION, "", None).with_input(
