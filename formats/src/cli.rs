@@ -184,6 +184,12 @@ impl Shared {
     }
 }
 
+/// The flag a library parameter comes from by the house rule: `surface_factor` →
+/// `--surface-factor` (a CLI whose flag is named otherwise maps that name first).
+pub fn flag_of(name: &str) -> String {
+    format!("--{}", name.replace('_', "-"))
+}
+
 /// Parses `KEY=VALUE` (a non-empty key; the value may be empty or hold `=`), for clap's
 /// `value_parser`.
 pub fn key_value(s: &str) -> Result<(String, String), String> {

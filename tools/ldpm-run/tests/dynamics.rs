@@ -8,10 +8,15 @@ use ldpm_run::run::Setup;
 use ldpm_run::solver::{Solver, State, StepError};
 
 fn setup(extra: &str, dt_factor: Option<f64>) -> (Setup, Elastic) {
+    setup_for(1e-4, extra, dt_factor)
+}
+
+/// [`setup`] for a run of `t_end` s.
+fn setup_for(t_end: f64, extra: &str, dt_factor: Option<f64>) -> (Setup, Elastic) {
     let tess = common::box_tess([30.0, 30.0, 30.0], 5.0, 11);
     let law = Elastic::new(60000.0, 0.25);
     let mut text =
-        common::ELASTIC_CONFIG.replace("t_end = 1e-4", &format!("t_end = 1e-4\n{extra}"));
+        common::ELASTIC_CONFIG.replace("t_end = 1e-4", &format!("t_end = {t_end:e}\n{extra}"));
     if let Some(f) = dt_factor {
         // Two passes: find the stable estimate, then fix dt at a multiple of it.
         let s = Setup::new(
@@ -23,8 +28,8 @@ fn setup(extra: &str, dt_factor: Option<f64>) -> (Setup, Elastic) {
         )
         .unwrap();
         text = text.replace(
-            "t_end = 1e-4",
-            &format!("t_end = 1e-4\ndt = {:e}", f * s.stable.gershgorin),
+            &format!("t_end = {t_end:e}"),
+            &format!("t_end = {t_end:e}\ndt = {:e}", f * s.stable.gershgorin),
         );
         let cfg = RunConfig::from_toml(&text).unwrap();
         return (Setup::new(&tess, None, cfg, &law, true).unwrap(), law);
@@ -45,17 +50,7 @@ fn setup(extra: &str, dt_factor: Option<f64>) -> (Setup, Elastic) {
 /// The setup with a run long enough for any scaled step here (the stable-step tests do not
 /// step; a 1e-4 s run is refused once a scaled step leaves fewer than 100 steps to it).
 fn setup_long(extra: &str) -> Setup {
-    let tess = common::box_tess([30.0, 30.0, 30.0], 5.0, 11);
-    let law = Elastic::new(60000.0, 0.25);
-    let text = common::ELASTIC_CONFIG.replace("t_end = 1e-4", &format!("t_end = 1e-1\n{extra}"));
-    Setup::new(
-        &tess,
-        None,
-        RunConfig::from_toml(&text).unwrap(),
-        &law,
-        false,
-    )
-    .unwrap()
+    setup_for(1e-1, extra, None).0
 }
 
 /// Random initial velocities (a free vibration with no constraints).

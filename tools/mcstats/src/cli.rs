@@ -113,7 +113,7 @@ fn flag(name: &str) -> String {
     match name {
         "match_keys" => "--match".into(),
         "sweeps" => "--sweep".into(),
-        n => format!("--{}", n.replace('_', "-")),
+        n => ldpm_formats::cli::flag_of(n),
     }
 }
 

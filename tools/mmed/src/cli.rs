@@ -2,7 +2,7 @@
 //! report printed, the library's errors with the flags they came from.
 
 use clap::Parser;
-use ldpm_formats::cli::{CliError, Terminal, input};
+use ldpm_formats::cli::{CliError, Terminal, flag_of, input};
 use mmed::MmedError;
 use mmed::measure::MmedParams;
 use mmed::stage::{self, MeasureJob, SweepJob};
@@ -60,10 +60,9 @@ fn method_params(m: &MethodArgs) -> MmedParams {
 
 /// The library's errors as the user reads them: parameters as their flags.
 fn map_err(e: MmedError) -> CliError {
-    let flag = |name: &str| format!("--{}", name.replace('_', "-"));
     let msg = match &e {
         MmedError::BadParameter { name, value, why } => {
-            format!("invalid {} = {value}: {why}", flag(name))
+            format!("invalid {} = {value}: {why}", flag_of(name))
         }
         MmedError::NeedsSlice { source_desc, shape } => format!(
             "{source_desc}: a 3D field {shape:?}; give --slice AXIS:POS (e.g. --slice z:0.5) or --slices AXIS"

@@ -28,30 +28,33 @@ fn lib_err(e: PlaceError) -> CliError {
     }
 }
 
-/// The job the shared flags describe, for `source`.
-fn job(
-    c: &CommonArgs,
-    source: Source,
-    mut overrides: place::config::ConfigLayer,
-) -> Result<Job, CliError> {
+/// The job the shared flags describe, for `source` (`-o` is checked by [`run_job`]: a dry
+/// run needs none).
+fn job(c: &CommonArgs, source: Source, mut overrides: place::config::ConfigLayer) -> Job {
     overrides = overrides.merged(&c.layer());
-    let Some(particles) = c.output.clone() else {
-        return Err(CliError::Input(
-            "no output: give -o FILE.particles (or --dry-run to only print the plan)".into(),
-        ));
-    };
-    Ok(Job {
+    Job {
         config_files: c.config.clone(),
         overrides,
         field: c.field.clone(),
         source,
         outputs: Outputs {
-            particles,
+            particles: c.output.clone().unwrap_or_default(),
             vtk: c.vtk.clone(),
             report: c.report.clone(),
             sieve_plot: c.sieve_plot.clone(),
         },
-    })
+    }
+}
+
+/// Runs the job and prints its report.
+fn run_job(c: &CommonArgs, job: &Job) -> Result<(), CliError> {
+    if c.output.is_none() {
+        return Err(CliError::Input(
+            "no output: give -o FILE.particles (or --dry-run to only print the plan)".into(),
+        ));
+    }
+    let outcome = stage::run(job, &mut Terminal::new("place", &c.shared)).map_err(lib_err)?;
+    print_report(c, &outcome)
 }
 
 fn print_report(c: &CommonArgs, o: &run::Outcome) -> Result<(), CliError> {
@@ -78,15 +81,12 @@ fn generate(a: GenerateArgs) -> Result<(), CliError> {
         SamplerArg::Uniform => Sampler::Uniform,
     });
     own.placement.max_attempts = a.max_attempts;
+    let source = Source::Generate {
+        allow_partial: a.allow_partial,
+    };
+    let job = job(c, source, own);
     if a.dry_run {
-        let mut layers = c
-            .config
-            .iter()
-            .map(|p| place::config::load_layer(p))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(lib_err)?;
-        layers.push(own.merged(&c.layer()));
-        let cfg = place::config::resolve_layers(&layers).map_err(lib_err)?;
+        let cfg = job.resolve().map_err(lib_err)?;
         let plan = run::plan(&cfg).map_err(lib_err)?;
         let text = if c.shared.json {
             serde_json::to_string_pretty(&plan).map_err(|e| CliError::Run(e.to_string()))?
@@ -109,12 +109,7 @@ fn generate(a: GenerateArgs) -> Result<(), CliError> {
         println!("{text}");
         return Ok(());
     }
-    let source = Source::Generate {
-        allow_partial: a.allow_partial,
-    };
-    let job = job(c, source, own)?;
-    let outcome = stage::run(&job, &mut Terminal::new("place", &c.shared)).map_err(lib_err)?;
-    print_report(c, &outcome)
+    run_job(c, &job)
 }
 
 fn import(a: ImportArgs) -> Result<(), CliError> {
@@ -124,9 +119,7 @@ fn import(a: ImportArgs) -> Result<(), CliError> {
         csv: a.csv.clone(),
         strict: a.strict,
     };
-    let job = job(c, source, place::config::ConfigLayer::default())?;
-    let outcome = stage::run(&job, &mut Terminal::new("place", &c.shared)).map_err(lib_err)?;
-    print_report(c, &outcome)
+    run_job(c, &job(c, source, place::config::ConfigLayer::default()))
 }
 
 /// Parses the command line and runs the tool.

@@ -87,13 +87,17 @@ pub struct Job {
 }
 
 impl Job {
-    /// The configuration layers: the files, then the overrides.
-    fn layers(&self) -> Result<Vec<ConfigLayer>, PlaceError> {
-        let mut l = self
-            .config_files
+    /// The configuration files' layers, in order.
+    fn file_layers(&self) -> Result<Vec<ConfigLayer>, PlaceError> {
+        self.config_files
             .iter()
             .map(|p| config::load_layer(p))
-            .collect::<Result<Vec<_>, _>>()?;
+            .collect()
+    }
+
+    /// The configuration layers: the files, then the overrides.
+    fn layers(&self) -> Result<Vec<ConfigLayer>, PlaceError> {
+        let mut l = self.file_layers()?;
         l.push(self.overrides.clone());
         Ok(l)
     }
@@ -137,11 +141,10 @@ pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, PlaceError
             let text = std::fs::read_to_string(csv)
                 .map_err(|e| input(format!("{csv_name}: cannot read the particle list: {e}")))?;
             let data = crate::import::parse_csv(&text, &csv_name)?;
-            let mut layers = job.layers()?;
-            let overrides = layers.pop().expect("layers end with the overrides");
+            let mut layers = job.file_layers()?;
             let set = layers
                 .iter()
-                .chain(std::iter::once(&overrides))
+                .chain(std::iter::once(&job.overrides))
                 .fold(ConfigLayer::default(), |acc, l| acc.merged(l));
             // the grading defaults to the range of the list
             if set.grading.d0.is_none() || set.grading.da.is_none() {
@@ -155,7 +158,7 @@ pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, PlaceError
                 }
                 layers.push(g);
             }
-            layers.push(overrides);
+            layers.push(job.overrides.clone());
             let cfg = config::resolve_layers(&layers)?;
             let field = job.load_field()?;
             let o = run::import_particles(&cfg, &data, &csv_name, field.as_ref(), *strict)?;

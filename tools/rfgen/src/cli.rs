@@ -2,7 +2,7 @@
 //! report printed, the library's errors with the flags they came from.
 
 use clap::Parser;
-use ldpm_formats::cli::{CliError, Terminal, input};
+use ldpm_formats::cli::{CliError, Terminal, flag_of, input};
 use ldpm_formats::stage::ParamError;
 use rfgen::gradient::{GradientParams, Profile};
 use rfgen::random::{MarginalMap, RandomParams};
@@ -12,7 +12,7 @@ use crate::args::{Cli, Command, Common, Sign};
 
 /// The flag each parameter comes from.
 fn param(e: ParamError) -> CliError {
-    input(e.with_flag(&format!("--{}", e.name.replace('_', "-"))))
+    input(e.with_flag(&flag_of(e.name)))
 }
 
 /// The library's errors as the user reads them; `cmd` names the subcommand.

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use clap::{Parser, ValueEnum};
-use ldpm_formats::cli::{CliError, Shared, Terminal, input};
+use ldpm_formats::cli::{CliError, Shared, Terminal, flag_of, input};
 use tessellate::stage::{self, Config, StageError};
 use tessellate::{MaterialSpec, Params, TessellateError, Transform};
 
@@ -142,9 +142,7 @@ fn map_err(e: StageError) -> CliError {
             source,
         } => {
             let m = match source {
-                TessellateError::Param(p) => {
-                    p.with_flag(&format!("--{}", p.name.replace('_', "-")))
-                }
+                TessellateError::Param(p) => p.with_flag(&flag_of(p.name)),
                 TessellateError::NoD0(d0) => {
                     format!(
                         "d_0 = {d0} mm is not positive; give --d0 or fix the particles' grading"
