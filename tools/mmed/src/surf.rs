@@ -25,7 +25,9 @@
 //!   layer–row–column order: a disk centred on a pixel corner has four). Only samples whose
 //!   middle lobes can hold foreground are searched (elsewhere D_xx, D_yy ≥ 0: no
 //!   foreground blob); their inner layers are computed up front, every other response when
-//!   the search first reads it.
+//!   the search first reads it. A response is settled as "at most the threshold" from
+//!   D_yy alone where |D_yy| times the largest possible |D_xx| cannot exceed it (60 % of
+//!   them on a 1024² field); the interpolation computes those it reads in full.
 //! * **Interpolation** (Brown & Lowe 2002, as SURF): a quadratic fitted to the 3 × 3 × 3
 //!   responses by central differences; the offset −H⁻¹∇ gives the sub-sample position and
 //!   the sub-layer scale. A maximum whose offset exceeds half a sample is moved to the
@@ -323,36 +325,84 @@ impl Plane {
     fn hessian(&self, cx: i64, cy: i64, l: i64) -> (f64, f64) {
         // (where the filter can reach no foreground the octave computes no response at all:
         // `Octave::build` keeps to the candidates and their neighbours)
-        let half = (3 * l - 1) / 2; // filter side 3l, centred on the pixel
-        let inside = cx - half >= 0 && cy - half >= 0 && cx + half < self.w && cy + half < self.h;
-        if inside {
-            Self::hessian_with(|a, b, c, d| self.sum_inside(a, b, c, d), cx, cy, l)
+        if self.filter_inside(cx, cy, l) {
+            let sum = |a, b, c, d| self.sum_inside(a, b, c, d);
+            response(l, dyy_sum(&sum, cx, cy, l), dxx_dxy_sums(&sum, cx, cy, l))
         } else {
-            Self::hessian_with(|a, b, c, d| self.sum(a, b, c, d), cx, cy, l)
+            let sum = |a, b, c, d| self.sum(a, b, c, d);
+            response(l, dyy_sum(&sum, cx, cy, l), dxx_dxy_sums(&sum, cx, cy, l))
         }
     }
 
-    #[inline(always)]
-    fn hessian_with(
-        sum: impl Fn(i64, i64, i64, i64) -> i64,
-        cx: i64,
-        cy: i64,
-        l: i64,
-    ) -> (f64, f64) {
-        let half = (3 * l - 1) / 2;
-        let m = (l - 1) / 2; // middle lobe half-size
-        let b = l - 1; // half of the 2l − 1 cross extent
-        let dyy = sum(cx - b, cx + b + 1, cy - half, cy + half + 1)
-            - 3 * sum(cx - b, cx + b + 1, cy - m, cy + m + 1);
-        let dxx = sum(cx - half, cx + half + 1, cy - b, cy + b + 1)
-            - 3 * sum(cx - m, cx + m + 1, cy - b, cy + b + 1);
-        let dxy = sum(cx + 1, cx + l + 1, cy + 1, cy + l + 1) + sum(cx - l, cx, cy - l, cy)
-            - sum(cx + 1, cx + l + 1, cy - l, cy)
-            - sum(cx - l, cx, cy + 1, cy + l + 1);
-        let inv = 1.0 / (9 * l * l) as f64;
-        let (dxx, dyy, dxy) = (dxx as f64 * inv, dyy as f64 * inv, dxy as f64 * inv);
-        (dxx * dyy - W_XY * W_XY * dxy * dxy, dxx + dyy)
+    /// `hessian(cx, cy, l).0 as f32` where that can exceed `threshold`, else [`BELOW`]:
+    /// det ≤ D_xx D_yy ≤ |D_xx|max |D_yy|, with |D_xx| at most two full side lobes,
+    /// 2l(2l − 1)/9l², so a small |D_yy| (two box sums) settles most samples without the
+    /// other six. The margin keeps the bound above the f32-rounded det.
+    #[inline]
+    fn det_unless_below(&self, cx: i64, cy: i64, l: i64, threshold: f64) -> f32 {
+        let area = (9 * l * l) as f64;
+        let settles = |dyy: i64| {
+            ((2 * l * (2 * l - 1) * dyy.abs()) as f64) < threshold * area * area * (1.0 - 1e-6)
+        };
+        if self.filter_inside(cx, cy, l) {
+            let sum = |a, b, c, d| self.sum_inside(a, b, c, d);
+            let dyy = dyy_sum(&sum, cx, cy, l);
+            if settles(dyy) {
+                return BELOW;
+            }
+            response(l, dyy, dxx_dxy_sums(&sum, cx, cy, l)).0 as f32
+        } else {
+            let sum = |a, b, c, d| self.sum(a, b, c, d);
+            let dyy = dyy_sum(&sum, cx, cy, l);
+            if settles(dyy) {
+                return BELOW;
+            }
+            response(l, dyy, dxx_dxy_sums(&sum, cx, cy, l)).0 as f32
+        }
     }
+
+    /// Whether the filter of lobe `l` at `(cx, cy)` lies inside the image.
+    #[inline(always)]
+    fn filter_inside(&self, cx: i64, cy: i64, l: i64) -> bool {
+        let half = (3 * l - 1) / 2; // filter side 3l, centred on the pixel
+        cx - half >= 0 && cy - half >= 0 && cx + half < self.w && cy + half < self.h
+    }
+}
+
+/// A response known to be at most the threshold but not computed (see
+/// [`Plane::det_unless_below`]): never a maximum, never above a neighbour that is one.
+const BELOW: f32 = f32::NEG_INFINITY;
+
+/// 9l² D_yy: the `(2l − 1) × 3l` column minus three times its middle lobe.
+#[inline(always)]
+fn dyy_sum(sum: &impl Fn(i64, i64, i64, i64) -> i64, cx: i64, cy: i64, l: i64) -> i64 {
+    let half = (3 * l - 1) / 2;
+    let m = (l - 1) / 2; // middle lobe half-size
+    let b = l - 1; // half of the 2l − 1 cross extent
+    sum(cx - b, cx + b + 1, cy - half, cy + half + 1)
+        - 3 * sum(cx - b, cx + b + 1, cy - m, cy + m + 1)
+}
+
+/// 9l² (D_xx, D_xy): D_yy's transpose, and four `l × l` lobes ±1 around the centre pixel.
+#[inline(always)]
+fn dxx_dxy_sums(sum: &impl Fn(i64, i64, i64, i64) -> i64, cx: i64, cy: i64, l: i64) -> (i64, i64) {
+    let half = (3 * l - 1) / 2;
+    let m = (l - 1) / 2;
+    let b = l - 1;
+    let dxx = sum(cx - half, cx + half + 1, cy - b, cy + b + 1)
+        - 3 * sum(cx - m, cx + m + 1, cy - b, cy + b + 1);
+    let dxy = sum(cx + 1, cx + l + 1, cy + 1, cy + l + 1) + sum(cx - l, cx, cy - l, cy)
+        - sum(cx + 1, cx + l + 1, cy - l, cy)
+        - sum(cx - l, cx, cy + 1, cy + l + 1);
+    (dxx, dxy)
+}
+
+/// (det, trace) from the box sums of lobe `l`, each divided by the filter area.
+#[inline(always)]
+fn response(l: i64, dyy: i64, (dxx, dxy): (i64, i64)) -> (f64, f64) {
+    let inv = 1.0 / (9 * l * l) as f64;
+    let (dxx, dyy, dxy) = (dxx as f64 * inv, dyy as f64 * inv, dxy as f64 * inv);
+    (dxx * dyy - W_XY * W_XY * dxy * dxy, dxx + dyy)
 }
 
 impl Plane {
@@ -360,9 +410,8 @@ impl Plane {
     /// constant image is bilinear inside each pixel, so this is exact.
     #[inline]
     fn gf(&self, x: f64, y: f64) -> f64 {
-        let (xi, yi) = (x.floor(), y.floor());
-        let (fx, fy) = (x - xi, y - yi);
-        let (xi, yi) = (xi as i64, yi as i64);
+        let (xi, yi) = (floor(x), floor(y));
+        let (fx, fy) = (x - xi as f64, y - yi as f64);
         let g00 = self.g(xi, yi) as f64;
         let g10 = self.g(xi + 1, yi) as f64;
         let g01 = self.g(xi, yi + 1) as f64;
@@ -370,27 +419,61 @@ impl Plane {
         (1.0 - fy) * ((1.0 - fx) * g00 + fx * g10) + fy * ((1.0 - fx) * g01 + fx * g11)
     }
 
-    #[inline]
-    fn sumf(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
-        self.gf(x1, y1) - self.gf(x0, y1) - self.gf(x1, y0) + self.gf(x0, y0)
+    /// [`Plane::gf`] where `[x, x + 1] × [y, y + 1]` lies inside the image (no clamps).
+    #[inline(always)]
+    fn gf_inside(&self, x: f64, y: f64) -> f64 {
+        let (xi, yi) = (floor(x), floor(y));
+        let (fx, fy) = (x - xi as f64, y - yi as f64);
+        let k = (xi + (self.w + 1) * yi) as usize;
+        let s = self.w as usize + 1;
+        let g00 = self.p[k] as f64;
+        let g10 = self.p[k + 1] as f64;
+        let g01 = self.p[k + s] as f64;
+        let g11 = self.p[k + s + 1] as f64;
+        (1.0 - fy) * ((1.0 - fx) * g00 + fx * g10) + fy * ((1.0 - fx) * g01 + fx * g11)
     }
 
     /// (det, trace) of the same filters at a real centre `(x, y)` (pixel centres at
     /// i + ½) and a real lobe `l`; equal to [`Plane::hessian`] at pixel centres and odd `l`.
     fn hessian_f(&self, x: f64, y: f64, l: f64) -> (f64, f64) {
+        // every corner is within 1.5 l of the centre
+        let r = 1.5 * l;
+        let inside = !self.periodic
+            && x - r >= 0.0
+            && y - r >= 0.0
+            && x + r + 1.0 < self.w as f64
+            && y + r + 1.0 < self.h as f64;
+        if inside {
+            Self::hessian_f_with(|x, y| self.gf_inside(x, y), x, y, l)
+        } else {
+            Self::hessian_f_with(|x, y| self.gf(x, y), x, y, l)
+        }
+    }
+
+    #[inline(always)]
+    fn hessian_f_with(gf: impl Fn(f64, f64) -> f64, x: f64, y: f64, l: f64) -> (f64, f64) {
+        let sumf =
+            |x0: f64, x1: f64, y0: f64, y1: f64| gf(x1, y1) - gf(x0, y1) - gf(x1, y0) + gf(x0, y0);
         let (b, half, m) = (l - 0.5, 1.5 * l, 0.5 * l);
-        let dyy = self.sumf(x - b, x + b, y - half, y + half)
-            - 3.0 * self.sumf(x - b, x + b, y - m, y + m);
-        let dxx = self.sumf(x - half, x + half, y - b, y + b)
-            - 3.0 * self.sumf(x - m, x + m, y - b, y + b);
+        let dyy = sumf(x - b, x + b, y - half, y + half) - 3.0 * sumf(x - b, x + b, y - m, y + m);
+        let dxx = sumf(x - half, x + half, y - b, y + b) - 3.0 * sumf(x - m, x + m, y - b, y + b);
         let (p, q) = (0.5, 0.5 + l);
-        let dxy = self.sumf(x + p, x + q, y + p, y + q) + self.sumf(x - q, x - p, y - q, y - p)
-            - self.sumf(x + p, x + q, y - q, y - p)
-            - self.sumf(x - q, x - p, y + p, y + q);
+        let dxy = sumf(x + p, x + q, y + p, y + q) + sumf(x - q, x - p, y - q, y - p)
+            - sumf(x + p, x + q, y - q, y - p)
+            - sumf(x - q, x - p, y + p, y + q);
         let inv = 1.0 / (9.0 * l * l);
         let (dxx, dyy, dxy) = (dxx * inv, dyy * inv, dxy * inv);
         (dxx * dyy - W_XY * W_XY * dxy * dxy, dxx + dyy)
     }
+}
+
+/// `x.floor()` as an integer. Without SSE4.1 (the baseline x86-64 target) `f64::floor` is
+/// a call into libm, and the refinement takes four per box corner: this is the same value
+/// for every finite `x` within ±2^53.
+#[inline(always)]
+fn floor(x: f64) -> i64 {
+    let t = x as i64; // rounds toward zero
+    t - ((t as f64) > x) as i64
 }
 
 /// Golden-section search for the maximum of `f` on `[a, b]` to a bracket of `tol`.
@@ -512,7 +595,7 @@ struct Octave {
 impl Octave {
     /// The octave's responses, in `buffers` (reused from octave to octave: fresh pages cost
     /// more than the responses on a sparse mask).
-    fn build(plane: &Plane, o: usize, r: &ResolvedSurf, buffers: Vec<f32>) -> Self {
+    fn build(plane: &Plane, o: usize, r: &ResolvedSurf, threshold: f64, buffers: Vec<f32>) -> Self {
         let step = (r.sample << o) as i64;
         let gw = (plane.w as usize).div_ceil(step as usize);
         let gh = (plane.h as usize).div_ceil(step as usize);
@@ -568,7 +651,7 @@ impl Octave {
                 for (gx, v) in row.chunks_exact_mut(nl).enumerate() {
                     if cand[gx] {
                         for (d, &l) in v.iter_mut().zip(&lobes).take(nl - 1).skip(1) {
-                            *d = plane.hessian(gx as i64 * step, cy, l).0 as f32;
+                            *d = plane.det_unless_below(gx as i64 * step, cy, l, threshold);
                         }
                     }
                 }
@@ -597,27 +680,33 @@ impl Octave {
         Some((x + gw * y) as usize * self.lobes.len() + layer)
     }
 
-    /// Response at grid `(gx, gy)` of `layer` (computed by [`Octave::ensure`] first).
+    /// Response at grid `(gx, gy)` of `layer` (computed by [`Octave::ensure`] first; with
+    /// a threshold there, possibly [`BELOW`]).
     #[inline]
     fn get(&self, layer: usize, gx: i64, gy: i64, periodic: bool) -> Option<f64> {
         self.index(layer, gx, gy, periodic)
             .map(|k| self.det[k] as f64)
     }
 
-    /// Computes the responses of the 3 × 3 × 3 block around `(layer, gx, gy)` not yet known.
-    fn ensure(&mut self, plane: &Plane, layer: usize, gx: i64, gy: i64) {
+    /// Computes the responses of the 3 × 3 × 3 block around `(layer, gx, gy)` not yet known:
+    /// with `Some(threshold)` those at most the threshold may stay [`BELOW`] (enough for the
+    /// maxima test), with `None` every one exactly (the interpolation reads them).
+    fn ensure(&mut self, plane: &Plane, layer: usize, gx: i64, gy: i64, bound: Option<f64>) {
         for ds in -1..=1i64 {
             let l = (layer as i64 + ds) as usize;
             for dy in -1..=1 {
                 for dx in -1..=1 {
                     if let Some(k) = self.index(l, gx + dx, gy + dy, plane.periodic)
-                        && self.det[k].is_nan()
+                        && (self.det[k].is_nan() || (bound.is_none() && self.det[k] == BELOW))
                     {
                         let (x, y) = (
                             (gx + dx).rem_euclid(self.gw as i64) * self.step,
                             (gy + dy).rem_euclid(self.gh as i64) * self.step,
                         );
-                        self.det[k] = plane.hessian(x, y, self.lobes[l]).0 as f32;
+                        self.det[k] = match bound {
+                            Some(t) => plane.det_unless_below(x, y, self.lobes[l], t),
+                            None => plane.hessian(x, y, self.lobes[l]).0 as f32,
+                        };
                     }
                 }
             }
@@ -699,7 +788,7 @@ pub fn detect(
     let mut found: Vec<SurfBlob> = Vec::new();
     let mut buffers = Vec::new();
     for o in 0..r.octaves {
-        let mut oct = Octave::build(&plane, o, &r, std::mem::take(&mut buffers));
+        let mut oct = Octave::build(&plane, o, &r, p.threshold, std::mem::take(&mut buffers));
         // maxima of the inner layers (rows in parallel, collected in grid order)
         let cands: Vec<usize> = (0..oct.gw * oct.gh).filter(|&k| oct.candidate[k]).collect();
         let mut maxima: Vec<(usize, i64, i64)> = Vec::new();
@@ -710,7 +799,7 @@ pub fn detect(
                     continue;
                 }
                 let (gx, gy) = ((k % oct.gw) as i64, (k / oct.gw) as i64);
-                oct.ensure(&plane, layer, gx, gy);
+                oct.ensure(&plane, layer, gx, gy, Some(p.threshold));
                 for ds in -1..=1i64 {
                     for dy in -1..=1 {
                         for dx in -1..=1 {
@@ -738,7 +827,7 @@ pub fn detect(
             let (layer, mut gx, mut gy) = (layer0, gx0, gy0);
             let mut settled = None;
             for _ in 0..=MAX_MOVES {
-                oct.ensure(&plane, layer, gx, gy);
+                oct.ensure(&plane, layer, gx, gy, None);
                 let read = |dx: i64, dy: i64, ds: i64| {
                     oct.get((layer as i64 + ds) as usize, gx + dx, gy + dy, periodic)
                         .unwrap_or(0.0)
@@ -909,6 +998,49 @@ mod tests {
             s
         };
         assert_eq!(pz.sum(-3, 4, -2, 9), clipped(-3, 4, -2, 9));
+    }
+
+    /// The shortcuts of the scale-space loop and of the refinement give the values of the
+    /// full computations they replace.
+    #[test]
+    fn bounded_and_inside_responses_equal_the_full_ones() {
+        let (w, h) = (61, 47);
+        // blobs and specks: a mask with regions of every response size
+        let m: Vec<u8> = (0..w * h)
+            .map(|k| {
+                let (x, y) = ((k % w) as f64, (k / w) as f64);
+                let blob = ((x - 20.0).powi(2) + (y - 22.0).powi(2)) < 81.0
+                    || ((x - 45.0).powi(2) + (y - 15.0).powi(2)) < 30.0;
+                (blob || (k * 2654435761) % 97 < 9) as u8
+            })
+            .collect();
+        let pl = Plane::new(&m, w, h, false);
+        let (mut below, mut computed) = (0, 0);
+        for t in [0.0, 1.0 / 60.0, 0.05] {
+            for l in [1i64, 3, 5, 7, 9, 13] {
+                for cy in -3..h as i64 + 3 {
+                    for cx in -3..w as i64 + 3 {
+                        let full = pl.hessian(cx, cy, l).0 as f32;
+                        let got = pl.det_unless_below(cx, cy, l, t);
+                        if got == BELOW {
+                            assert!(full as f64 <= t, "l {l} t {t} at {cx},{cy}: {full}");
+                            below += 1;
+                        } else {
+                            assert_eq!(got.to_bits(), full.to_bits(), "l {l} at {cx},{cy}");
+                            computed += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(below > 1000 && computed > 1000, "{below} {computed}");
+        for (x, y, l) in [(20.3, 22.7, 4.2), (30.5, 23.5, 9.0), (14.01, 9.99, 3.3)] {
+            let full = Plane::hessian_f_with(|x, y| pl.gf(x, y), x, y, l);
+            assert_eq!(pl.hessian_f(x, y, l), full);
+        }
+        for x in [-2.5, -2.0, -0.3, 0.0, 0.7, 3.0, 1e15 + 0.5, -1e15 - 0.5] {
+            assert_eq!(floor(x) as f64, x.floor(), "{x}");
+        }
     }
 
     #[test]
