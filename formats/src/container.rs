@@ -432,13 +432,17 @@ pub fn checksum_file(path: impl AsRef<Path>) -> Result<u64, Error> {
 }
 
 /// Checks, before any work, that a file can be written at `path`: its folder exists and is a
-/// folder. The message names the path and the fix.
+/// folder. The message names the path and the fix. Temporary files of `path` left by a
+/// killed process are removed ([`remove_stale_temps`]).
 pub fn check_file_output(path: &Path) -> Result<(), String> {
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     if dir.is_dir() {
+        if let Some(name) = path.file_name() {
+            remove_stale_temps(dir, Some(&name.to_string_lossy()));
+        }
         return Ok(());
     }
     Err(match first_existing(dir) {
@@ -455,9 +459,54 @@ pub fn check_file_output(path: &Path) -> Result<(), String> {
     })
 }
 
+/// File extensions of the formats ldpmkit reads or writes.
+const KNOWN_EXTENSIONS: &[&str] = &[
+    "field",
+    "particles",
+    "tess",
+    "ckpt",
+    "vti",
+    "vtu",
+    "vtp",
+    "pvd",
+    "png",
+    "svg",
+    "csv",
+    "json",
+    "toml",
+    "npy",
+    "txt",
+];
+
+/// Checks that an output of a kind written as `.{ext}` (one of `exts`, the first the
+/// usual one) is not named as another format (`-o x.png` for a field): `Err` names the
+/// path and the fix. Names without an extension, or with one ldpmkit does not know, pass.
+pub fn check_output_kind(path: &Path, what: &str, exts: &[&str]) -> Result<(), String> {
+    let Some(ext) = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+    else {
+        return Ok(());
+    };
+    if exts.contains(&ext.as_str()) || !KNOWN_EXTENSIONS.contains(&ext.as_str()) {
+        return Ok(());
+    }
+    Err(format!(
+        "{}: {what} is written as .{}, not .{ext}; name it {}",
+        path.display(),
+        exts[0],
+        path.with_extension(exts[0]).display()
+    ))
+}
+
 /// Checks, before any work, that a folder can be made at `path` (with its parents): `path`
-/// is a folder or absent, and the nearest existing ancestor is a folder.
+/// is a folder or absent, and the nearest existing ancestor is a folder. Temporary files
+/// left in it by killed processes are removed ([`remove_stale_temps`]).
 pub fn check_dir_output(path: &Path) -> Result<(), String> {
+    if path.is_dir() {
+        remove_stale_temps(path, None);
+    }
     match first_existing(path) {
         Some(f) if !f.is_dir() => Err(if f == path {
             format!(
@@ -473,6 +522,48 @@ pub fn check_dir_output(path: &Path) -> Result<(), String> {
         }),
         _ => Ok(()),
     }
+}
+
+/// Removes the temporary files [`write_atomic`] left in `dir` when its process was killed
+/// (`.NAME.PID.tmp` of a process that no longer runs; of the file `NAME` only, if given);
+/// returns how many. Where the process table cannot be read (no `/proc`), only those older
+/// than a day go. Errors are ignored: this is housekeeping, not the tool's work.
+pub fn remove_stale_temps(dir: &Path, name: Option<&str>) -> usize {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return 0;
+    };
+    let proc_table = Path::new("/proc/self").exists();
+    let me = std::process::id();
+    let mut n = 0;
+    for e in entries.flatten() {
+        let file = e.file_name();
+        let Some(pid) = temp_owner(&file.to_string_lossy(), name) else {
+            continue;
+        };
+        let dead = if proc_table {
+            pid != me && !Path::new("/proc").join(pid.to_string()).exists()
+        } else {
+            e.metadata()
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.elapsed().ok())
+                .is_some_and(|age| age.as_secs() > 86_400)
+        };
+        if dead && e.file_type().is_ok_and(|t| t.is_file()) && fs::remove_file(e.path()).is_ok() {
+            n += 1;
+        }
+    }
+    n
+}
+
+/// The process id in a temporary file's name `.NAME.PID.tmp` (of `NAME`, if given).
+fn temp_owner(file: &str, name: Option<&str>) -> Option<u32> {
+    let stem = file.strip_prefix('.')?.strip_suffix(".tmp")?;
+    let (target, pid) = stem.rsplit_once('.')?;
+    if target.is_empty() || name.is_some_and(|n| n != target) {
+        return None;
+    }
+    pid.parse().ok()
 }
 
 /// `path` or its nearest ancestor that exists.
@@ -522,6 +613,44 @@ pub fn write_atomic(
 mod tests {
     use super::*;
     use serde::Deserialize;
+
+    #[test]
+    fn outputs_named_as_another_format_are_refused() {
+        let c = |p: &str| check_output_kind(Path::new(p), "a field", &["field"]);
+        assert!(
+            c("x.field").is_ok() && c("x").is_ok() && c("x.dat").is_ok() && c("x.FIELD").is_ok()
+        );
+        let e = c("out/x.png").unwrap_err();
+        assert!(e.contains("out/x.png") && e.contains("out/x.field"), "{e}");
+        assert!(c("x.tess").is_err() && c("x.vti").is_err());
+    }
+
+    #[test]
+    fn temporary_files_of_dead_processes_are_removed_before_work() {
+        let d = tempfile::tempdir().unwrap();
+        let me = std::process::id();
+        // 4294967 is above Linux's largest pid (2^22): no such process
+        let dead = d.path().join(".out.bin.4294967.tmp");
+        let live = d.path().join(format!(".out.bin.{me}.tmp"));
+        let other = d.path().join(".other.bin.4294967.tmp");
+        let not_ours = d.path().join(".out.bin.tmp");
+        for p in [&dead, &live, &other, &not_ours] {
+            fs::write(p, b"x").unwrap();
+        }
+        check_file_output(&d.path().join("out.bin")).unwrap();
+        if Path::new("/proc/self").exists() {
+            assert!(!dead.exists(), "the dead process's temp file is removed");
+        }
+        assert!(live.exists() && other.exists() && not_ours.exists());
+        check_dir_output(d.path()).unwrap();
+        if Path::new("/proc/self").exists() {
+            assert!(
+                !other.exists(),
+                "a folder output cleans every dead temp file"
+            );
+        }
+        assert!(live.exists() && not_ours.exists());
+    }
 
     #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
     struct Thing {

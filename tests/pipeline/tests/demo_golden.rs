@@ -11,7 +11,8 @@
 //! provenance records paths as given, so the path is part of the bytes). What is left out
 //! of the comparison: console logs (`*.log`), the timing keys of JSON reports
 //! ([`TIMING_KEYS`]) and the timing columns of `runs.csv` ([`TIMING_COLUMNS`]); the
-//! repository's absolute path in `campaign.knobs` reads as `<ROOT>`.
+//! repository's absolute path reads as `<ROOT>` in `campaign.knobs`, in run directories'
+//! `tessellation.path` and in JSON reports (`inputs.json` records absolute paths).
 //!
 //! The manifest was recorded on x86-64 Linux with this workspace's pinned dependencies;
 //! another libm can change the last bits of transcendental functions, and then the demo
@@ -97,20 +98,22 @@ fn strip_columns(text: &str) -> String {
 fn normalised(path: &Path, root: &Path) -> Option<Vec<u8>> {
     let name = path.file_name()?.to_str()?;
     let bytes = std::fs::read(path).unwrap();
+    // run directories record absolute paths (inputs.json, tessellation.path)
+    let rooted = |b: Vec<u8>| {
+        String::from_utf8(b)
+            .unwrap()
+            .replace(&root.display().to_string(), "<ROOT>")
+            .into_bytes()
+    };
     match path.extension().and_then(|e| e.to_str()) {
         Some("log") => None,
         Some("json") => {
-            let mut v: serde_json::Value = serde_json::from_slice(&bytes)
+            let mut v: serde_json::Value = serde_json::from_slice(&rooted(bytes))
                 .unwrap_or_else(|e| panic!("{}: not JSON: {e}", path.display()));
             strip_timings(&mut v);
             Some(v.to_string().into_bytes())
         }
-        Some("knobs") => Some(
-            String::from_utf8(bytes)
-                .unwrap()
-                .replace(&root.display().to_string(), "<ROOT>")
-                .into_bytes(),
-        ),
+        Some("knobs") | Some("path") => Some(rooted(bytes)),
         _ if name == "runs.csv" => {
             Some(strip_columns(std::str::from_utf8(&bytes).unwrap()).into_bytes())
         }

@@ -100,3 +100,82 @@ fn outputs_under_a_file_or_a_missing_folder_are_refused_before_any_work() {
         "tessellate wrote before refusing"
     );
 }
+
+/// One-line exit-2 refusal naming `path` and containing `why`, with nothing written at
+/// `written`.
+fn refused_because(name: &str, args: &[&str], path: &str, why: &str, written: &Path) {
+    let o = Command::new(tool(name)).args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{name} {args:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{name}: {err}");
+    assert!(err.contains(path) && err.contains(why), "{name}: {err}");
+    assert!(!written.exists(), "{name} wrote {}", written.display());
+}
+
+#[test]
+fn outputs_named_as_another_format_and_2d_material_fields_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    // was: a .field written under a PNG name, exit 0
+    refused_because(
+        "rfgen",
+        &["random", "--n", "16", "-q", "-o", &p("x.png")],
+        &p("x.png"),
+        "name it",
+        &dir.path().join("x.png"),
+    );
+    refused_because(
+        "rfgen",
+        &[
+            "random",
+            "--n",
+            "16",
+            "-q",
+            "-o",
+            &p("x.field"),
+            "--vtk",
+            &p("x.vtu"),
+        ],
+        &p("x.vtu"),
+        ".vti",
+        &dir.path().join("x.field"),
+    );
+    let (field, f2, particles) = (p("f.field"), p("g.field"), p("c.particles"));
+    run(
+        "rfgen",
+        &["random", "--n", "32", "--seed", "4", "-q", "-o", &field],
+    );
+    run(
+        "rfgen",
+        &["random", "--dim", "2", "--n", "64", "-q", "-o", &f2],
+    );
+    run("place", &small_cube_place(&field, &particles, &[]));
+    refused_because(
+        "tessellate",
+        &[&particles, "-o", &p("c.png"), "-q"],
+        &p("c.png"),
+        ".tess",
+        &dir.path().join("c.png"),
+    );
+    // was: accepted by tessellate although place refuses it
+    refused_because(
+        "tessellate",
+        &[
+            &particles,
+            "-o",
+            &p("c.tess"),
+            "-q",
+            "--material-field",
+            &f2,
+            "--property",
+            "tensile_strength",
+            "--mean",
+            "2.54",
+            "--cov",
+            "0.1",
+        ],
+        &f2,
+        "2D",
+        &dir.path().join("c.tess"),
+    );
+}

@@ -4,56 +4,11 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::Parser;
-use ldpm_formats::cli::{CliError, Shared, Terminal, input, key_value};
+use ldpm_formats::cli::{CliError, Terminal, input};
+
+use crate::args::Cli;
 use ldpm_run::run::{RunError, RunOptions};
 use ldpm_run::stage::{self, Fresh, Job, Outcome, StageError, Start};
-
-/// Explicit dynamic LDPM solver: runs a tessellation under a TOML run configuration and
-/// writes a run directory (curve.csv, summary.json, VTK snapshots + run.pvd, checkpoints).
-#[derive(Parser, Debug)]
-#[command(name = "ldpm-run", version, about)]
-struct Cli {
-    /// The `.tess` to run (not needed with --restart).
-    tess: Option<PathBuf>,
-    /// Run configuration (TOML; see pipelines/configs/runs/ and docs/ldpm-run.md).
-    #[arg(short, long)]
-    config: Option<PathBuf>,
-    /// Run directory (created; existing outputs in it are replaced).
-    #[arg(short, long)]
-    output: Option<PathBuf>,
-    /// Material preset (TOML with a [material] table, e.g. pipelines/configs/materials/seed.toml);
-    /// keys of the config's own [material] table override it.
-    #[arg(short, long)]
-    material: Option<PathBuf>,
-    /// Continue the run whose checkpoint is in DIR.
-    #[arg(long, value_name = "DIR")]
-    restart: Option<PathBuf>,
-    /// Checkpoint every N steps, or every N minutes (`10m`) or seconds (`30s`) of wall time
-    /// (a restart keeps the cadence of the run it continues unless given this).
-    #[arg(long, value_name = "N|Nm|Ns")]
-    checkpoint_every: Option<String>,
-    /// Run a fixed `time.dt` even above the stable estimate (the run then stops itself with
-    /// exit status 1 when it goes unstable).
-    #[arg(long)]
-    force_dt: bool,
-    /// Override a config value: KEY=VALUE with KEY a dotted path (time.safety=0.5,
-    /// loading.rate_scale=4, plate.1.velocity=-16 for the second [[plate]]); repeatable,
-    /// applied in order after --material; recorded in the run's config.toml.
-    #[arg(long, value_name = "KEY=VALUE")]
-    set: Vec<String>,
-    /// Override `time.t_end`, s.
-    #[arg(long)]
-    t_end: Option<f64>,
-    /// Testing aid: exit abruptly after this step, as if killed.
-    #[arg(long, hide = true)]
-    abort_after: Option<u64>,
-    /// Tag the run for `mcstats` grouping: KEY=VALUE, repeatable (e.g. --tag geometry=cube
-    /// --tag scheme=pggf-r --tag a=3.0 --tag realization=7); recorded in summary.json.
-    #[arg(long, value_name = "KEY=VALUE", value_parser = key_value)]
-    tag: Vec<(String, String)>,
-    #[command(flatten)]
-    shared: Shared,
-}
 
 fn parse_every(s: &str) -> Result<(Option<u64>, Option<Duration>), CliError> {
     let bad = || {
@@ -88,6 +43,7 @@ fn parse_every(s: &str) -> Result<(Option<u64>, Option<Duration>), CliError> {
 fn map_err(e: StageError, force_dt: bool) -> CliError {
     let msg = match &e {
         StageError::Override(o) => format!("--set {o}"),
+        StageError::Edited { .. } => format!("--restart {e} (--force-edited)"),
         StageError::Restart { .. } | StageError::TessChanged { .. } | StageError::Checkpoint(_) => {
             format!("--restart {e}")
         }
@@ -143,6 +99,7 @@ fn job(cli: &Cli) -> Result<Job, CliError> {
             Start::Restart {
                 dir: dir.clone(),
                 legacy_tags: cli.tag.iter().cloned().collect(),
+                force_edited: cli.force_edited,
             }
         }
         None => {

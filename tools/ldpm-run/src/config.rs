@@ -159,6 +159,28 @@ impl Material {
     }
 }
 
+/// What is wrong with a material preset's own `[material]` table (an unknown key, a
+/// value that is not a number), if anything: checked on its own so the message names the
+/// preset, not the config it is merged under.
+pub fn preset_problem(preset: &str) -> Option<String> {
+    let pre: toml::Table = match toml::from_str(preset) {
+        Ok(t) => t,
+        Err(e) => return Some(e.message().to_string()),
+    };
+    let mut m = match pre.get("material") {
+        Some(toml::Value::Table(m)) => m.clone(),
+        _ => return Some("no [material] table".into()),
+    };
+    // E0 and alpha may come from the config: only the preset's own keys are judged here
+    for k in ["E0", "alpha"] {
+        m.entry(k).or_insert(toml::Value::Float(1.0));
+    }
+    match toml::Value::Table(m).try_into::<Material>() {
+        Ok(mat) => mat.check_keys().err(),
+        Err(e) => Some(e.message().to_string()),
+    }
+}
+
 /// Merges a material preset (a TOML text with a `[material]` table) under a run config:
 /// keys of the config's `[material]` override the preset's.
 pub fn merge_material_preset(config: &str, preset: &str) -> Result<String, String> {

@@ -13,7 +13,8 @@
 //! * [`stage`]: the stage shape: a [`stage::Job`] in, [`stage::run`], an [`stage::Outcome`]
 //!   out (composing the config, restarts, the law, the run directory's inputs);
 //! * [`run`]: the driver (outputs, end criteria, checkpoint/restart, summary);
-//! * [`output`]: `curve.csv`, VTK snapshots, `run.pvd`.
+//! * [`output`]: `curve.csv`, VTK snapshots, `run.pvd`;
+//! * [`rundir`]: the record of a run's inputs a restart checks, and the run's own files.
 //!
 //! Equations: `ldpm-reference.md` §6 (kinematics), §7 (forces, stiffness), §11 (mass),
 //! §12 (integration, stable step, damping). Units mm, N, MPa, s, t.
@@ -26,5 +27,6 @@ pub mod law;
 pub mod model;
 pub mod output;
 pub mod run;
+pub mod rundir;
 pub mod solver;
 pub mod stage;

@@ -1,5 +1,6 @@
 //! `ldpm-run`: the explicit dynamic LDPM solver (ldpmkit stage 5). Logic is in the library.
 
+mod args;
 mod cli;
 
 use std::process::ExitCode;

@@ -19,6 +19,7 @@ use crate::law::FacetLaw;
 use crate::law::cusatis::{Cusatis, CusatisHistory};
 use crate::law::elastic::Elastic;
 use crate::run::{self, RunError, RunInputs, RunOptions, RunReport, Setup};
+use crate::rundir;
 use crate::solver::State;
 
 /// Where a run comes from.
@@ -27,12 +28,14 @@ pub enum Start {
     /// A new run.
     Fresh(Fresh),
     /// Continue the run whose checkpoint is in `dir`, under its recorded `config.toml`,
-    /// `tessellation.path` and `tags.json`.
+    /// tessellation and `tags.json` (checked against [`rundir::INPUTS`]).
     Restart {
         /// The run directory.
         dir: PathBuf,
         /// Tags of a run directory written before `tags.json` existed (ignored otherwise).
         legacy_tags: BTreeMap<String, String>,
+        /// Continue under an edited `config.toml` (recorded in [`rundir::INPUTS`]).
+        force_edited: bool,
     },
 }
 
@@ -48,7 +51,8 @@ pub struct Fresh {
     /// `KEY=VALUE` overrides applied in order after the preset (recorded in the run's
     /// `config.toml`, so a restart continues under them).
     pub overrides: Vec<String>,
-    /// The run directory (created; outputs in it are replaced).
+    /// The run directory (created; the outputs of an earlier run in it are removed first,
+    /// other files are left alone).
     pub dir: PathBuf,
     /// Tags for `mcstats` grouping (recorded in `tags.json` and `summary.json`).
     pub tags: BTreeMap<String, String>,
@@ -101,6 +105,22 @@ pub enum StageError {
         file: String,
         /// What is wrong.
         problem: String,
+    },
+    /// An input of a restart changed since the run started.
+    #[error(
+        "{}: {file} changed since the run started (checksum {found}, recorded {recorded} in {}); a restart continues the run under its recorded inputs: undo the edit, start a new run, or continue anyway with the edit recorded",
+        dir.display(),
+        rundir::INPUTS
+    )]
+    Edited {
+        /// The run directory.
+        dir: PathBuf,
+        /// The file in it.
+        file: String,
+        /// Recorded checksum.
+        recorded: String,
+        /// Checksum now.
+        found: String,
     },
     /// The tessellation changed since the checkpoint.
     #[error(
@@ -157,6 +177,7 @@ impl StageError {
             | StageError::Output(_)
             | StageError::Override(_)
             | StageError::Restart { .. }
+            | StageError::Edited { .. }
             | StageError::TessChanged { .. }
             | StageError::Tessellation(_)
             | StageError::Checkpoint(_) => true,
@@ -172,10 +193,25 @@ impl StageError {
 struct Resolved {
     dir: PathBuf,
     tess: PathBuf,
+    /// The tessellation as the summary names it (as first given).
+    tess_given: String,
     text: String,
     name: String,
     tags: BTreeMap<String, String>,
     restart: bool,
+    /// A new run's sources; a restart's record (if the run wrote one).
+    sources: Option<rundir::Sources>,
+    record: Option<rundir::InputsRecord>,
+    /// A restart's edit of `config.toml` it was told to continue under: (recorded, found).
+    forced: Option<(String, String)>,
+}
+
+/// A file's record for [`rundir::Sources`].
+fn file_record(path: &Path, text: &str) -> rundir::FileRecord {
+    rundir::FileRecord {
+        path: rundir::absolute(path),
+        checksum: rundir::text_checksum(text),
+    }
 }
 
 fn read(path: &Path) -> Result<String, StageError> {
@@ -207,21 +243,97 @@ pub fn compose(fresh: &Fresh) -> Result<String, StageError> {
     })
 }
 
+/// The input a new run's config error comes from: an override (the first that breaks a
+/// config that is valid without them), the material preset (a key or value of its own
+/// `[material]`), else the config file, with the line of its own text where it has one (the
+/// composed text's lines are not the file's once a preset is merged).
+fn blame(f: &Fresh, problem: String) -> StageError {
+    let config = |problem| StageError::Config {
+        file: f.config.display().to_string(),
+        problem,
+    };
+    let without_line = |p: &str| match p.strip_prefix("line ") {
+        Some(rest) => rest.split_once(": ").map_or(p, |(_, m)| m).to_string(),
+        None => p.to_string(),
+    };
+    if !f.overrides.is_empty() {
+        let bare = Fresh {
+            overrides: Vec::new(),
+            ..f.clone()
+        };
+        if let Ok(base) = compose(&bare)
+            && RunConfig::from_toml(&base).is_ok()
+        {
+            for k in 1..=f.overrides.len() {
+                let Ok(text) = crate::config::apply_overrides(&base, &f.overrides[..k]) else {
+                    break;
+                };
+                if let Err(p) = RunConfig::from_toml(&text) {
+                    return StageError::Override(OverrideError {
+                        set: Some(f.overrides[k - 1].clone()),
+                        problem: without_line(&p),
+                    });
+                }
+            }
+        }
+    }
+    if let Some(m) = &f.material
+        && let Ok(text) = std::fs::read_to_string(m)
+        && let Some(p) = crate::config::preset_problem(&text)
+    {
+        return StageError::Config {
+            file: m.display().to_string(),
+            problem: p,
+        };
+    }
+    if f.material.is_some()
+        && let Ok(text) = std::fs::read_to_string(&f.config)
+        && let Err(own) = RunConfig::from_toml(&text)
+        && without_line(&own) == without_line(&problem)
+    {
+        return config(own);
+    }
+    match &f.material {
+        Some(m) => StageError::Config {
+            file: format!("{} + {}", f.config.display(), m.display()),
+            problem: without_line(&problem),
+        },
+        None => config(problem),
+    }
+}
+
 fn resolve(start: &Start) -> Result<Resolved, StageError> {
     match start {
-        Start::Fresh(f) => Ok(Resolved {
+        Start::Fresh(f) => {
             // before any work: a run directory under a file fails only after the setup
-            dir: {
-                ldpm_formats::container::check_dir_output(&f.dir).map_err(StageError::Output)?;
-                f.dir.clone()
-            },
-            tess: f.tess.clone(),
-            text: compose(f)?,
-            name: f.config.display().to_string(),
-            tags: f.tags.clone(),
-            restart: false,
-        }),
-        Start::Restart { dir, legacy_tags } => {
+            ldpm_formats::container::check_dir_output(&f.dir).map_err(StageError::Output)?;
+            let text = compose(f)?;
+            let sources = rundir::Sources {
+                config: file_record(&f.config, &read(&f.config)?),
+                material: match &f.material {
+                    Some(m) => Some(file_record(m, &read(m)?)),
+                    None => None,
+                },
+                overrides: f.overrides.clone(),
+            };
+            Ok(Resolved {
+                dir: f.dir.clone(),
+                tess: f.tess.clone(),
+                tess_given: f.tess.to_string_lossy().into_owned(),
+                text,
+                name: f.config.display().to_string(),
+                tags: f.tags.clone(),
+                restart: false,
+                sources: Some(sources),
+                record: None,
+                forced: None,
+            })
+        }
+        Start::Restart {
+            dir,
+            legacy_tags,
+            force_edited,
+        } => {
             let file = |name: &str| {
                 std::fs::read_to_string(dir.join(name)).map_err(|e| StageError::Restart {
                     dir: dir.clone(),
@@ -229,8 +341,80 @@ fn resolve(start: &Start) -> Result<Resolved, StageError> {
                     problem: e.to_string(),
                 })
             };
+            for (name, what) in [
+                (run::CHECKPOINT, "the state to continue from"),
+                (
+                    "curve.csv.part",
+                    "the curve so far, which the restart continues",
+                ),
+            ] {
+                if !dir.join(name).is_file() {
+                    let done = dir.join("curve.csv").is_file();
+                    return Err(StageError::Restart {
+                        dir: dir.clone(),
+                        file: name.into(),
+                        problem: if done {
+                            "missing: the run is complete (curve.csv); nothing to restart".into()
+                        } else {
+                            format!("missing ({what}); start the run again")
+                        },
+                    });
+                }
+            }
             let text = file("config.toml")?;
-            let tess = PathBuf::from(file("tessellation.path")?.trim_end());
+            let record: Option<rundir::InputsRecord> = if dir.join(rundir::INPUTS).exists() {
+                let r: rundir::InputsRecord = serde_json::from_str(&file(rundir::INPUTS)?)
+                    .map_err(|e| StageError::Restart {
+                        dir: dir.clone(),
+                        file: rundir::INPUTS.into(),
+                        problem: format!(
+                            "{e}; it is the record of the run's inputs its start wrote"
+                        ),
+                    })?;
+                if r.format_version > rundir::INPUTS_VERSION {
+                    return Err(StageError::Restart {
+                        dir: dir.clone(),
+                        file: rundir::INPUTS.into(),
+                        problem: format!(
+                            "format_version {} is newer than this ldpm-run reads ({}); restart with the version that started the run",
+                            r.format_version,
+                            rundir::INPUTS_VERSION
+                        ),
+                    });
+                }
+                Some(r)
+            } else {
+                None
+            };
+            let mut forced = None;
+            let (tess, tess_given) = match &record {
+                Some(r) => {
+                    let found = rundir::text_checksum(&text);
+                    if found != r.config_checksum {
+                        if !force_edited {
+                            return Err(StageError::Edited {
+                                dir: dir.clone(),
+                                file: "config.toml".into(),
+                                recorded: r.config_checksum.clone(),
+                                found,
+                            });
+                        }
+                        forced = Some((r.config_checksum.clone(), found));
+                    }
+                    let t = rundir::find_tessellation(dir, &r.tessellation).map_err(|problem| {
+                        StageError::Restart {
+                            dir: dir.clone(),
+                            file: rundir::INPUTS.into(),
+                            problem,
+                        }
+                    })?;
+                    (t, r.tessellation.given.clone())
+                }
+                None => {
+                    let given = file("tessellation.path")?.trim_end().to_string();
+                    (rundir::legacy_tessellation(dir, &given), given)
+                }
+            };
             let tags = if dir.join(TAGS).exists() {
                 serde_json::from_str(&file(TAGS)?).map_err(|e| StageError::Restart {
                     dir: dir.clone(),
@@ -243,10 +427,14 @@ fn resolve(start: &Start) -> Result<Resolved, StageError> {
             Ok(Resolved {
                 dir: dir.clone(),
                 tess,
+                tess_given,
                 text,
                 name: dir.join("config.toml").display().to_string(),
                 tags,
                 restart: true,
+                sources: None,
+                record,
+                forced,
             })
         }
     }
@@ -259,9 +447,12 @@ pub const TAGS: &str = "tags.json";
 /// simulation, writes the run directory, and checks that the run stayed quasi-static.
 pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, StageError> {
     let r = resolve(&job.start)?;
-    let config = RunConfig::from_toml(&r.text).map_err(|problem| StageError::Config {
-        file: r.name.clone(),
-        problem,
+    let config = RunConfig::from_toml(&r.text).map_err(|problem| match &job.start {
+        Start::Fresh(f) => blame(f, problem),
+        Start::Restart { .. } => StageError::Config {
+            file: r.name.clone(),
+            problem,
+        },
     })?;
     let (mut tess, checksum) = run::load_tessellation(&r.tess).map_err(|e| match e {
         RunError::Input(m) => StageError::Tessellation(m),
@@ -374,6 +565,14 @@ fn drive<L: FacetLaw>(
 ) -> Result<Outcome, StageError> {
     let r = ctx.r;
     let dir = r.dir.as_path();
+    let io =
+        |e: std::io::Error| StageError::Run(RunError::Failed(format!("{}: {e}", dir.display())));
+    let write = |name: &str, text: &str| {
+        ldpm_formats::container::write_atomic(&dir.join(name), |w| {
+            std::io::Write::write_all(w, text.as_bytes())
+        })
+        .map_err(|e| StageError::Run(e.into()))
+    };
     let resume = if r.restart {
         let ck = run::load_checkpoint::<L::History>(dir).map_err(StageError::Checkpoint)?;
         if ck.tess_checksum != ctx.checksum {
@@ -382,27 +581,56 @@ fn drive<L: FacetLaw>(
                 tess: r.tess.clone(),
             });
         }
+        if let (Some((recorded, found)), Some(record)) = (&r.forced, &r.record) {
+            let mut record = record.clone();
+            record.forced_edits.push(rundir::ForcedEdit {
+                file: "config.toml".into(),
+                recorded: recorded.clone(),
+                found: found.clone(),
+                at_step: ck.state.step,
+            });
+            record.config_checksum = found.clone();
+            write(rundir::INPUTS, &json(&record)?)?;
+            observer.event(Event::Warning(&format!(
+                "{}: continuing under an edited config.toml from step {} (recorded in {})",
+                dir.display(),
+                ck.state.step,
+                rundir::INPUTS
+            )));
+        }
         Some(ck)
     } else {
         None
     };
-    let io =
-        |e: std::io::Error| StageError::Run(RunError::Failed(format!("{}: {e}", dir.display())));
     std::fs::create_dir_all(dir).map_err(io)?;
     if !r.restart {
-        let write = |name: &str, text: &str| {
-            ldpm_formats::container::write_atomic(&dir.join(name), |w| {
-                std::io::Write::write_all(w, text.as_bytes())
-            })
-            .map_err(|e| StageError::Run(e.into()))
-        };
+        let cleared = rundir::clear_outputs(dir).map_err(io)?;
+        if cleared > 0 {
+            observer.event(Event::Info(&format!(
+                "{}: removed {cleared} outputs of an earlier run",
+                dir.display()
+            )));
+        }
         write("config.toml", &r.text)?;
-        let tags = serde_json::to_string_pretty(&r.tags)
-            .map_err(|e| StageError::Run(RunError::Failed(e.to_string())))?;
-        write(TAGS, &tags)?;
-        write("tessellation.path", &format!("{}\n", r.tess.display()))?;
+        write(TAGS, &json(&r.tags)?)?;
+        let absolute = rundir::absolute(&r.tess);
+        let relative = rundir::relative(&rundir::absolute(dir), &absolute);
+        write("tessellation.path", &format!("{}\n", absolute.display()))?;
+        let record = rundir::InputsRecord {
+            format_version: rundir::INPUTS_VERSION,
+            config_checksum: rundir::text_checksum(&r.text),
+            tessellation: rundir::TessRecord {
+                given: r.tess_given.clone(),
+                absolute,
+                relative_to_run_dir: relative,
+                checksum: rundir::hex(ctx.checksum),
+            },
+            sources: r.sources.clone().unwrap_or_default(),
+            forced_edits: Vec::new(),
+        };
+        write(rundir::INPUTS, &json(&record)?)?;
     }
-    let tess_str = r.tess.to_string_lossy().into_owned();
+    let tess_str = r.tess_given.clone();
     let inputs = RunInputs {
         setup,
         law,
@@ -438,4 +666,9 @@ fn drive<L: FacetLaw>(
         report,
         dt: setup.dt,
     })
+}
+
+/// Pretty JSON of a record the run writes into its directory.
+fn json<T: serde::Serialize>(v: &T) -> Result<String, StageError> {
+    serde_json::to_string_pretty(v).map_err(|e| StageError::Run(RunError::Failed(e.to_string())))
 }

@@ -378,3 +378,278 @@ fn a_loading_rate_whose_kinetic_energy_swamps_the_response_fails_the_run() {
     assert_eq!(s["kinetic_energy_check"]["warning"], true);
     assert!(out.join("curve.csv").exists());
 }
+
+/// A killed run in `dir/part` (checkpoint at step 111, stopped at 130).
+fn killed_run(tess: &str, cfg: &str, part: &Path, cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
+        .current_dir(cwd)
+        .args([
+            tess,
+            "--config",
+            cfg,
+            "-o",
+            &part.to_string_lossy(),
+            "-q",
+            "--checkpoint-every",
+            "37",
+            "--abort-after",
+            "130",
+        ])
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_restart_refuses_an_edited_config_unless_forced_and_records_it() {
+    let d = tempfile::tempdir().unwrap();
+    let (tess, cfg) = fixture(d.path());
+    let part = d.path().join("part");
+    let p = part.to_string_lossy().into_owned();
+    assert_eq!(
+        killed_run(&tess, &cfg, &part, d.path()).status.code(),
+        Some(1)
+    );
+    let rec: ldpm_run::rundir::InputsRecord =
+        serde_json::from_str(&std::fs::read_to_string(part.join("inputs.json")).unwrap()).unwrap();
+    assert_eq!(
+        rec.config_checksum,
+        ldpm_run::rundir::text_checksum(
+            &std::fs::read_to_string(part.join("config.toml")).unwrap()
+        )
+    );
+    assert!(rec.tessellation.absolute.is_absolute());
+    // the edit that made a run "succeed" with a jump in its loading
+    let toml = std::fs::read_to_string(part.join("config.toml")).unwrap();
+    let edited = toml.replace("velocity = -50.0", "velocity = -25.0");
+    assert_ne!(toml, edited);
+    std::fs::write(part.join("config.toml"), &edited).unwrap();
+    let o = ldpm_run(&["--restart", &p, "-q"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("config.toml changed since the run started") && e.contains("--force-edited"),
+        "{e}"
+    );
+    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    let o = ldpm_run(&["--restart", &p, "-q", "--force-edited"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rec: ldpm_run::rundir::InputsRecord =
+        serde_json::from_str(&std::fs::read_to_string(part.join("inputs.json")).unwrap()).unwrap();
+    assert_eq!(rec.forced_edits.len(), 1);
+    assert_eq!(rec.forced_edits[0].file, "config.toml");
+    assert_eq!(rec.forced_edits[0].at_step, 111);
+    assert_eq!(
+        rec.config_checksum,
+        ldpm_run::rundir::text_checksum(&edited)
+    );
+    // --force-edited means nothing without --restart
+    let o = ldpm_run(&[&tess, "--config", &cfg, "-o", &p, "-q", "--force-edited"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
+fn a_restart_finds_its_tessellation_from_anywhere_and_after_a_move() {
+    let d = tempfile::tempdir().unwrap();
+    let a = d.path().join("a");
+    std::fs::create_dir(&a).unwrap();
+    fixture(&a);
+    let part = a.join("runs/part");
+    // the mesh as typed, relative to where the run started
+    assert_eq!(
+        killed_run("cube.tess", "run.toml", &part, &a).status.code(),
+        Some(1)
+    );
+    // restarted from another folder: the recorded path is absolute
+    let o = Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
+        .current_dir(d.path())
+        .args([
+            "--restart",
+            &part.to_string_lossy(),
+            "-q",
+            "--abort-after",
+            "160",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--abort-after"), "{}", stderr(&o));
+    // the run directory and its mesh moved together: found relative to the run directory
+    let b = d.path().join("b");
+    std::fs::rename(&a, &b).unwrap();
+    let o = ldpm_run(&["--restart", &b.join("runs/part").to_string_lossy(), "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: ldpm_formats::report::RunSummary =
+        ldpm_formats::report::read_json(&b.join("runs/part/summary.json")).unwrap();
+    assert_eq!(
+        s.tessellation.path, "cube.tess",
+        "the summary names the mesh as given"
+    );
+    // the mesh gone: one line naming both places
+    std::fs::remove_file(b.join("cube.tess")).unwrap();
+    let (tess, cfg) = fixture(d.path());
+    let c = d.path().join("c");
+    assert_eq!(killed_run(&tess, &cfg, &c, d.path()).status.code(), Some(1));
+    std::fs::remove_file(&tess).unwrap();
+    let o = ldpm_run(&["--restart", &c.to_string_lossy(), "-q"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("relative to the run directory"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_new_run_into_an_old_run_directory_clears_the_old_outputs_first() {
+    let d = tempfile::tempdir().unwrap();
+    let (tess, cfg) = fixture(d.path());
+    let dir = d.path().join("run");
+    let p = dir.to_string_lossy().into_owned();
+    let o = ldpm_run(&[&tess, "--config", &cfg, "-o", &p, "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let old_snapshot = dir.join("facets_0000100.vtu");
+    assert!(dir.join("summary.json").exists() && dir.join("curve.csv").exists());
+    assert!(old_snapshot.exists());
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    // a stale temp file of a killed process (no pid is this large on Linux)
+    std::fs::write(dir.join(".summary.json.4294967.tmp"), "half").unwrap();
+    // the new run is killed early: none of the old run's outputs may stay beside it
+    let o = ldpm_run(&[
+        &tess,
+        "--config",
+        &cfg,
+        "-o",
+        &p,
+        "-q",
+        "--abort-after",
+        "30",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    for gone in [
+        "summary.json",
+        "curve.csv",
+        "facets_0000100.vtu",
+        "nodes_0000100.vtu",
+    ] {
+        assert!(!dir.join(gone).exists(), "{gone} of the old run is left");
+    }
+    let pvd = std::fs::read_to_string(dir.join("run.pvd")).unwrap();
+    assert!(
+        !pvd.contains("0000100"),
+        "run.pvd lists the new run's snapshots only"
+    );
+    assert!(dir.join("notes.txt").exists(), "other files are kept");
+    if Path::new("/proc/self").exists() {
+        assert!(!dir.join(".summary.json.4294967.tmp").exists());
+    }
+}
+
+#[test]
+fn a_restart_names_the_missing_file() {
+    let d = tempfile::tempdir().unwrap();
+    let (tess, cfg) = fixture(d.path());
+    let part = d.path().join("part");
+    let p = part.to_string_lossy().into_owned();
+    assert_eq!(
+        killed_run(&tess, &cfg, &part, d.path()).status.code(),
+        Some(1)
+    );
+    std::fs::remove_file(part.join("curve.csv.part")).unwrap();
+    let o = ldpm_run(&["--restart", &p, "-q"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("curve.csv.part: missing"),
+        "{}",
+        stderr(&o)
+    );
+    // a finished run has nothing to restart
+    let full = d.path().join("full");
+    let f = full.to_string_lossy().into_owned();
+    let o = ldpm_run(&[&tess, "--config", &cfg, "-o", &f, "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ldpm_run(&["--restart", &f, "-q"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the run is complete"), "{}", stderr(&o));
+}
+
+#[test]
+fn config_errors_name_the_input_they_come_from() {
+    let d = tempfile::tempdir().unwrap();
+    let (tess, cfg) = fixture(d.path());
+    let out = d.path().join("o").to_string_lossy().into_owned();
+    let one_line = |o: &Output| {
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(o));
+        let e = stderr(o);
+        assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+        e
+    };
+    // an override: named as given, not as a line of the composed text (was "line 60" of
+    // a 39-line config)
+    let o = ldpm_run(&[
+        &tess,
+        "--config",
+        &cfg,
+        "-o",
+        &out,
+        "-q",
+        "--set",
+        "time.safety=\"abc\"",
+    ]);
+    let e = one_line(&o);
+    assert!(
+        e.contains("--set time.safety=\"abc\"") && !e.contains("line "),
+        "{e}"
+    );
+    // the second of two overrides
+    let o = ldpm_run(&[
+        &tess,
+        "--config",
+        &cfg,
+        "-o",
+        &out,
+        "-q",
+        "--set",
+        "time.safety=0.5",
+        "--set",
+        "output.curve_every=\"x\"",
+    ]);
+    let e = one_line(&o);
+    assert!(e.contains("--set output.curve_every=\"x\""), "{e}");
+    // an unknown key of the preset: the preset is named (was: the run config)
+    let preset = d.path().join("preset.toml");
+    std::fs::write(
+        &preset,
+        "[material]\nE0 = 60000.0\nalpha = 0.25\nsigma_tt = 3.0\n",
+    )
+    .unwrap();
+    let p = preset.to_string_lossy().into_owned();
+    let o = ldpm_run(&[&tess, "--config", &cfg, "-m", &p, "-o", &out, "-q"]);
+    let e = one_line(&o);
+    assert!(
+        e.contains("preset.toml: material.sigma_tt: unknown key"),
+        "{e}"
+    );
+    assert!(!e.contains("run.toml"), "{e}");
+    // an error of the config under a preset: the config's own line
+    let good = d.path().join("good.toml");
+    std::fs::write(&good, "[material]\nE0 = 60000.0\nalpha = 0.25\n").unwrap();
+    let bad_cfg = d.path().join("bad.toml");
+    let text = RUN.replace("t_end = 6e-5", "t_end = \"soon\"");
+    let line = text.lines().position(|l| l.contains("soon")).unwrap() + 1;
+    std::fs::write(&bad_cfg, &text).unwrap();
+    let o = ldpm_run(&[
+        &tess,
+        "--config",
+        &bad_cfg.to_string_lossy(),
+        "-m",
+        &good.to_string_lossy(),
+        "-o",
+        &out,
+        "-q",
+    ]);
+    let e = one_line(&o);
+    assert!(
+        e.contains(&format!("bad.toml: line {line}:")),
+        "want line {line}: {e}"
+    );
+}

@@ -41,6 +41,14 @@ impl Outputs {
                 )));
             }
         }
+        use ldpm_formats::container::check_output_kind;
+        check_output_kind(&self.particles, "a particle set", &["particles"]).map_err(input)?;
+        if let Some(v) = &self.vtk {
+            check_output_kind(v, "the VTK of a particle set", &["vtp", "vtu"]).map_err(input)?;
+        }
+        if let Some(r) = &self.report {
+            check_output_kind(r, "the report", &["json"]).map_err(input)?;
+        }
         let all = [
             Some(&self.particles),
             self.vtk.as_ref(),

@@ -122,6 +122,11 @@ pub fn realization_path(p: &Path, r: u64, count: u64) -> PathBuf {
 
 /// Checks, before any work, that the field (and its `.vti`) can be written.
 fn check_outputs(out: &Outputs) -> Result<(), StageError> {
+    use ldpm_formats::container::check_output_kind;
+    check_output_kind(&out.field, "a field", &["field"]).map_err(StageError::Output)?;
+    if let Some(v) = &out.vtk {
+        check_output_kind(v, "the VTK image of a field", &["vti"]).map_err(StageError::Output)?;
+    }
     for p in std::iter::once(&out.field).chain(&out.vtk) {
         ldpm_formats::container::check_file_output(&realization_path(p, 0, 1))
             .map_err(StageError::Output)?;

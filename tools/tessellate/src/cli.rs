@@ -158,6 +158,7 @@ fn map_err(e: StageError) -> CliError {
         }
         StageError::Report(m) => CliError::Run(m),
         StageError::Output(m) => input(m),
+        e @ StageError::FieldDim { .. } => input(e.to_string()),
     }
 }
 

@@ -59,6 +59,17 @@ pub enum StageError {
     /// An output cannot be written where asked (checked before any work).
     #[error("{0}")]
     Output(String),
+    /// A material field is not a 3D field.
+    #[error(
+        "{}: the field is {dim}D; material fields are sampled at facet centroids in 3D (make one with rfgen --dim 3)",
+        path.display()
+    )]
+    FieldDim {
+        /// The field's file.
+        path: PathBuf,
+        /// Its dimension.
+        dim: usize,
+    },
     /// The report could not be encoded.
     #[error("report: {0}")]
     Report(String),
@@ -67,6 +78,14 @@ pub enum StageError {
 /// Reads the inputs and tessellates.
 pub fn run(cfg: &Config, observer: &mut dyn Observer) -> Result<Outcome, StageError> {
     let started = Instant::now();
+    use ldpm_formats::container::check_output_kind;
+    check_output_kind(&cfg.output, "a tessellation", &["tess"]).map_err(StageError::Output)?;
+    if let Some(v) = &cfg.vtk {
+        check_output_kind(v, "the VTK of a tessellation", &["vtu"]).map_err(StageError::Output)?;
+    }
+    if let Some(r) = &cfg.report {
+        check_output_kind(r, "the report", &["json"]).map_err(StageError::Output)?;
+    }
     for p in [Some(&cfg.output), cfg.vtk.as_ref(), cfg.report.as_ref()]
         .into_iter()
         .flatten()
@@ -83,6 +102,12 @@ pub fn run(cfg: &Config, observer: &mut dyn Observer) -> Result<Outcome, StageEr
     let mut materials = Vec::new();
     for (spec, path) in &cfg.materials {
         let f = load::<Field>(path)?;
+        if f.value.dim != 3 {
+            return Err(StageError::FieldDim {
+                path: path.clone(),
+                dim: f.value.dim as usize,
+            });
+        }
         prov = prov.with_input(&path_str(path), "field", f.checksum);
         materials.push(MaterialInput {
             spec: spec.clone(),
