@@ -239,3 +239,15 @@ impl CommonArgs {
         l
     }
 }
+
+/// The flag that sets config key `key` (`grading.d0` → `--d0`): by the house rule from
+/// the key's name, except where the flag is named otherwise.
+pub(crate) fn flag_of_key(key: &str) -> String {
+    let name = key.rsplit('.').next().unwrap_or(key);
+    match name {
+        "water_cement" => "--wc".into(),
+        "aggregate_cement" => "--ac".into(),
+        "route" => "--mix-route".into(),
+        n => ldpm_formats::cli::flag_of(n),
+    }
+}

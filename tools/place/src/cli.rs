@@ -25,6 +25,9 @@ fn lib_err(e: PlaceError) -> CliError {
         }
         PlaceError::Output(m) => CliError::Run(m),
         PlaceError::Input(m) => CliError::Input(m),
+        PlaceError::Override { key, message } => {
+            CliError::Input(format!("{}: {message}", crate::args::flag_of_key(&key)))
+        }
     }
 }
 

@@ -459,6 +459,35 @@ fn shape_name(s: Shape) -> &'static str {
 }
 
 /// Merges `layers` in order and resolves them.
+impl ConfigLayer {
+    /// Whether this layer sets `key` (`section.name`, e.g. `grading.d0`).
+    pub fn sets(&self, key: &str) -> bool {
+        let Some((section, name)) = key.split_once('.') else {
+            return false;
+        };
+        serde_json::to_value(self).is_ok_and(|v| {
+            v.get(section)
+                .and_then(|t| t.get(name))
+                .is_some_and(|x| !x.is_null())
+        })
+    }
+}
+
+/// The config keys a resolve error names (`grading.d0 = 4 mm must be below grading.da`).
+pub fn keys_in(message: &str) -> Vec<&str> {
+    message
+        .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '.'))
+        .map(|w| w.trim_end_matches('.'))
+        .filter(|w| {
+            w.split_once('.')
+                .is_some_and(|(a, b)| SECTIONS.contains(&a) && !b.is_empty() && !b.contains('.'))
+        })
+        .collect()
+}
+
+/// The tables of a config layer.
+const SECTIONS: [&str; 4] = ["specimen", "mix", "grading", "placement"];
+
 pub fn resolve_layers(layers: &[ConfigLayer]) -> Result<Resolved, PlaceError> {
     layers
         .iter()

@@ -21,6 +21,15 @@ pub enum PlaceError {
     /// A strict import found particles that break the gap rule (the message says how many).
     #[error("{0}; import without strictness to keep the list, or fix it")]
     Strict(String),
+    /// A value given as an override (a command-line flag) is invalid; `key` is its config
+    /// key (`grading.d0`), `message` says what is wrong.
+    #[error("{message}")]
+    Override {
+        /// The config key.
+        key: String,
+        /// What is wrong (starts with the key).
+        message: String,
+    },
     /// An output could not be written (exit status 1).
     #[error("{0}")]
     Output(String),

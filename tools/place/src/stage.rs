@@ -112,7 +112,33 @@ impl Job {
 
     /// The resolved configuration of a generated placement (`place --dry-run` plans it).
     pub fn resolve(&self) -> Result<Resolved, PlaceError> {
-        config::resolve_layers(&self.layers()?)
+        let layers = self.layers()?;
+        config::resolve_layers(&layers).map_err(|e| self.blame(&layers, e))
+    }
+
+    /// A resolve error with the input of its key: the last config file that sets it, or
+    /// the overrides ([`PlaceError::Override`], which the CLI names by its flag).
+    fn blame(&self, layers: &[ConfigLayer], e: PlaceError) -> PlaceError {
+        let PlaceError::Input(msg) = &e else {
+            return e;
+        };
+        // the last layer that sets a key the message names (a cross-key rule names two)
+        let keys = config::keys_in(msg);
+        let Some((i, key)) = keys
+            .iter()
+            .filter_map(|k| layers.iter().rposition(|l| l.sets(k)).map(|i| (i, *k)))
+            .max_by_key(|(i, _)| *i)
+        else {
+            return e;
+        };
+        if i < self.config_files.len() {
+            input(format!("{}: {msg}", self.config_files[i].display()))
+        } else {
+            PlaceError::Override {
+                key: key.to_string(),
+                message: msg.clone(),
+            }
+        }
     }
 
     fn load_field(&self) -> Result<Option<FieldInput>, PlaceError> {

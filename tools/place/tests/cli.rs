@@ -560,3 +560,56 @@ fn import_round_trip_and_validation() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("line 2"), "{}", stderr(&o));
 }
+
+/// Every out-of-range config value names the file that set it (was: the key only), or
+/// the flag when a flag set it.
+#[test]
+fn bad_config_values_name_their_file_or_flag() {
+    let d = tempfile::tempdir().unwrap();
+    let cube = configs().join("specimens/cube150.toml");
+    let cases = [
+        ("[grading]\nd0 = -4.0\n", "grading.d0"),
+        ("[grading]\nda = 0.5\n", "grading.d"),
+        ("[grading]\nfuller_n = -1.0\n", "grading.fuller_n"),
+        ("[placement]\ngap_factor = 7.0\n", "placement.gap_factor"),
+        (
+            "[placement]\nsurface_spacing = -1.0\n",
+            "placement.surface_spacing",
+        ),
+        ("[mix]\nwater_cement = -1.0\n", "mix.water_cement"),
+        ("[mix]\ncement = -240.0\n", "mix.cement"),
+        ("[mix]\nair = 2.0\n", "mix.air"),
+        ("[specimen]\nedge = -150.0\n", "specimen.edge"),
+    ];
+    for (k, (text, key)) in cases.iter().enumerate() {
+        let f = d.path().join(format!("bad{k}.toml"));
+        std::fs::write(&f, text).unwrap();
+        let o = run(&["--config", p(&cube), "--config", p(&f), "--dry-run", "-q"]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{text}: {e}");
+        assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+        assert!(
+            e.contains(&format!("bad{k}.toml: {key}")),
+            "{text}: the file and the key: {e}"
+        );
+    }
+    // a flag over a file: the flag is named
+    let f = d.path().join("bad0.toml");
+    let o = run(&[
+        "--config",
+        p(&cube),
+        "--config",
+        p(&f),
+        "--d0",
+        "-3",
+        "--dry-run",
+        "-q",
+    ]);
+    assert!(stderr(&o).contains("--d0: grading.d0"), "{}", stderr(&o));
+    let o = run(&["--config", p(&cube), "--wc", "-3", "--dry-run", "-q"]);
+    assert!(
+        stderr(&o).contains("--wc: mix.water_cement"),
+        "{}",
+        stderr(&o)
+    );
+}
