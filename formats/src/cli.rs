@@ -78,14 +78,37 @@ pub fn set_threads(n: usize) -> Result<(), CliError> {
 }
 
 /// The observer a CLI runs a stage with: a progress bar on stderr (drawn from the first
-/// progress event, when stderr is a terminal and `-q` was not given), and warnings and log
-/// lines as `TOOL: …` on stderr unless `-q`.
+/// progress event, when stderr is a terminal and `-q` was not given; otherwise a progress
+/// line with its ETA every [`PROGRESS_SECONDS_ENV`] seconds), and warnings and log lines
+/// as `TOOL: …` on stderr unless `-q`.
 #[derive(Debug)]
 pub struct Terminal {
     tool: &'static str,
     quiet: bool,
     can_draw: bool,
     bar: Option<indicatif::ProgressBar>,
+    /// Without a terminal: a progress line every this often (`None`: never).
+    log_every: Option<std::time::Duration>,
+    /// When the last progress line was written, and the first progress seen (for the ETA).
+    last_log: std::time::Instant,
+    first: Option<(std::time::Instant, f64)>,
+}
+
+/// Seconds between progress lines when stderr is not a terminal (a log file, a batch
+/// job): `LDPMKIT_PROGRESS_SECONDS` (0 = none), default [`DEFAULT_PROGRESS_SECONDS`].
+pub const PROGRESS_SECONDS_ENV: &str = "LDPMKIT_PROGRESS_SECONDS";
+
+/// Default of [`PROGRESS_SECONDS_ENV`].
+pub const DEFAULT_PROGRESS_SECONDS: f64 = 30.0;
+
+/// `1h 02m`, `4m 10s`, `12s`.
+fn human(secs: f64) -> String {
+    let s = secs.max(0.0).round() as u64;
+    match s {
+        0..60 => format!("{s}s"),
+        60..3600 => format!("{}m {:02}s", s / 60, s % 60),
+        _ => format!("{}h {:02}m", s / 3600, (s % 3600) / 60),
+    }
 }
 
 /// Positions of [`Terminal`]'s bar (fractions are drawn to 0.1 %).
@@ -95,12 +118,46 @@ impl Terminal {
     /// The observer of `tool` (the name its messages start with) under the shared flags.
     pub fn new(tool: &'static str, shared: &Shared) -> Self {
         use std::io::IsTerminal;
+        let can_draw = !shared.quiet && std::io::stderr().is_terminal();
+        let every = std::env::var(PROGRESS_SECONDS_ENV)
+            .ok()
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(DEFAULT_PROGRESS_SECONDS);
         Self {
             tool,
             quiet: shared.quiet,
-            can_draw: !shared.quiet && std::io::stderr().is_terminal(),
+            can_draw,
             bar: None,
+            log_every: (!shared.quiet && !can_draw && every.is_finite() && every > 0.0)
+                .then(|| std::time::Duration::from_secs_f64(every)),
+            last_log: std::time::Instant::now(),
+            first: None,
         }
+    }
+
+    /// Without a terminal: the progress as a line, at most every `log_every`.
+    fn log_progress(&mut self, fraction: f64, status: &str) {
+        let Some(every) = self.log_every else {
+            return;
+        };
+        let now = std::time::Instant::now();
+        let (t0, f0) = *self.first.get_or_insert((now, fraction));
+        if now.duration_since(self.last_log) < every {
+            return;
+        }
+        self.last_log = now;
+        let done = fraction - f0;
+        let eta = if done > 0.0 {
+            let secs = now.duration_since(t0).as_secs_f64() * (1.0 - fraction) / done;
+            format!(", ETA {}", human(secs))
+        } else {
+            String::new()
+        };
+        self.line(format!(
+            "{}: {:.1} % {status}{eta}",
+            self.tool,
+            100.0 * fraction.clamp(0.0, 1.0)
+        ));
     }
 
     fn line(&self, text: String) {
@@ -127,6 +184,7 @@ impl crate::stage::Observer for Terminal {
                 bar.set_position((fraction.clamp(0.0, 1.0) * BAR_STEPS as f64) as u64);
                 bar.set_message(status.to_string());
             }
+            Event::Progress { fraction, status } => self.log_progress(fraction, status),
             Event::Warning(w) if !self.quiet => self.line(format!("{}: warning: {w}", self.tool)),
             Event::Info(m) if !self.quiet => self.line(format!("{}: {m}", self.tool)),
             _ => {}

@@ -131,12 +131,7 @@ fn check_resolution(
             t.t_end
         )));
     }
-    let speed = constraints
-        .plates
-        .iter()
-        .map(|p| p.motion.top_speed())
-        .chain(constraints.dofs.iter().map(|d| d.motion.top_speed()))
-        .fold(0.0, f64::max); // the motions are already scaled by loading.rate_scale
+    let speed = top_speed(constraints);
     let max_disp = config.end.max_displacement;
     if max_disp > 0.0 && speed > 0.0 {
         let by_disp = max_disp / (speed * dt);
@@ -147,6 +142,95 @@ fn check_resolution(
         }
     }
     Ok(())
+}
+
+/// The fastest prescribed motion, mm/s (already scaled by `loading.rate_scale`).
+fn top_speed(constraints: &Constraints) -> f64 {
+    constraints
+        .plates
+        .iter()
+        .map(|p| p.motion.top_speed())
+        .chain(constraints.dofs.iter().map(|d| d.motion.top_speed()))
+        .fold(0.0, f64::max)
+}
+
+impl Setup {
+    /// The steps to the nearest end known before the run (`time.t_end`,
+    /// `end.max_displacement` at the fastest motion, `time.max_steps`) and its name; the
+    /// post-peak criterion may end the run sooner.
+    pub fn expected_steps(&self) -> (f64, &'static str) {
+        let c = &self.config;
+        let mut best = (c.time.t_end / self.dt, "time.t_end");
+        let speed = top_speed(&self.constraints);
+        if c.end.max_displacement > 0.0 && speed > 0.0 {
+            let n = c.end.max_displacement / (speed * self.dt);
+            if n < best.0 {
+                best = (n, "end.max_displacement");
+            }
+        }
+        if c.time.max_steps > 0 && (c.time.max_steps as f64) < best.0 {
+            best = (c.time.max_steps as f64, "time.max_steps");
+        }
+        best
+    }
+
+    /// How the time step was chosen, for the start-up line.
+    pub fn dt_origin(&self) -> String {
+        let t = &self.config.time;
+        let mut s = match t.dt {
+            Dt::Fixed(_) => "fixed time.dt".to_string(),
+            Dt::Auto(_) => {
+                let (name, v) = match t.estimate {
+                    crate::config::Estimate::Gershgorin => ("Gershgorin", self.stable.gershgorin),
+                    crate::config::Estimate::Power => {
+                        ("power-iteration", self.stable.power_iteration)
+                    }
+                };
+                format!("safety {} × the {name} estimate {v:.3e} s", t.safety)
+            }
+        };
+        if t.mass_scaling > 1.0 {
+            s.push_str(&format!(", mass ×{}", t.mass_scaling));
+        }
+        if t.target_dt > 0.0 {
+            s.push_str(&format!(
+                ", selective mass scaling to {:.3e} s (+{:.2} % mass)",
+                t.target_dt,
+                100.0 * self.added_mass
+            ));
+        }
+        s
+    }
+
+    /// How far the run is toward its nearest end, 0 … 1: the largest of the fractions of
+    /// `time.t_end`, `end.max_displacement` and `time.max_steps` reached, and, past the
+    /// peak, of the drop to `end.post_peak_fraction` of it.
+    pub fn progress(&self, t: f64, step: u64, displacement: f64, load: f64, peak: f64) -> f64 {
+        progress_of(&self.config, t, step, displacement, load, peak)
+    }
+}
+
+/// [`Setup::progress`] of a configuration.
+pub fn progress_of(
+    c: &RunConfig,
+    t: f64,
+    step: u64,
+    displacement: f64,
+    load: f64,
+    peak: f64,
+) -> f64 {
+    let mut f = t / c.time.t_end;
+    if c.end.max_displacement > 0.0 {
+        f = f.max(displacement / c.end.max_displacement);
+    }
+    if c.time.max_steps > 0 {
+        f = f.max(step as f64 / c.time.max_steps as f64);
+    }
+    let pf = c.end.post_peak_fraction;
+    if pf > 0.0 && peak > 0.0 && load < peak {
+        f = f.max((peak - load) / ((1.0 - pf) * peak));
+    }
+    f.clamp(0.0, 1.0)
 }
 
 fn largest_particle(tess: &Tessellation) -> f64 {
@@ -554,6 +638,35 @@ pub fn run<L: FacetLaw>(
         }
     };
     let t_start = Instant::now();
+    let step0 = s.step;
+    let (expected, by) = setup.expected_steps();
+    let every = match cadence {
+        (Some(n), _) => format!("checkpoints every {n} steps"),
+        (_, Some(w)) => format!("checkpoints every {w:.0} s"),
+        _ => "no checkpoints".into(),
+    };
+    let post = if cfg.end.post_peak_fraction > 0.0 {
+        format!(
+            ", or sooner at {:.0} % of the peak past it",
+            100.0 * cfg.end.post_peak_fraction
+        )
+    } else {
+        String::new()
+    };
+    observer.event(Event::Info(&format!(
+        "{}: {} nodes, {} facets; dt {:.4e} s ({}); about {:.0} steps to {by}{post}; {every}{}",
+        dir.display(),
+        model.node_count(),
+        model.facet_count(),
+        setup.dt,
+        setup.dt_origin(),
+        expected,
+        if step0 > 0 {
+            format!("; restarting at step {step0}")
+        } else {
+            String::new()
+        }
+    )));
     let mut last_ckpt = Instant::now();
     let t_end = cfg.time.t_end;
     let max_disp = cfg.end.max_displacement;
@@ -631,9 +744,20 @@ pub fn run<L: FacetLaw>(
             snaps.write(dir, model, &s, (inp.extra_arrays)(&s))?;
         }
         if s.step % 256 == 0 {
+            let rate = (s.step - step0) as f64 / t_start.elapsed().as_secs_f64().max(1e-9);
+            let fraction =
+                setup.progress(s.t, s.step, row.displacement, row.reaction, peak.reaction);
+            let stage = if peak.reaction > 0.0 && row.reaction < peak.reaction {
+                format!(
+                    ", past the peak at {:.0} % of it",
+                    100.0 * row.reaction / peak.reaction
+                )
+            } else {
+                String::new()
+            };
             observer.event(Event::Progress {
-                fraction: (s.t / t_end).min(1.0),
-                status: &format!("step {}", s.step),
+                fraction,
+                status: &format!("step {} ({rate:.0} steps/s{stage})", s.step),
             });
         }
         let due_steps = cadence.0.is_some_and(|n| n > 0 && s.step % n == 0);

@@ -653,3 +653,49 @@ fn config_errors_name_the_input_they_come_from() {
         "want line {line}: {e}"
     );
 }
+
+#[test]
+fn progress_follows_the_nearest_end_and_is_logged_without_a_terminal() {
+    let mut c = ldpm_run::config::RunConfig::from_toml(RUN).unwrap();
+    c.end.max_displacement = 2.0;
+    c.end.post_peak_fraction = 0.8;
+    let p = |t, d, load, peak| ldpm_run::run::progress_of(&c, t, 10, d, load, peak);
+    // t_end = 6e-5 s: by time, by displacement, whichever is further
+    assert!((p(3e-5, 0.1, 1.0, 1.0) - 0.5).abs() < 1e-12);
+    assert!((p(3e-5, 1.5, 1.0, 1.0) - 0.75).abs() < 1e-12);
+    // past the peak: the drop toward 80 % of it (at 90 %: half way)
+    assert!((p(1e-6, 0.1, 90.0, 100.0) - 0.5).abs() < 1e-12);
+    assert_eq!(p(1e-6, 0.1, 70.0, 100.0), 1.0);
+    // the binary: a start-up line, then progress lines with an ETA (stderr is a pipe)
+    let d = tempfile::tempdir().unwrap();
+    let (tess, cfg) = fixture(d.path());
+    let out = d.path().join("o").to_string_lossy().into_owned();
+    let o = Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
+        .env(ldpm_formats::cli::PROGRESS_SECONDS_ENV, "1e-6")
+        .args([&tess, "--config", &cfg, "-o", &out, "--set", "time.t_end=3e-4"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    let first = e.lines().next().unwrap();
+    for want in ["nodes", "facets", "dt ", "Gershgorin", "steps to time.t_end", "no checkpoints"] {
+        assert!(first.contains(want), "{want}: {first}");
+    }
+    let fractions: Vec<f64> = e
+        .lines()
+        .filter(|l| l.contains(" % step ") && l.contains("ETA"))
+        .map(|l| {
+            l.trim_start_matches("ldpm-run: ")
+                .split(" %")
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap()
+        })
+        .collect();
+    assert!(fractions.len() >= 2, "{e}");
+    assert!(fractions.windows(2).all(|w| w[0] <= w[1]), "{fractions:?}");
+    // -q: nothing on stderr
+    let o = ldpm_run(&[&tess, "--config", &cfg, "-o", &out, "-q"]);
+    assert!(o.status.success() && o.stderr.is_empty(), "{}", stderr(&o));
+}
