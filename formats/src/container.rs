@@ -211,6 +211,13 @@ fn decode_header(path: &Path, bytes: &[u8]) -> Result<Header, Error> {
     }
     let kind_raw = &bytes[8..8 + KIND_LEN];
     let end = kind_raw.iter().position(|&b| b == 0).unwrap_or(KIND_LEN);
+    // zero-padded: anything after the terminator is damage, not a longer name
+    if kind_raw[end..].iter().any(|&b| b != 0) {
+        return Err(Error::new(
+            path,
+            ErrorKind::Corrupt("artifact kind is not zero-padded".into()),
+        ));
+    }
     let kind = std::str::from_utf8(&kind_raw[..end])
         .map_err(|_| {
             Error::new(
@@ -776,6 +783,22 @@ mod tests {
         .unwrap();
         let e = from_bytes::<Thing>(Path::new("n"), &bytes).unwrap_err();
         assert!(matches!(e.kind, ErrorKind::Corrupt(ref s) if s == "NaN"));
+    }
+
+    /// Found by the fuzz harness: a flipped bit in the kind's zero padding left a file
+    /// that read as valid.
+    #[test]
+    fn a_kind_with_damaged_padding_is_corrupt() {
+        let prov = Provenance::new("t", "0", "{}", None);
+        let thing = Thing {
+            xs: vec![1.0],
+            name: String::new(),
+        };
+        let mut bytes = to_bytes(&prov, &thing).unwrap();
+        assert!(from_bytes::<Thing>(Path::new("n"), &bytes).is_ok());
+        bytes[8 + "thing".len() + 3] ^= 0x20;
+        let e = from_bytes::<Thing>(Path::new("n"), &bytes).unwrap_err();
+        assert!(matches!(e.kind, ErrorKind::Corrupt(ref s) if s.contains("zero-padded")));
     }
 
     #[test]

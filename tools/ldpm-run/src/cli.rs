@@ -50,6 +50,7 @@ fn map_err(e: StageError, force_dt: bool) -> CliError {
         StageError::Setup {
             config,
             source: RunError::DtAboveStable { dt, stable },
+            ..
         } => format!(
             "{config}: time.dt = {dt:.4e} s is above the stable estimate {stable:.4e} s; use dt = \"auto\", a smaller dt, or --force-dt to run it anyway"
         ),

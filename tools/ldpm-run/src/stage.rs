@@ -140,11 +140,14 @@ pub enum StageError {
     /// The checkpoint of a restart could not be loaded.
     #[error("{0}")]
     Checkpoint(RunError),
-    /// The configuration cannot be set up on this tessellation (node sets, time step).
-    #[error("{config}: {source}")]
+    /// The configuration cannot be set up on this tessellation (node sets, masses, time
+    /// step): either may be at fault, so both are named.
+    #[error("{config} on {}: {source}", tess.display())]
     Setup {
         /// The configuration's file.
         config: String,
+        /// The tessellation.
+        tess: PathBuf,
         /// What is wrong.
         source: RunError,
     },
@@ -543,6 +546,7 @@ fn build<L: FacetLaw>(
     )
     .map_err(|source| StageError::Setup {
         config: ctx.r.name.clone(),
+        tess: ctx.r.tess.clone(),
         source,
     });
     drop(vertices);

@@ -672,13 +672,28 @@ fn progress_follows_the_nearest_end_and_is_logged_without_a_terminal() {
     let out = d.path().join("o").to_string_lossy().into_owned();
     let o = Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
         .env(ldpm_formats::cli::PROGRESS_SECONDS_ENV, "1e-6")
-        .args([&tess, "--config", &cfg, "-o", &out, "--set", "time.t_end=3e-4"])
+        .args([
+            &tess,
+            "--config",
+            &cfg,
+            "-o",
+            &out,
+            "--set",
+            "time.t_end=3e-4",
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);
     let first = e.lines().next().unwrap();
-    for want in ["nodes", "facets", "dt ", "Gershgorin", "steps to time.t_end", "no checkpoints"] {
+    for want in [
+        "nodes",
+        "facets",
+        "dt ",
+        "Gershgorin",
+        "steps to time.t_end",
+        "no checkpoints",
+    ] {
         assert!(first.contains(want), "{want}: {first}");
     }
     let fractions: Vec<f64> = e

@@ -26,7 +26,8 @@ pub(crate) enum Command {
     Gradient(GradientArgs),
     /// Weighted sum of fields of equal shape.
     Combine(CombineArgs),
-    /// Header, provenance and statistics of any ldpmkit artifact.
+    /// Header, provenance and statistics of any ldpmkit artifact (fields, particle sets and
+    /// tessellations are decoded and checked whole; checkpoints: header and provenance).
     Info(InfoArgs),
     /// Radially averaged power spectrum of a field and its log-log slope.
     Spectrum(SpectrumArgs),

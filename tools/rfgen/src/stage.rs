@@ -301,6 +301,14 @@ pub fn info(file: &Path) -> Result<ArtifactInfo, StageError> {
         }
         _ => {}
     }
+    // every kind this crate can decode is decoded, so `info` vouches for the payload and
+    // not only for the header (a checkpoint's state is ldpm-run's type: header and
+    // provenance only)
+    match header.kind.as_str() {
+        "particles" => drop(load::<ldpm_formats::particles::Particles>(file)?),
+        "tessellation" => drop(load::<ldpm_formats::tessellation::Tessellation>(file)?),
+        _ => {}
+    }
     let field = if header.kind == "field" {
         let f = load::<Field>(file)?.value;
         Some(FieldSummary {
