@@ -90,7 +90,8 @@ fn main() {
     let mut chart = Chart::new("change against the baseline of each specimen")
         .x_label("case (see the legend order)")
         .y_label("change [%]")
-        .x_range(0.5, labels.len() as f64 + 0.5)
+        // room on the right for the legend, which lists every case
+        .x_range(0.5, 1.7 * labels.len() as f64 + 0.5)
         .legend(LegendPosition::UpperRight)
         .series(Series::bars(
             "F@P",
