@@ -20,6 +20,14 @@ pub fn tool(name: &str) -> PathBuf {
     p
 }
 
+/// The shipped seed material preset (`pipelines/configs/materials/seed.toml`), as a path.
+pub fn seed_material() -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../pipelines/configs/materials/seed.toml")
+        .to_string_lossy()
+        .into_owned()
+}
+
 /// Runs a tool binary with `args` and panics with its stderr unless it succeeds.
 pub fn run_tool(name: &str, args: &[&str]) {
     let o = std::process::Command::new(tool(name))

@@ -19,7 +19,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use pipeline_tests::{SMALL_RUN, run_tool, small_cube_place, tool};
+use pipeline_tests::{SMALL_RUN, run_tool, seed_material, small_cube_place, tool};
 
 const DEFAULT_MUTATIONS: usize = 1000;
 const TIMEOUT: Duration = Duration::from_secs(20);
@@ -186,6 +186,16 @@ struct Reader {
     restart_dir: Option<PathBuf>,
 }
 
+/// A reader of a file (not a restart).
+fn reader(name: &'static str, tool: &'static str, args: Vec<String>) -> Reader {
+    Reader {
+        name,
+        tool,
+        args,
+        restart_dir: None,
+    }
+}
+
 fn run_once(r: &Reader, file: &Path, work: &Path) -> std::process::Output {
     let args: Vec<String> = match &r.restart_dir {
         Some(src) => {
@@ -326,9 +336,7 @@ fn every_reader_survives_every_mutation_of_every_artifact_kind() {
     run_tool("place", &place);
     run_tool("tessellate", &[&parts, "-o", &tess, "-q"]);
     std::fs::write(d.path().join("run.toml"), SMALL_RUN).unwrap();
-    let mat =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pipelines/configs/materials/seed.toml");
-    let mat = mat.to_string_lossy().into_owned();
+    let mat = seed_material();
     let run_dir = d.path().join("killed");
     let o = Command::new(tool("ldpm-run"))
         .args([
@@ -365,22 +373,12 @@ fn every_reader_survives_every_mutation_of_every_artifact_kind() {
             "2D field",
             f2.clone().into(),
             vec![
-                Reader {
-                    name: "rfgen info",
-                    tool: "rfgen",
-                    args: s(&["info", "{}"]),
-                    restart_dir: None,
-                },
-                Reader {
-                    name: "rfgen spectrum",
-                    tool: "rfgen",
-                    args: s(&["spectrum", "{}"]),
-                    restart_dir: None,
-                },
-                Reader {
-                    name: "mmed measure",
-                    tool: "mmed",
-                    args: s(&[
+                reader("rfgen info", "rfgen", s(&["info", "{}"])),
+                reader("rfgen spectrum", "rfgen", s(&["spectrum", "{}"])),
+                reader(
+                    "mmed measure",
+                    "mmed",
+                    s(&[
                         "measure",
                         "{}",
                         "-q",
@@ -389,24 +387,22 @@ fn every_reader_survives_every_mutation_of_every_artifact_kind() {
                         "--boundary",
                         "periodic",
                     ]),
-                    restart_dir: None,
-                },
+                ),
             ],
         ),
         (
             "3D field",
             f3.clone().into(),
             vec![
-                Reader {
-                    name: "rfgen combine",
-                    tool: "rfgen",
-                    args: s(&["combine", "{}", "{}", "-q", "-o", "{out}/c.field"]),
-                    restart_dir: None,
-                },
-                Reader {
-                    name: "tessellate --material-field",
-                    tool: "tessellate",
-                    args: s(&[
+                reader(
+                    "rfgen combine",
+                    "rfgen",
+                    s(&["combine", "{}", "{}", "-q", "-o", "{out}/c.field"]),
+                ),
+                reader(
+                    "tessellate --material-field",
+                    "tessellate",
+                    s(&[
                         &parts,
                         "-o",
                         "{out}/m.tess",
@@ -422,42 +418,30 @@ fn every_reader_survives_every_mutation_of_every_artifact_kind() {
                         "--cov",
                         "0.1",
                     ]),
-                    restart_dir: None,
-                },
+                ),
             ],
         ),
         (
             "particles",
             parts.clone().into(),
             vec![
-                Reader {
-                    name: "rfgen info",
-                    tool: "rfgen",
-                    args: s(&["info", "{}"]),
-                    restart_dir: None,
-                },
-                Reader {
-                    name: "tessellate",
-                    tool: "tessellate",
-                    args: s(&["{}", "-o", "{out}/t.tess", "-q", "--threads", "1"]),
-                    restart_dir: None,
-                },
+                reader("rfgen info", "rfgen", s(&["info", "{}"])),
+                reader(
+                    "tessellate",
+                    "tessellate",
+                    s(&["{}", "-o", "{out}/t.tess", "-q", "--threads", "1"]),
+                ),
             ],
         ),
         (
             "tessellation",
             tess.clone().into(),
             vec![
-                Reader {
-                    name: "rfgen info",
-                    tool: "rfgen",
-                    args: s(&["info", "{}"]),
-                    restart_dir: None,
-                },
-                Reader {
-                    name: "ldpm-run",
-                    tool: "ldpm-run",
-                    args: s(&[
+                reader("rfgen info", "rfgen", s(&["info", "{}"])),
+                reader(
+                    "ldpm-run",
+                    "ldpm-run",
+                    s(&[
                         "{}",
                         "--material",
                         &mat,
@@ -475,8 +459,7 @@ fn every_reader_survives_every_mutation_of_every_artifact_kind() {
                         "--set",
                         short[2],
                     ]),
-                    restart_dir: None,
-                },
+                ),
             ],
         ),
         (

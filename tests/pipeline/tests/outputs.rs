@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use pipeline_tests::{SMALL_RUN, run_tool as run, small_cube_place, tool};
+use pipeline_tests::{SMALL_RUN, run_tool as run, seed_material, small_cube_place, tool};
 
 fn refused(name: &str, args: &[&str], path: &str) {
     let o = Command::new(tool(name)).args(args).output().unwrap();
@@ -48,9 +48,7 @@ fn outputs_under_a_file_or_a_missing_folder_are_refused_before_any_work() {
     run("place", &small_cube_place(&field, &particles, &[]));
     run("tessellate", &[&particles, "-o", &tess, "-q"]);
     std::fs::write(dir.path().join("run.toml"), SMALL_RUN).unwrap();
-    let mat =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pipelines/configs/materials/seed.toml");
-    let mat = mat.to_string_lossy().into_owned();
+    let mat = seed_material();
     for bad in [p("file/out"), p("missing/out")] {
         let (f, j, png) = (
             format!("{bad}.field"),

@@ -399,16 +399,19 @@ fn killed_run(tess: &str, cfg: &str, part: &Path, cwd: &Path) -> Output {
         .unwrap()
 }
 
+/// The fixture's run killed in `dir/part`: (tess, config, part, part as text).
+fn killed_fixture(dir: &Path) -> (String, String, std::path::PathBuf, String) {
+    let (tess, cfg) = fixture(dir);
+    let part = dir.join("part");
+    let p = part.to_string_lossy().into_owned();
+    assert_eq!(killed_run(&tess, &cfg, &part, dir).status.code(), Some(1));
+    (tess, cfg, part, p)
+}
+
 #[test]
 fn a_restart_refuses_an_edited_config_unless_forced_and_records_it() {
     let d = tempfile::tempdir().unwrap();
-    let (tess, cfg) = fixture(d.path());
-    let part = d.path().join("part");
-    let p = part.to_string_lossy().into_owned();
-    assert_eq!(
-        killed_run(&tess, &cfg, &part, d.path()).status.code(),
-        Some(1)
-    );
+    let (tess, cfg, part, p) = killed_fixture(d.path());
     let rec: ldpm_run::rundir::InputsRecord =
         serde_json::from_str(&std::fs::read_to_string(part.join("inputs.json")).unwrap()).unwrap();
     assert_eq!(
@@ -547,13 +550,7 @@ fn a_new_run_into_an_old_run_directory_clears_the_old_outputs_first() {
 #[test]
 fn a_restart_names_the_missing_file() {
     let d = tempfile::tempdir().unwrap();
-    let (tess, cfg) = fixture(d.path());
-    let part = d.path().join("part");
-    let p = part.to_string_lossy().into_owned();
-    assert_eq!(
-        killed_run(&tess, &cfg, &part, d.path()).status.code(),
-        Some(1)
-    );
+    let (tess, cfg, part, p) = killed_fixture(d.path());
     std::fs::remove_file(part.join("curve.csv.part")).unwrap();
     let o = ldpm_run(&["--restart", &p, "-q"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
