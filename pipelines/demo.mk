@@ -16,6 +16,12 @@ BEAMCFG  := pipelines/configs/runs/demo_beam_bending.toml
 
 FIELD_N ?= 64
 
+# One line per stage: recipes are not echoed (`make demo V=1` echoes them), and the tools
+# whose reports run to several lines write them to a `.log` beside their output.
+ifneq ($(V),1)
+.SILENT:
+endif
+
 .PHONY: all fields correlation placement tessellation runs
 all: fields correlation placement tessellation runs campaign
 	@echo "demo: results in $(OUT)/ (statistics and charts of the reduced campaign in $(OUT)/stats/)"
@@ -41,32 +47,39 @@ $(OUT)/random2d_power_a3.field:
 	$(RFGEN) random --dim 2 --n 256 --a 3 --convention power --seed 2019 -q -o $@
 
 $(OUT)/mmed.json: $(OUT)/random2d_power_a3.field
-	$(MMED) measure $< --size 150 --overlay $(OUT)/mmed_overlay.png --circles $(OUT)/mmed_circles.csv -o $@ -q
+	$(MMED) measure $< --size 150 --overlay $(OUT)/mmed_overlay.png --circles $(OUT)/mmed_circles.csv -o $@ -q > $@.log
+	echo "mmed measure (components): $@"
 
 # The same field with the seed's detector (SURF blobs on the filtered binary image).
 $(OUT)/mmed_surf.json: $(OUT)/random2d_power_a3.field
-	$(MMED) measure $< --detector surf --size 150 --overlay $(OUT)/mmed_surf_overlay.png --circles $(OUT)/mmed_surf_circles.csv -o $@ -q
+	$(MMED) measure $< --detector surf --size 150 --overlay $(OUT)/mmed_surf_overlay.png --circles $(OUT)/mmed_surf_circles.csv -o $@ -q > $@.log
+	echo "mmed measure (surf): $@"
 
 # RAL against the spectral exponent a (the analogue of the seed's Table 1), with a chart.
 $(OUT)/mmed_sweep.csv:
 	@mkdir -p $(OUT)
-	$(MMED) sweep --n 256 -R 4 --convention power --chart $(OUT)/mmed_sweep.png --chart $(OUT)/mmed_sweep.svg --csv $@ -q
+	$(MMED) sweep --n 256 -R 4 --convention power --chart $(OUT)/mmed_sweep.png --chart $(OUT)/mmed_sweep.svg --csv $@ -q > $@.log
+	echo "mmed sweep: $@"
 
 # Meso-structures of the 50 mm demo cube: independent random placement and placement governed
 # by the a = 3 random field (PGGF-R), with the sieve curve of the IRPP set.
 $(OUT)/cube_irpp.particles: $(SPEC)
 	@mkdir -p $(OUT)
-	$(PLACE) -c $(SPEC) --scheme irpp --seed 1 -q -o $@ --vtk $(OUT)/cube_irpp.vtp --report $(OUT)/cube_irpp_place.json --sieve-plot $(OUT)/cube_irpp_sieve.png
+	$(PLACE) -c $(SPEC) --scheme irpp --seed 1 -q -o $@ --vtk $(OUT)/cube_irpp.vtp --report $(OUT)/cube_irpp_place.json --sieve-plot $(OUT)/cube_irpp_sieve.png > $@.log
+	echo "place (irpp): $@"
 
 $(OUT)/cube_pggf.particles: $(SPEC) $(OUT)/random_a3.field
-	$(PLACE) -c $(SPEC) --scheme pggf --field $(OUT)/random_a3.field --seed 1 -q -o $@ --vtk $(OUT)/cube_pggf.vtp --report $(OUT)/cube_pggf_place.json
+	$(PLACE) -c $(SPEC) --scheme pggf --field $(OUT)/random_a3.field --seed 1 -q -o $@ --vtk $(OUT)/cube_pggf.vtp --report $(OUT)/cube_pggf_place.json > $@.log
+	echo "place (pggf): $@"
 
 # LDPM tessellations (and one with a tensile-strength field on the facets).
 $(OUT)/%.tess: $(OUT)/%.particles
-	$(TESS) $< -o $@ --vtk $(OUT)/$*.vtu --report $(OUT)/$*_tess.json -q > /dev/null
+	$(TESS) $< -o $@ --vtk $(OUT)/$*.vtu --report $(OUT)/$*_tess.json -q > $@.log
+	echo "tessellate: $@"
 
 $(OUT)/cube_irpp_ft.tess: $(OUT)/cube_irpp.particles $(OUT)/random_a3.field
-	$(TESS) $< -o $@ --material-field $(OUT)/random_a3.field --property tensile_strength --mean 2.54 --cov 0.2 --transform lognormal -q > /dev/null
+	$(TESS) $< -o $@ --material-field $(OUT)/random_a3.field --property tensile_strength --mean 2.54 --cov 0.2 --transform lognormal -q > $@.log
+	echo "tessellate (tensile-strength field): $@"
 
 # Compression of the IRPP cube between frictional platens to past the peak (quick-look loading
 # rate, docs/ldpm-run.md): curve.csv, summary.json, snapshots at the start, the peak and the end.
@@ -78,7 +91,8 @@ $(OUT)/run_cube_irpp/summary.json: $(OUT)/cube_irpp.tess $(MAT) $(RUNCFG)
 # CMOD; prepeak_dissipation.png shows where the energy went before the peak.
 $(OUT)/beam_irpp.particles: $(BEAMSPEC)
 	@mkdir -p $(OUT)
-	$(PLACE) -c $(BEAMSPEC) --scheme irpp --seed 1 -q -o $@
+	$(PLACE) -c $(BEAMSPEC) --scheme irpp --seed 1 -q -o $@ > $@.log
+	echo "place (beam, irpp): $@"
 
 $(OUT)/run_beam_irpp/summary.json: $(OUT)/beam_irpp.tess $(MAT) $(BEAMCFG)
 	$(RUN) $< --material $(MAT) --config $(BEAMCFG) -o $(OUT)/run_beam_irpp -q --tag geometry=beam --tag scheme=irpp --tag realization=0
