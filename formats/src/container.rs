@@ -173,6 +173,11 @@ fn bincode_config() -> bincode::config::Configuration {
     bincode::config::standard()
 }
 
+/// A checksum as every report and record writes it: 16 lowercase hex digits.
+pub fn checksum_hex(checksum: u64) -> String {
+    format!("{checksum:016x}")
+}
+
 /// xxh3-64 checksum of a byte slice (the container's payload checksum).
 pub fn checksum(bytes: &[u8]) -> u64 {
     xxhash_rust::xxh3::xxh3_64(bytes)
@@ -563,7 +568,12 @@ pub fn remove_stale_temps(dir: &Path, name: Option<&str>) -> usize {
     n
 }
 
-/// The process id in a temporary file's name `.NAME.PID.tmp` (of `NAME`, if given).
+/// The temporary file [`write_atomic`] fills for the file `name` in process `pid`.
+fn temp_name(name: &str, pid: u32) -> String {
+    format!(".{name}.{pid}.tmp")
+}
+
+/// The process id in a temporary file's name ([`temp_name`]; of `NAME`, if given).
 fn temp_owner(file: &str, name: Option<&str>) -> Option<u32> {
     let stem = file.strip_prefix('.')?.strip_suffix(".tmp")?;
     let (target, pid) = stem.rsplit_once('.')?;
@@ -596,11 +606,7 @@ pub fn write_atomic(
     let name = path
         .file_name()
         .ok_or_else(|| io_err(io::Error::new(io::ErrorKind::InvalidInput, "no file name")))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    let tmp = dir.join(temp_name(&name.to_string_lossy(), std::process::id()));
     let result = (|| {
         let file = fs::File::create(&tmp)?;
         let mut w = io::BufWriter::with_capacity(1 << 20, file);
@@ -630,6 +636,14 @@ mod tests {
         let e = c("out/x.png").unwrap_err();
         assert!(e.contains("out/x.png") && e.contains("out/x.field"), "{e}");
         assert!(c("x.tess").is_err() && c("x.vti").is_err());
+    }
+
+    #[test]
+    fn temporary_names_are_parsed_back_to_their_owner() {
+        let t = temp_name("summary.json", 4242);
+        assert_eq!(temp_owner(&t, Some("summary.json")), Some(4242));
+        assert_eq!(temp_owner(&t, None), Some(4242));
+        assert_eq!(temp_owner(&t, Some("curve.csv")), None);
     }
 
     #[test]

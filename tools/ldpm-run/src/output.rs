@@ -126,6 +126,18 @@ pub struct Snapshots {
     pub entries: Vec<(f64, u64)>,
 }
 
+/// Whether `name` is one of [`snapshot_names`]'s (of any step).
+pub fn is_snapshot_name(name: &str) -> bool {
+    name.strip_prefix("facets_")
+        .or_else(|| name.strip_prefix("nodes_"))
+        .and_then(|r| r.strip_suffix(".vtu"))
+        .and_then(|digits| digits.parse::<u64>().ok())
+        .is_some_and(|step| {
+            let (f, n) = snapshot_names(step);
+            name == f || name == n
+        })
+}
+
 fn snapshot_names(step: u64) -> (String, String) {
     (
         format!("facets_{step:07}.vtu"),

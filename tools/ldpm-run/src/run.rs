@@ -124,34 +124,49 @@ fn check_resolution(
     } else {
         "time.safety (or a fixed time.dt)".into()
     };
-    let by_time = t.t_end / dt;
-    if by_time < MIN_STEPS {
+    let ends = Ends::of(config, constraints, dt);
+    if ends.by_time < MIN_STEPS {
         return Err(RunError::Input(format!(
-            "dt = {dt:.4e} s leaves {by_time:.1} steps to time.t_end = {:e} s (at least {MIN_STEPS} are needed to resolve the loading); lower {cause} or raise time.t_end",
-            t.t_end
+            "dt = {dt:.4e} s leaves {:.1} steps to time.t_end = {:e} s (at least {MIN_STEPS} are needed to resolve the loading); lower {cause} or raise time.t_end",
+            ends.by_time, t.t_end
         )));
     }
-    let speed = top_speed(constraints);
-    let max_disp = config.end.max_displacement;
-    if max_disp > 0.0 && speed > 0.0 {
-        let by_disp = max_disp / (speed * dt);
-        if by_disp < MIN_STEPS {
-            return Err(RunError::Input(format!(
-                "dt = {dt:.4e} s at {speed:e} mm/s leaves {by_disp:.1} steps to end.max_displacement = {max_disp} mm (at least {MIN_STEPS} are needed to resolve the loading); lower {cause} or the loading rate"
-            )));
-        }
+    if let Some(by_disp) = ends.by_displacement
+        && by_disp < MIN_STEPS
+    {
+        return Err(RunError::Input(format!(
+            "dt = {dt:.4e} s at {:e} mm/s leaves {by_disp:.1} steps to end.max_displacement = {} mm (at least {MIN_STEPS} are needed to resolve the loading); lower {cause} or the loading rate",
+            ends.speed, config.end.max_displacement
+        )));
     }
     Ok(())
 }
 
-/// The fastest prescribed motion, mm/s (already scaled by `loading.rate_scale`).
-fn top_speed(constraints: &Constraints) -> f64 {
-    constraints
-        .plates
-        .iter()
-        .map(|p| p.motion.top_speed())
-        .chain(constraints.dofs.iter().map(|d| d.motion.top_speed()))
-        .fold(0.0, f64::max)
+/// The steps to the ends a run knows before it starts.
+struct Ends {
+    /// To `time.t_end`.
+    by_time: f64,
+    /// To `end.max_displacement` at the fastest prescribed motion (if both are set).
+    by_displacement: Option<f64>,
+    /// The fastest prescribed motion, mm/s (already scaled by `loading.rate_scale`).
+    speed: f64,
+}
+
+impl Ends {
+    fn of(config: &RunConfig, constraints: &Constraints, dt: f64) -> Self {
+        let speed = constraints
+            .plates
+            .iter()
+            .map(|p| p.motion.top_speed())
+            .chain(constraints.dofs.iter().map(|d| d.motion.top_speed()))
+            .fold(0.0, f64::max);
+        let max_disp = config.end.max_displacement;
+        Self {
+            by_time: config.time.t_end / dt,
+            by_displacement: (max_disp > 0.0 && speed > 0.0).then(|| max_disp / (speed * dt)),
+            speed,
+        }
+    }
 }
 
 impl Setup {
@@ -160,13 +175,12 @@ impl Setup {
     /// post-peak criterion may end the run sooner.
     pub fn expected_steps(&self) -> (f64, &'static str) {
         let c = &self.config;
-        let mut best = (c.time.t_end / self.dt, "time.t_end");
-        let speed = top_speed(&self.constraints);
-        if c.end.max_displacement > 0.0 && speed > 0.0 {
-            let n = c.end.max_displacement / (speed * self.dt);
-            if n < best.0 {
-                best = (n, "end.max_displacement");
-            }
+        let ends = Ends::of(c, &self.constraints, self.dt);
+        let mut best = (ends.by_time, "time.t_end");
+        if let Some(n) = ends.by_displacement
+            && n < best.0
+        {
+            best = (n, "end.max_displacement");
         }
         if c.time.max_steps > 0 && (c.time.max_steps as f64) < best.0 {
             best = (c.time.max_steps as f64, "time.max_steps");
@@ -201,16 +215,11 @@ impl Setup {
         }
         s
     }
-
-    /// How far the run is toward its nearest end, 0 … 1: the largest of the fractions of
-    /// `time.t_end`, `end.max_displacement` and `time.max_steps` reached, and, past the
-    /// peak, of the drop to `end.post_peak_fraction` of it.
-    pub fn progress(&self, t: f64, step: u64, displacement: f64, load: f64, peak: f64) -> f64 {
-        progress_of(&self.config, t, step, displacement, load, peak)
-    }
 }
 
-/// [`Setup::progress`] of a configuration.
+/// How far a run under `c` is toward its nearest end, 0 … 1: the largest of the fractions of
+/// `time.t_end`, `end.max_displacement` and `time.max_steps` reached, and, past the peak, of
+/// the drop to `end.post_peak_fraction` of it.
 pub fn progress_of(
     c: &RunConfig,
     t: f64,
@@ -745,8 +754,14 @@ pub fn run<L: FacetLaw>(
         }
         if s.step % 256 == 0 {
             let rate = (s.step - step0) as f64 / t_start.elapsed().as_secs_f64().max(1e-9);
-            let fraction =
-                setup.progress(s.t, s.step, row.displacement, row.reaction, peak.reaction);
+            let fraction = progress_of(
+                cfg,
+                s.t,
+                s.step,
+                row.displacement,
+                row.reaction,
+                peak.reaction,
+            );
             let stage = if peak.reaction > 0.0 && row.reaction < peak.reaction {
                 format!(
                     ", past the peak at {:.0} % of it",
@@ -914,7 +929,7 @@ fn summarize<L: FacetLaw>(
         version: env!("CARGO_PKG_VERSION").into(),
         tessellation: TessRef {
             path: inp.tess.0.to_string(),
-            checksum: format!("{:016x}", inp.tess.1),
+            checksum: ldpm_formats::container::checksum_hex(inp.tess.1),
         },
         law: inp.law.name().into(),
         tags: inp.tags.clone(),

@@ -83,14 +83,10 @@ pub struct ForcedEdit {
     pub at_step: u64,
 }
 
-/// A checksum as it is recorded.
-pub fn hex(checksum: u64) -> String {
-    format!("{checksum:016x}")
-}
-
 /// The checksum of a text as it is recorded.
 pub fn text_checksum(text: &str) -> String {
-    hex(ldpm_formats::container::checksum(text.as_bytes()))
+    use ldpm_formats::container::{checksum, checksum_hex};
+    checksum_hex(checksum(text.as_bytes()))
 }
 
 /// `path` made absolute (canonical where it exists).
@@ -156,21 +152,18 @@ pub fn legacy_tessellation(dir: &Path, recorded: &str) -> PathBuf {
 pub fn is_run_output(name: &str) -> bool {
     const FILES: [&str; 11] = [
         "config.toml",
-        "tags.json",
+        crate::stage::TAGS,
         "tessellation.path",
         INPUTS,
         "curve.csv",
         "curve.csv.part",
         "summary.json",
-        "checkpoint.ckpt",
+        crate::run::CHECKPOINT,
         "run.pvd",
         "curve.png",
         "prepeak_dissipation.png",
     ];
-    FILES.contains(&name)
-        || ((name.starts_with("facets_") || name.starts_with("nodes_"))
-            && name.ends_with(".vtu")
-            && name.len() == name.find('_').unwrap_or(0) + 1 + 7 + 4)
+    FILES.contains(&name) || crate::output::is_snapshot_name(name)
 }
 
 /// Removes the outputs of an earlier run from `dir` (other files are left alone); returns

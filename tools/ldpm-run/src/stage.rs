@@ -202,11 +202,10 @@ struct Resolved {
     name: String,
     tags: BTreeMap<String, String>,
     restart: bool,
-    /// A new run's sources; a restart's record (if the run wrote one).
+    /// A new run's sources; a restart's record (if the run wrote one: a restart that got
+    /// this far under a `config.toml` of another checksum was told to go on).
     sources: Option<rundir::Sources>,
     record: Option<rundir::InputsRecord>,
-    /// A restart's edit of `config.toml` it was told to continue under: (recorded, found).
-    forced: Option<(String, String)>,
 }
 
 /// A file's record for [`rundir::Sources`].
@@ -227,9 +226,21 @@ fn read(path: &Path) -> Result<String, StageError> {
 /// The config text of a new run: the config, the preset merged under its `[material]`,
 /// then the overrides.
 pub fn compose(fresh: &Fresh) -> Result<String, StageError> {
-    let mut text = read(&fresh.config)?;
+    compose_with_sources(fresh).map(|(text, _)| text)
+}
+
+/// [`compose`], and the record of the files it read (each read once).
+fn compose_with_sources(fresh: &Fresh) -> Result<(String, rundir::Sources), StageError> {
+    let config = read(&fresh.config)?;
+    let mut sources = rundir::Sources {
+        config: file_record(&fresh.config, &config),
+        material: None,
+        overrides: fresh.overrides.clone(),
+    };
+    let mut text = config;
     if let Some(m) = &fresh.material {
         let preset = read(m)?;
+        sources.material = Some(file_record(m, &preset));
         text = crate::config::merge_material_preset(&text, &preset).map_err(|problem| {
             StageError::Config {
                 file: format!("{} + {}", fresh.config.display(), m.display()),
@@ -237,13 +248,15 @@ pub fn compose(fresh: &Fresh) -> Result<String, StageError> {
             }
         })?;
     }
-    crate::config::apply_overrides(&text, &fresh.overrides).map_err(|e| match e.set {
-        Some(_) => StageError::Override(e),
-        None => StageError::Config {
-            file: fresh.config.display().to_string(),
-            problem: e.problem,
-        },
-    })
+    let text =
+        crate::config::apply_overrides(&text, &fresh.overrides).map_err(|e| match e.set {
+            Some(_) => StageError::Override(e),
+            None => StageError::Config {
+                file: fresh.config.display().to_string(),
+                problem: e.problem,
+            },
+        })?;
+    Ok((text, sources))
 }
 
 /// The input a new run's config error comes from: an override (the first that breaks a
@@ -310,15 +323,7 @@ fn resolve(start: &Start) -> Result<Resolved, StageError> {
         Start::Fresh(f) => {
             // before any work: a run directory under a file fails only after the setup
             ldpm_formats::container::check_dir_output(&f.dir).map_err(StageError::Output)?;
-            let text = compose(f)?;
-            let sources = rundir::Sources {
-                config: file_record(&f.config, &read(&f.config)?),
-                material: match &f.material {
-                    Some(m) => Some(file_record(m, &read(m)?)),
-                    None => None,
-                },
-                overrides: f.overrides.clone(),
-            };
+            let (text, sources) = compose_with_sources(f)?;
             Ok(Resolved {
                 dir: f.dir.clone(),
                 tess: f.tess.clone(),
@@ -329,7 +334,6 @@ fn resolve(start: &Start) -> Result<Resolved, StageError> {
                 restart: false,
                 sources: Some(sources),
                 record: None,
-                forced: None,
             })
         }
         Start::Restart {
@@ -389,20 +393,16 @@ fn resolve(start: &Start) -> Result<Resolved, StageError> {
             } else {
                 None
             };
-            let mut forced = None;
             let (tess, tess_given) = match &record {
                 Some(r) => {
                     let found = rundir::text_checksum(&text);
-                    if found != r.config_checksum {
-                        if !force_edited {
-                            return Err(StageError::Edited {
-                                dir: dir.clone(),
-                                file: "config.toml".into(),
-                                recorded: r.config_checksum.clone(),
-                                found,
-                            });
-                        }
-                        forced = Some((r.config_checksum.clone(), found));
+                    if found != r.config_checksum && !force_edited {
+                        return Err(StageError::Edited {
+                            dir: dir.clone(),
+                            file: "config.toml".into(),
+                            recorded: r.config_checksum.clone(),
+                            found,
+                        });
                     }
                     let t = rundir::find_tessellation(dir, &r.tessellation).map_err(|problem| {
                         StageError::Restart {
@@ -437,7 +437,6 @@ fn resolve(start: &Start) -> Result<Resolved, StageError> {
                 restart: true,
                 sources: None,
                 record,
-                forced,
             })
         }
     }
@@ -585,15 +584,15 @@ fn drive<L: FacetLaw>(
                 tess: r.tess.clone(),
             });
         }
-        if let (Some((recorded, found)), Some(record)) = (&r.forced, &r.record) {
+        let found = rundir::text_checksum(&r.text);
+        if let Some(record) = r.record.as_ref().filter(|rec| rec.config_checksum != found) {
             let mut record = record.clone();
             record.forced_edits.push(rundir::ForcedEdit {
                 file: "config.toml".into(),
-                recorded: recorded.clone(),
-                found: found.clone(),
+                recorded: std::mem::replace(&mut record.config_checksum, found.clone()),
+                found,
                 at_step: ck.state.step,
             });
-            record.config_checksum = found.clone();
             write(rundir::INPUTS, &json(&record)?)?;
             observer.event(Event::Warning(&format!(
                 "{}: continuing under an edited config.toml from step {} (recorded in {})",
@@ -627,7 +626,7 @@ fn drive<L: FacetLaw>(
                 given: r.tess_given.clone(),
                 absolute,
                 relative_to_run_dir: relative,
-                checksum: rundir::hex(ctx.checksum),
+                checksum: ldpm_formats::container::checksum_hex(ctx.checksum),
             },
             sources: r.sources.clone().unwrap_or_default(),
             forced_edits: Vec::new(),

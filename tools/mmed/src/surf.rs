@@ -410,27 +410,24 @@ impl Plane {
     /// constant image is bilinear inside each pixel, so this is exact.
     #[inline]
     fn gf(&self, x: f64, y: f64) -> f64 {
-        let (xi, yi) = (floor(x), floor(y));
-        let (fx, fy) = (x - xi as f64, y - yi as f64);
-        let g00 = self.g(xi, yi) as f64;
-        let g10 = self.g(xi + 1, yi) as f64;
-        let g01 = self.g(xi, yi + 1) as f64;
-        let g11 = self.g(xi + 1, yi + 1) as f64;
-        (1.0 - fy) * ((1.0 - fx) * g00 + fx * g10) + fy * ((1.0 - fx) * g01 + fx * g11)
+        bilinear(x, y, |xi, yi| {
+            [
+                self.g(xi, yi),
+                self.g(xi + 1, yi),
+                self.g(xi, yi + 1),
+                self.g(xi + 1, yi + 1),
+            ]
+        })
     }
 
     /// [`Plane::gf`] where `[x, x + 1] × [y, y + 1]` lies inside the image (no clamps).
     #[inline(always)]
     fn gf_inside(&self, x: f64, y: f64) -> f64 {
-        let (xi, yi) = (floor(x), floor(y));
-        let (fx, fy) = (x - xi as f64, y - yi as f64);
-        let k = (xi + (self.w + 1) * yi) as usize;
         let s = self.w as usize + 1;
-        let g00 = self.p[k] as f64;
-        let g10 = self.p[k + 1] as f64;
-        let g01 = self.p[k + s] as f64;
-        let g11 = self.p[k + s + 1] as f64;
-        (1.0 - fy) * ((1.0 - fx) * g00 + fx * g10) + fy * ((1.0 - fx) * g01 + fx * g11)
+        bilinear(x, y, |xi, yi| {
+            let k = (xi + (self.w + 1) * yi) as usize;
+            [self.p[k], self.p[k + 1], self.p[k + s], self.p[k + s + 1]].map(i64::from)
+        })
     }
 
     /// (det, trace) of the same filters at a real centre `(x, y)` (pixel centres at
@@ -465,6 +462,16 @@ impl Plane {
         let (dxx, dyy, dxy) = (dxx * inv, dyy * inv, dxy * inv);
         (dxx * dyy - W_XY * W_XY * dxy * dxy, dxx + dyy)
     }
+}
+
+/// The bilinear blend at `(x, y)` of the integral image's four corners around it
+/// (`corners(xi, yi)` reads `[g(xi, yi), g(xi+1, yi), g(xi, yi+1), g(xi+1, yi+1)]`).
+#[inline(always)]
+fn bilinear(x: f64, y: f64, corners: impl Fn(i64, i64) -> [i64; 4]) -> f64 {
+    let (xi, yi) = (floor(x), floor(y));
+    let (fx, fy) = (x - xi as f64, y - yi as f64);
+    let [g00, g10, g01, g11] = corners(xi, yi).map(|g| g as f64);
+    (1.0 - fy) * ((1.0 - fx) * g00 + fx * g10) + fy * ((1.0 - fx) * g01 + fx * g11)
 }
 
 /// `x.floor()` as an integer. Without SSE4.1 (the baseline x86-64 target) `f64::floor` is

@@ -150,7 +150,7 @@ fn write_field(
     Ok(json!({
         "path": path,
         "vtk": vtk_path,
-        "checksum": format!("{checksum:016x}"),
+        "checksum": ldpm_formats::container::checksum_hex(checksum),
         "shape": field.shape,
         "stats": { "min": field.stats.min, "max": field.stats.max,
                    "mean": field.stats.mean, "std": field.stats.std },
@@ -281,7 +281,7 @@ fn known_kind(kind: &str) -> Option<Option<u32>> {
 
 /// Header, provenance and (for a field) statistics of any ldpmkit artifact.
 pub fn info(file: &Path) -> Result<ArtifactInfo, StageError> {
-    let (header, prov) = ldpm_formats::container::load_provenance(file)?;
+    let header = ldpm_formats::container::peek_header(file)?;
     let unreadable = |why: String| StageError::Unreadable {
         file: file.to_path_buf(),
         why,
@@ -301,32 +301,41 @@ pub fn info(file: &Path) -> Result<ArtifactInfo, StageError> {
         }
         _ => {}
     }
-    // every kind this crate can decode is decoded, so `info` vouches for the payload and
-    // not only for the header (a checkpoint's state is ldpm-run's type: header and
-    // provenance only)
-    match header.kind.as_str() {
-        "particles" => drop(load::<ldpm_formats::particles::Particles>(file)?),
-        "tessellation" => drop(load::<ldpm_formats::tessellation::Tessellation>(file)?),
-        _ => {}
-    }
-    let field = if header.kind == "field" {
-        let f = load::<Field>(file)?.value;
-        Some(FieldSummary {
-            dim: f.dim,
-            shape: f.shape,
-            spacing: f.spacing(),
-            stats: f.stats,
-            generator: format!("{:?}", f.generator),
-        })
-    } else {
-        None
+    // every kind this crate can decode is decoded (one read of the file), so `info` vouches
+    // for the payload and not only for the header; a checkpoint's state is ldpm-run's
+    // type: header and provenance only
+    let (header, prov, field) = match header.kind.as_str() {
+        "field" => {
+            let l = load::<Field>(file)?;
+            let f = &l.value;
+            let summary = FieldSummary {
+                dim: f.dim,
+                shape: f.shape,
+                spacing: f.spacing(),
+                stats: f.stats,
+                generator: format!("{:?}", f.generator),
+            };
+            (header, l.provenance, Some(summary))
+        }
+        "particles" => {
+            let l = load::<ldpm_formats::particles::Particles>(file)?;
+            (header, l.provenance, None)
+        }
+        "tessellation" => {
+            let l = load::<ldpm_formats::tessellation::Tessellation>(file)?;
+            (header, l.provenance, None)
+        }
+        _ => {
+            let (h, p) = ldpm_formats::container::load_provenance(file)?;
+            (h, p, None)
+        }
     };
     Ok(ArtifactInfo {
         path: file.display().to_string(),
         kind: header.kind,
         artifact_version: header.version,
         payload_bytes: header.payload_len,
-        checksum: format!("{:016x}", header.checksum),
+        checksum: ldpm_formats::container::checksum_hex(header.checksum),
         producer: prov.producer,
         producer_version: prov.producer_version,
         seed: prov.seed,
@@ -338,7 +347,7 @@ pub fn info(file: &Path) -> Result<ArtifactInfo, StageError> {
             .map(|r| InputInfo {
                 path: r.path.clone(),
                 kind: r.kind.clone(),
-                checksum: format!("{:016x}", r.checksum),
+                checksum: ldpm_formats::container::checksum_hex(r.checksum),
             })
             .collect(),
         field,
