@@ -2,41 +2,53 @@
 # ldpm-run benchmark: facet throughput (elastic and full law) on the tessellated seed cube
 # (150 mm, d0 = 4, IRPP), per-step time and peak memory, beside Yade's CPM model (cost per
 # interaction per step) in the same run. Prints a Markdown section on stdout.
+# Knobs: STEPS (default 300), D0 (the cube's d0, default the mix's 4 mm), PEAK, PEAK_ALL,
+# PEAK_UNSCALED, PEAK_T_END (below). BENCH_SMOKE=1: d0 = 8 mm, 120 steps, the peak rows
+# (all three specimens) cut at 120 steps, nothing installed (bench/lib.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. bench/lib.sh
 BIN=${BIN:-target/release}
+if smoke; then STEPS=${STEPS:-120}; D0=${D0:-8}; PEAK_ALL=${PEAK_ALL:-1}; fi
 STEPS=${STEPS:-300}
+D0_ARGS=()
+if [ -n "${D0:-}" ]; then D0_ARGS=(--d0 "$D0"); fi
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-"$BIN/place" -c pipelines/configs/specimens/cube150.toml -c pipelines/configs/mix/seed.toml --seed 1 -q -o "$tmp/cube.particles" > /dev/null
+"$BIN/place" -c pipelines/configs/specimens/cube150.toml -c pipelines/configs/mix/seed.toml "${D0_ARGS[@]}" --seed 1 -q -o "$tmp/cube.particles" > /dev/null
 "$BIN/tessellate" "$tmp/cube.particles" -o "$tmp/cube.tess" -q > /dev/null
 sed 's/^vtk_every = 0/vtk_every = 0\nno_vtk = true/' pipelines/configs/runs/cube_compression.toml > "$tmp/run.toml"
+# the extensometer's 6 mm search radius holds surface nodes at d0 = 4; coarser smoke cubes need more
+if smoke; then sed -i 's/^radius = 6.0/radius = 15.0/' "$tmp/run.toml"; fi
 sed 's/^law = "cusatis"/law = "elastic"/' pipelines/configs/materials/seed.toml > "$tmp/elastic.toml"
 row() { # law-file threads
   local out="$tmp/r_$1_$2"
-  local rss
+  local rss=-
+  local timer=()
+  if [ -x /usr/bin/time ]; then timer=(/usr/bin/time -o "$out.rss" -f '%M'); fi
   # A few hundred steps into the ramp the kinetic energy is still a large share of the
   # external work: the quasi-static end check means nothing for a throughput probe.
-  if ! /usr/bin/time -o "$out.rss" -f '%M' "$BIN/ldpm-run" "$tmp/cube.tess" --material "$3" \
+  if ! "${timer[@]}" "$BIN/ldpm-run" "$tmp/cube.tess" --material "$3" \
        --config "$tmp/run.toml" -o "$out" --threads "$2" -q --json \
        --set end.kinetic_error=0 --set end.kinetic_warning=1 > "$out.json" 2> "$out.err"; then
     echo "bench/ldpm-run.sh: ldpm-run ($1, $2 threads) failed:" >&2
     cat "$out.err" >&2
     exit 1
   fi
-  rss=$(tail -1 "$out.rss")
+  if [ -f "$out.rss" ]; then rss=$(tail -1 "$out.rss"); fi
   python3 - "$1" "$2" "$rss" "$out.json" <<'PY'
 import json, sys
-law, threads, rss, path = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
+law, threads, rss, path = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
 d = json.load(open(path))
 f = d["model"]["facets"]
 t = d["timings"]
-print(f"| {law} | {threads} | {f} | {d['steps']} | {t['per_step_s']*1e3:.1f} | {t['ns_per_facet_step']:.1f} | {rss/1024:.0f} | {rss*1024/f:.0f} |")
+mem = "– | –" if rss == "-" else f"{float(rss)/1024:.0f} | {float(rss)*1024/f:.0f}"
+print(f"| {law} | {threads} | {f} | {d['steps']} | {t['per_step_s']*1e3:.1f} | {t['ns_per_facet_step']:.1f} | {mem} |")
 PY
 }
 DT=$("$BIN/ldpm-run" "$tmp/cube.tess" --material "$tmp/elastic.toml" --config "$tmp/run.toml" -o "$tmp/probe" --set time.max_steps=1 -q --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["time_step"]["dt_s"])')
 TEND=$(python3 -c "print($DT * $STEPS)")
 sed -i "s/^t_end = .*/t_end = $TEND/" "$tmp/run.toml"
-echo "### ldpm-run facet throughput (seed cube 150 mm, d0 = 4, IRPP; $STEPS steps)"
+echo "### ldpm-run facet throughput (seed cube 150 mm, d0 = ${D0:-4}, IRPP; $STEPS steps)"
 echo
 echo "| law | threads | facets | steps | ms/step | ns/facet/step | peak RSS (MiB) | bytes/facet |"
 echo "|---|---|---|---|---|---|---|---|"
@@ -57,6 +69,9 @@ peak_row() { # label tess run-config extra-set-args...
   local out="$tmp/peak_${label//[^A-Za-z0-9]/_}"
   local tend=()
   if [ -n "${PEAK_T_END:-}" ]; then tend=(--t-end "$PEAK_T_END"); fi
+  if smoke; then
+    tend=(--set time.max_steps=120 --set end.kinetic_error=0 --set end.kinetic_warning=1 --set gauge.0.radius=15)
+  fi
   "$BIN/ldpm-run" "$tess" --material pipelines/configs/materials/seed.toml \
     --config "$config" -o "$out" -q --threads 2 "${tend[@]}" \
     --set time.estimate=power --set end.post_peak_fraction=0.95 --set output.no_vtk=true "$@" > /dev/null
@@ -80,10 +95,10 @@ if [ "${PEAK:-1}" = 1 ]; then
     peak_row "cube, power step" "$tmp/cube.tess" pipelines/configs/runs/cube_compression.toml
   fi
   if [ "${PEAK_ALL:-0}" = 1 ]; then
-    "$BIN/place" -c pipelines/configs/specimens/beam100x100x400.toml -c pipelines/configs/mix/seed.toml --seed 1 -q -o "$tmp/beam.particles" > /dev/null
+    "$BIN/place" -c pipelines/configs/specimens/beam100x100x400.toml -c pipelines/configs/mix/seed.toml "${D0_ARGS[@]}" --seed 1 -q -o "$tmp/beam.particles" > /dev/null
     "$BIN/tessellate" "$tmp/beam.particles" -o "$tmp/beam.tess" -q > /dev/null
     peak_row "beam, power step, mass ×16" "$tmp/beam.tess" pipelines/configs/runs/beam_bending.toml --set time.mass_scaling=16
-    "$BIN/place" -c pipelines/configs/specimens/cylinder150x300.toml -c pipelines/configs/mix/seed.toml --seed 1 -q -o "$tmp/cyl.particles" > /dev/null
+    "$BIN/place" -c pipelines/configs/specimens/cylinder150x300.toml -c pipelines/configs/mix/seed.toml "${D0_ARGS[@]}" --seed 1 -q -o "$tmp/cyl.particles" > /dev/null
     "$BIN/tessellate" "$tmp/cyl.particles" -o "$tmp/cyl.tess" -q > /dev/null
     peak_row "cylinder, power step, mass ×16" "$tmp/cyl.tess" pipelines/configs/runs/cylinder_compression.toml --set time.mass_scaling=16
   fi
@@ -91,7 +106,11 @@ if [ "${PEAK:-1}" = 1 ]; then
   echo "F@P: nominal stress for compression, load for the beam; D@P: nominal strain, load-point displacement. ms/step and ns/facet/step are averages over the whole run (to 95 % of the peak after it). Goals: the cube under 15 min, at most 100 ns/facet/step. Without mass scaling (PEAK_UNSCALED=1) the run takes 4× the steps; docs/ACCURACY.md measures what mass scaling and rate scaling cost in accuracy."
   echo
 fi
-if ! command -v yade >/dev/null 2>&1; then
+if [ "${BENCH_PEERS:-1}" = 0 ]; then
+  echo "Yade left out (BENCH_PEERS=0); no peer figure."
+  exit 0
+fi
+if ! smoke && ! command -v yade >/dev/null 2>&1; then
   (apt-get install -y -q yade >/dev/null 2>&1 || (apt-get update -q >/dev/null 2>&1 && apt-get install -y -q yade >/dev/null 2>&1)) || true
 fi
 if command -v yade >/dev/null 2>&1; then
@@ -106,5 +125,5 @@ PY
   read -r el cu <<<"$ours"
   echo "Yade $(dpkg-query -W -f="\${Version}" yade 2>/dev/null) CPM, uniaxial compression, 1 thread: $bodies spheres, $inter interactions, $(python3 -c "print(f'{$per*1e3:.2f}')") ms/step, **$ns ns per interaction per step**. ldpm-run on 1 thread: elastic $el ns, full law $cu ns per facet per step: Yade / ldpm-run = $(python3 -c "print(f'{$ns/$el:.1f}')")× (elastic), $(python3 -c "print(f'{$ns/$cu:.1f}')")× (full law)."
 else
-  echo "Yade could not be installed here; no peer figure."
+  echo "Yade is not installed here; no peer figure."
 fi

@@ -3,17 +3,18 @@
 # area filters, circle fits, nearest neighbours) on 1024² rfgen fields, median of 30 runs,
 # beside scikit-image + SciPy (threshold_otsu + clear_border + label + regionprops +
 # cKDTree) on the same image in the same run. Target: under 20 ms per 1024² slice.
-# Prints a Markdown section on stdout.
+# Prints a Markdown section on stdout. Knobs: N (image side, default 1024), REPS (default 30);
+# BENCH_SMOKE=1: 128², 2 repetitions (bench/lib.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PY=$(bash bench/venv.sh)
-if ! "$PY" -c 'import skimage, scipy, numpy' 2>/dev/null; then
-  "$(dirname "$PY")/pip" install -q numpy scipy scikit-image >&2
-fi
+. bench/lib.sh
+PY=$(peer_python numpy,scipy,skimage numpy scipy scikit-image)
+if smoke; then N=${N:-128}; REPS=${REPS:-2}; fi
 REPS=${REPS:-30}
 N=${N:-1024}
-cargo build --release -q -p mmed --example mmed_bench >&2
-EX=target/release/examples/mmed_bench
+BIN=${BIN:-target/release}
+build -p mmed --example mmed_bench
+EX=$BIN/examples/mmed_bench
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 echo "### mmed measure (2D, ${N}², default options: 4-connectivity, area fit, automatic min-area)"
 echo
@@ -22,20 +23,27 @@ echo "|---|---|---|---|---|---|---|"
 for a in 1.0 1.5; do
   "$EX" --n "$N" --a "$a" --reps "$REPS" --threads 1 --npy "$tmp/f.npy" > "$tmp/one.json"
   "$EX" --n "$N" --a "$a" --reps "$REPS" --threads 0 > "$tmp/all.json"
-  "$PY" bench/mmed_peer.py "$tmp/f.npy" --reps "$REPS" > "$tmp/peer.json"
+  if [ -n "$PY" ]; then "$PY" bench/mmed_peer.py "$tmp/f.npy" --reps "$REPS" > "$tmp/peer.json"; else echo null > "$tmp/peer.json"; fi
   python3 - "$a" "$tmp/one.json" "$tmp/all.json" "$tmp/peer.json" <<'PYEOF'
 import json, sys
 a = sys.argv[1]
 one, all_, peer = (json.load(open(p)) for p in sys.argv[2:5])
-print(f"| a = {a} (amplitude) | {one['circles']} | {one['median_ms']:.2f} | {all_['median_ms']:.2f} "
-      f"| {peer['median_ms']:.2f} | {peer['median_ms'] / one['median_ms']:.1f}× "
-      f"| {one['mmed_px']:.2f} / {peer['mmed_px']:.2f} |")
+if peer is None:
+    cells = f"– | – | {one['mmed_px']:.2f} / –"
+else:
+    cells = (f"{peer['median_ms']:.2f} | {peer['median_ms'] / one['median_ms']:.1f}× "
+             f"| {one['mmed_px']:.2f} / {peer['mmed_px']:.2f}")
+print(f"| a = {a} (amplitude) | {one['circles']} | {one['median_ms']:.2f} | {all_['median_ms']:.2f} | {cells} |")
 PYEOF
 done
 echo
 echo "Median of $REPS runs after a warm-up; the field is in memory (no file reading) for both."
 echo "Stage medians of the last mmed run (1 thread, ms): $(python3 -c "import json; print(json.load(open('$tmp/one.json'))['stages_median_ms'])")."
-echo "Peer: $(python3 -c "import json; print(json.load(open('$tmp/peer.json'))['versions'])")."
+if [ -n "$PY" ]; then
+  echo "Peer: $(python3 -c "import json; print(json.load(open('$tmp/peer.json'))['versions'])")."
+else
+  echo "Peer: scikit-image and SciPy are not installed here, no peer figures."
+fi
 
 # SURF detector (issue 15): mmed --detector surf against the components detector on the
 # same field, and scikit-image's blob_doh on the binary image mmed's detector sees.
@@ -49,16 +57,27 @@ for a in 3.0 2.0; do
   "$EX" --n "$N" --a "$a" --convention power --reps "$REPS" --threads 1 --detector surf \
     --mask-npy "$tmp/mask.npy" --circles-csv "$tmp/circles.csv" > "$tmp/s1.json"
   "$EX" --n "$N" --a "$a" --convention power --reps "$REPS" --threads 0 --detector surf > "$tmp/sa.json"
-  "$PY" bench/mmed_surf_peer.py "$tmp/mask.npy" "$tmp/circles.csv" --reps 5 > "$tmp/doh.json"
+  if [ -n "$PY" ]; then
+    "$PY" bench/mmed_surf_peer.py "$tmp/mask.npy" "$tmp/circles.csv" --reps "$(smoke && echo 1 || echo 5)" > "$tmp/doh.json"
+  else
+    echo null > "$tmp/doh.json"
+  fi
   python3 - "$a" "$tmp/c1.json" "$tmp/s1.json" "$tmp/sa.json" "$tmp/doh.json" <<'PYEOF'
 import json, sys
 a = sys.argv[1]
 c1, s1, sa, doh = (json.load(open(p)) for p in sys.argv[2:6])
+if doh is None:
+    peer = "– | – | –"
+else:
+    peer = (f"{doh['peer_blobs']}, {doh['median_ms']:.1f} | {doh['median_ms'] / s1['median_ms']:.1f}× "
+            f"| {doh['matched_within_half_radius']} of {doh['mmed_blobs']}, {doh['median_centre_distance_px']:.2f} px")
 print(f"| a = {a} (power) | {c1['circles']}, {c1['median_ms']:.2f} | {s1['circles']}, {s1['median_ms']:.2f} "
-      f"| {sa['median_ms']:.2f} | {s1['median_ms'] / c1['median_ms']:.1f}× "
-      f"| {doh['peer_blobs']}, {doh['median_ms']:.1f} | {doh['median_ms'] / s1['median_ms']:.1f}× "
-      f"| {doh['matched_within_half_radius']} of {doh['mmed_blobs']}, {doh['median_centre_distance_px']:.2f} px |")
+      f"| {sa['median_ms']:.2f} | {s1['median_ms'] / c1['median_ms']:.1f}× | {peer} |")
 PYEOF
 done
 echo
-echo "blob_doh: min_sigma 2, max_sigma 60, num_sigma 20, threshold 0.01 (its default), on the same 0/1 image; $(python3 -c "import json; print(json.load(open('$tmp/doh.json'))['versions'])")."
+if [ -n "$PY" ]; then
+  echo "blob_doh: min_sigma 2, max_sigma 60, num_sigma 20, threshold 0.01 (its default), on the same 0/1 image; $(python3 -c "import json; print(json.load(open('$tmp/doh.json'))['versions'])")."
+else
+  echo "blob_doh: scikit-image is not installed here, no peer figures."
+fi

@@ -5,12 +5,13 @@
 # beam at d0 = 4. Prints a Markdown section on stdout.
 #
 #   bash bench/place.sh            full run (the d0 = 2 rows take tens of seconds)
-#   QUICK=1 bash bench/place.sh    d0 = 8 only, 1 run (a smoke test of the script)
+#   QUICK=1 bash bench/place.sh    d0 = 8 only, 1 run (also with BENCH_SMOKE=1, bench/lib.sh)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. bench/lib.sh
+if smoke; then QUICK=1; fi
 BIN=${BIN:-target/release}
-[ -x "$BIN/place" ] || cargo build --release -q -p place
-[ -x "$BIN/rfgen" ] || cargo build --release -q -p rfgen
+build -p place -p rfgen
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 MIX=pipelines/configs/mix/seed.toml
 CUBE=pipelines/configs/specimens/cube150.toml
@@ -27,18 +28,18 @@ row() {
     files+=("$tmp/r$r.json")
   done
   local rss
-  rss=$( { /usr/bin/time -f '%M' "$BIN/place" -q --config "$MIX" --config "$spec" --d0 "$d0" --seed 1 "$@" \
-      -o "$tmp/p.particles" >/dev/null; } 2>&1 | tail -1)
+  rss=$(peak_rss_kib "$BIN/place" -q --config "$MIX" --config "$spec" --d0 "$d0" --seed 1 "$@" -o "$tmp/p.particles")
   python3 - "$label" "$d0" "$rss" "${files[@]}" <<'PYEOF'
 import json, statistics, sys
-label, d0, rss, files = sys.argv[1], sys.argv[2], float(sys.argv[3]) / 1024, sys.argv[4:]
+label, d0, rss, files = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4:]
+rss = "–" if rss == "-" else f"{float(rss) / 1024:.0f}"
 rs = [json.load(open(f)) for f in files]
 med = lambda key: statistics.median(r["timings"][key] for r in rs)
 r = rs[0]
 n = r["counts"]["interior"]
 place, total = med("placement"), med("total")
 print(f"| {label} | {d0} | {n} | {r['counts']['surface']} | {r['attempts']['total']} | "
-      f"{med('surface'):.3f} | {place:.3f} | {med('verify'):.3f} | {total:.3f} | {1e6 * total / n:.1f} | {rss:.0f} |")
+      f"{med('surface'):.3f} | {place:.3f} | {med('verify'):.3f} | {total:.3f} | {1e6 * total / n:.1f} | {rss} |")
 PYEOF
 }
 

@@ -8,7 +8,7 @@
 //! 2. `assemble_internal_forces`: a gather over each node's tet list (fixed order, so the
 //!    sum is identical for any thread count). Summing per tet first moves 16 bytes per facet
 //!    through memory instead of 72 and lets the volumetric strain live in a register
-//!    (docs/BENCHMARKS.md);
+//!    (docs/BENCHMARK-RECORDS.md);
 //! 3. `integrate_central_difference`: v_{n+½} = v_{n−½} + Δt M⁻¹(f_int − c M v_{n−½}),
 //!    then the constrained DOFs are overwritten with their prescribed velocity and their
 //!    reactions recorded, and u_{n+1} = u_n + Δt v_{n+½}.

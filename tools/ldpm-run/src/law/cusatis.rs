@@ -252,7 +252,7 @@ pub const EPS_V_FAIL: f64 = 0.2;
 /// division either way), where atan t = t·P(t²) with P = 1 + s·Q(s) and Q the degree-6
 /// least-squares fit on Chebyshev nodes (absolute error below 4e-16 on the interval; P(0) = 1,
 /// so small angles are exact to rounding). `f64::atan2` was 21 % of the wall time of the seed
-/// cube in the damaged regime (docs/BENCHMARKS.md).
+/// cube in the damaged regime (docs/BENCHMARK-RECORDS.md).
 #[inline]
 pub fn atan2_first_quadrant(y: f64, x: f64) -> f64 {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
@@ -551,7 +551,7 @@ impl FacetLaw for Cusatis {
             [0.0; 3]
         } else if e[0] > 0.0 {
             // Fracture and cohesion (§8.3). The hot path of the whole solver: written with as
-            // few square roots and divisions as the law allows (docs/BENCHMARKS.md).
+            // few square roots and divisions as the law allows (docs/BENCHMARK-RECORDS.md).
             let fr = self.rate_factor(input);
             let eff = (e[0] * e[0] + a * et2).sqrt();
             let eff_old = (eo[0] * eo[0] + a * (eo[1] * eo[1] + eo[2] * eo[2])).sqrt();
