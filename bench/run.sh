@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # `make bench`: every benchmark, one after the other (never two timings at once), written to
 # docs/BENCHMARKS.md with the machine and the date. BENCH_OUT writes elsewhere; BENCH_SMOKE=1
-# runs every script at tiny sizes (bench/lib.sh; tests/pipeline/tests/bench_scripts.rs).
+# runs every script at tiny sizes (bench/lib.sh; tests/pipeline/tests/bench_scripts.rs);
+# BENCH_NOTE adds a line to the header (e.g. which background work was stopped).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${BENCH_OUT:-docs/BENCHMARKS.md}
+# runnable tasks now, less the one counting (a 1-min load average lags: it reads high right
+# after other work was stopped)
+others() { awk '/^procs_running/ {print $2 - 1}' /proc/stat; }
 tmp=$(mktemp "$(dirname "$out")/.bench.XXXXXX"); trap 'rm -f "$tmp"' EXIT
 {
   echo "# Benchmarks"
@@ -21,7 +25,7 @@ tmp=$(mktemp "$(dirname "$out")/.bench.XXXXXX"); trap 'rm -f "$tmp"' EXIT
   echo "- machine: $(nproc) vCPU, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(free -g | awk '/Mem:/{print $2}') GiB"
   echo "- toolchain: $(rustc --version)"
   echo "- commit: $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
-  echo "- load average at the start: $(cut -d' ' -f1 /proc/loadavg) (1 min; near 0 when nothing else runs)"
+  echo "- other runnable processes at the start: $(others) (0 when nothing else runs)${BENCH_NOTE:+; $BENCH_NOTE}"
   echo
   for b in bench/rfgen.sh bench/mmed.sh bench/place.sh bench/tessellate.sh bench/ldpm-run.sh bench/mcstats.sh; do
     if [ -x "$b" ] || [ -f "$b" ]; then
@@ -30,7 +34,7 @@ tmp=$(mktemp "$(dirname "$out")/.bench.XXXXXX"); trap 'rm -f "$tmp"' EXIT
       echo
     fi
   done
-  echo "Load average at the end: $(cut -d' ' -f1 /proc/loadavg) (1 min)."
+  echo "Other runnable processes at the end: $(others)."
 } > "$tmp"
 mv "$tmp" "$out"
 echo "wrote $out" >&2

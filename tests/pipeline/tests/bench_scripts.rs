@@ -113,7 +113,7 @@ fn check_report(md: &str, label: &str) -> usize {
         "- date: ",
         "- machine: ",
         "- commit: ",
-        "Load average at the end",
+        "Other runnable processes at the end",
     ] {
         assert!(md.contains(key), "{label}: no `{key}` line");
     }
