@@ -41,6 +41,14 @@ pub trait Artifact: Serialize + DeserializeOwned {
     const KIND: &'static str;
     /// Format version; bump it on every change of the type's fields.
     const VERSION: u32;
+    /// Older format versions this build still reads, through [`Artifact::decode_older`].
+    const OLDER: &'static [u32] = &[];
+    /// Decodes the payload of an older `version` (one of [`Artifact::OLDER`]) into the
+    /// current type; returns the provenance, the value and the bytes used. The payload's
+    /// checksum is verified before.
+    fn decode_older(version: u32, _payload: &[u8]) -> Result<(Provenance, Self, usize), String> {
+        Err(format!("format version {version} has no decoder"))
+    }
     /// Semantic checks after decoding (array lengths agree with the declared shape, …).
     /// A failure is reported as [`ErrorKind::Corrupt`].
     fn validate(&self) -> Result<(), String> {
@@ -169,6 +177,16 @@ impl Error {
     }
 }
 
+/// Decodes a payload as `(Provenance, V)` with the container's bincode settings: for
+/// [`Artifact::decode_older`], which decodes an older layout `V` and converts it.
+pub fn decode_payload<V: DeserializeOwned>(
+    payload: &[u8],
+) -> Result<(Provenance, V, usize), String> {
+    let ((p, v), used): ((Provenance, V), usize) =
+        bincode::serde::decode_from_slice(payload, bincode_config()).map_err(|e| e.to_string())?;
+    Ok((p, v, used))
+}
+
 fn bincode_config() -> bincode::config::Configuration {
     bincode::config::standard()
 }
@@ -293,7 +311,8 @@ pub fn from_bytes<T: Artifact>(path: &Path, bytes: &[u8]) -> Result<Loaded<T>, E
             },
         ));
     }
-    if header.version != T::VERSION {
+    let older = T::OLDER.contains(&header.version);
+    if header.version != T::VERSION && !older {
         return Err(Error::new(
             path,
             ErrorKind::UnsupportedVersion {
@@ -315,9 +334,19 @@ pub fn from_bytes<T: Artifact>(path: &Path, bytes: &[u8]) -> Result<Loaded<T>, E
             )),
         ));
     }
-    let ((provenance, value), used): ((Provenance, T), usize) =
-        bincode::serde::decode_from_slice(payload, bincode_config())
-            .map_err(|e| Error::new(path, ErrorKind::Corrupt(format!("payload: {e}"))))?;
+    let (provenance, value, used) = if older {
+        T::decode_older(header.version, payload).map_err(|e| {
+            Error::new(
+                path,
+                ErrorKind::Corrupt(format!("payload (version {}): {e}", header.version)),
+            )
+        })?
+    } else {
+        let ((provenance, value), used): ((Provenance, T), usize) =
+            bincode::serde::decode_from_slice(payload, bincode_config())
+                .map_err(|e| Error::new(path, ErrorKind::Corrupt(format!("payload: {e}"))))?;
+        (provenance, value, used)
+    };
     if used != payload.len() {
         return Err(Error::new(
             path,

@@ -11,7 +11,8 @@
 //! * [`Provenance`]: producer, version, full parameters (JSON), seed and input checksums,
 //!   carried by every artifact.
 //! * One module per artifact type: [`field`] (`*.field`), [`particles`] (`*.particles`),
-//!   [`tessellation`] (`*.tess`).
+//!   [`tessellation`] (`*.tess`); [`zoning`] the zones of a multi-resolution specimen
+//!   (written by `place` into `*.particles`, read by `tessellate`).
 //! * [`chart`]: line / marker / bar charts with error bars as PNG and SVG (plotters with an
 //!   embedded font, hermetic), and atomic PNG writers for raw images.
 //! * [`vtk`]: VTK XML writers for ParaView (`.vti` now; PolyData, UnstructuredGrid and `.pvd`
@@ -43,6 +44,7 @@ pub mod stage;
 pub mod tessellation;
 pub mod vec3;
 pub mod vtk;
+pub mod zoning;
 
 pub use container::{Artifact, Error, ErrorKind, Loaded, checksum_file, load, peek_header, save};
 pub use provenance::{InputRef, Provenance};

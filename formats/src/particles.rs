@@ -38,7 +38,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::container::Artifact;
+use crate::Provenance;
+use crate::container::{Artifact, decode_payload};
+pub use crate::zoning::Zoning;
 
 /// Specimen geometry. The bounding box starts at the origin; compression specimens load
 /// along z, beams have x as the long axis (see DESIGN.md "Units and axes"). Lengths in mm.
@@ -146,6 +148,47 @@ pub struct Particles {
     pub intensity: Vec<f32>,
     /// Surface faces with their triangulations.
     pub faces: Vec<SurfaceFace>,
+    /// Zones of finer particles (multi-resolution placement), `None` for a specimen at one
+    /// `d_0`: where a zone and its transition lower `d_min`, surface nodes take the
+    /// fictitious diameter of the local `d_min` instead of `grading.d0`.
+    pub zoning: Option<Zoning>,
+}
+
+/// Version 1 of the layout: [`Particles`] before zones (read, never written).
+#[derive(Deserialize)]
+struct ParticlesV1 {
+    specimen: Specimen,
+    grading: Grading,
+    aggregate_fraction: f64,
+    target_volume: f64,
+    placed_volume: f64,
+    scheme: String,
+    gap_factor: f64,
+    positions: Vec<[f64; 3]>,
+    diameters: Vec<f64>,
+    kinds: Vec<NodeKind>,
+    intensity: Vec<f32>,
+    faces: Vec<SurfaceFace>,
+}
+
+impl From<ParticlesV1> for Particles {
+    fn from(v: ParticlesV1) -> Self {
+        Particles {
+            specimen: v.specimen,
+            grading: v.grading,
+            aggregate_fraction: v.aggregate_fraction,
+            target_volume: v.target_volume,
+            placed_volume: v.placed_volume,
+            scheme: v.scheme,
+            gap_factor: v.gap_factor,
+            positions: v.positions,
+            diameters: v.diameters,
+            kinds: v.kinds,
+            intensity: v.intensity,
+            faces: v.faces,
+            zoning: None,
+        }
+    }
 }
 
 impl Particles {
@@ -170,7 +213,15 @@ impl Particles {
 
 impl Artifact for Particles {
     const KIND: &'static str = "particles";
-    const VERSION: u32 = 1;
+    /// 2: [`Particles::zoning`] added; version 1 files are read as unzoned.
+    const VERSION: u32 = 2;
+    const OLDER: &'static [u32] = &[1];
+
+    fn decode_older(version: u32, payload: &[u8]) -> Result<(Provenance, Self, usize), String> {
+        debug_assert_eq!(version, 1);
+        let (p, v, used) = decode_payload::<ParticlesV1>(payload)?;
+        Ok((p, v.into(), used))
+    }
 
     fn validate(&self) -> Result<(), String> {
         let n = self.positions.len();
@@ -191,6 +242,9 @@ impl Artifact for Particles {
             || self.diameters.iter().any(|d| !d.is_finite() || *d < 0.0)
         {
             return Err("non-finite position or negative diameter".into());
+        }
+        if let Some(z) = &self.zoning {
+            z.validate()?;
         }
         for f in &self.faces {
             if f.nodes
@@ -248,7 +302,55 @@ mod tests {
                 nodes: vec![0, 1, 2],
                 triangles: vec![[0, 2, 1]],
             }],
+            zoning: None,
         }
+    }
+
+    /// A version-1 file (the layout before zones) reads as an unzoned set.
+    #[test]
+    fn version_1_files_read_as_unzoned() {
+        use crate::container::{HEADER_LEN, checksum, from_bytes, to_bytes};
+        let p = sample();
+        let prov = Provenance::new("t", "0", "{}", Some(3));
+        let v2 = to_bytes(&prov, &p).unwrap();
+        // version 1 is version 2 without the trailing `Option` tag of `zoning` (None: one 0)
+        assert_eq!(*v2.last().unwrap(), 0);
+        let payload = &v2[HEADER_LEN..v2.len() - 1];
+        let mut v1 = v2[..HEADER_LEN].to_vec();
+        v1[24..28].copy_from_slice(&1u32.to_le_bytes());
+        v1[32..40].copy_from_slice(&(payload.len() as u64).to_le_bytes());
+        v1[40..48].copy_from_slice(&checksum(payload).to_le_bytes());
+        v1.extend_from_slice(payload);
+        let back = from_bytes::<Particles>(std::path::Path::new("v1.particles"), &v1).unwrap();
+        assert_eq!(back.value, p);
+        assert_eq!(back.provenance, prov);
+        // a version this build does not know is still refused
+        let mut v9 = v1.clone();
+        v9[24..28].copy_from_slice(&9u32.to_le_bytes());
+        assert!(from_bytes::<Particles>(std::path::Path::new("v9.particles"), &v9).is_err());
+    }
+
+    #[test]
+    fn zoned_sets_round_trip_and_bad_zonings_are_refused() {
+        use crate::zoning::Zone;
+        let d = tempfile::tempdir().unwrap();
+        let path = d.path().join("z.particles");
+        let mut p = sample();
+        p.zoning = Some(Zoning {
+            d0_elsewhere: 2.0,
+            transition: 3.0,
+            zones: vec![Zone {
+                name: "fine".into(),
+                d0: 1.0,
+                ranges: [None, None, Some([10.0, 20.0])],
+            }],
+        });
+        save(&path, &Provenance::new("t", "0", "{}", None), &p).unwrap();
+        assert_eq!(load::<Particles>(&path).unwrap().value, p);
+        p.zoning.as_mut().unwrap().zones[0].d0 = 5.0;
+        save(&path, &Provenance::new("t", "0", "{}", None), &p).unwrap();
+        let e = load::<Particles>(&path).unwrap_err().to_string();
+        assert!(e.contains("zone[0] 'fine'"), "{e}");
     }
 
     #[test]

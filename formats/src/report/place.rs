@@ -167,8 +167,34 @@ pub struct PlaceReport {
     pub warnings: Vec<String>,
     /// Reached sieve curve against the target.
     pub sieve: Vec<SievePoint>,
+    /// A zoned specimen: each zone, then the transition and the rest (absent otherwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub zones: Vec<ZoneReport>,
     /// Stage timings, s (not part of the artifact; they vary between runs).
     pub timings: PlaceTimings,
+}
+
+/// One region of a zoned specimen: a zone, the transition around the zones, or the rest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ZoneReport {
+    /// Zone name, `transition` or `elsewhere`.
+    pub name: String,
+    /// Smallest particle diameter there, mm (`None` in the transition, where it varies).
+    pub d0: Option<f64>,
+    /// Volume of the region inside the specimen, mm³ (grid quadrature).
+    pub volume: f64,
+    /// Particles centred in the region.
+    pub particles: usize,
+    /// Their volume over the region's volume.
+    pub aggregate_fraction: f64,
+    /// The simulated fraction the grading asks there, v_a (1 − (d0/d_a)^n) (`None` in the
+    /// transition).
+    pub target_fraction: Option<f64>,
+    /// Kolmogorov–Smirnov statistic of the region's diameters against the Fuller curve of
+    /// its d0 (`None` in the transition or with fewer than 2 particles).
+    pub ks_statistic: Option<f64>,
+    /// The 1 % critical value of that statistic.
+    pub ks_critical_1pct: Option<f64>,
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -207,17 +233,45 @@ impl PlaceReport {
             m.ac_volume_sum
         );
         s += &format!(
-            "  grading: Fuller n = {}, d0 = {} mm, da = {} mm, simulated share {:.4}; sizes KS D = {:.4} (1% critical {:.4})\n",
+            "  grading: Fuller n = {}, d0 = {} mm{}, da = {} mm, simulated share {:.4}; sizes KS D = {:.4} (1% critical {:.4})\n",
             self.grading.fuller_n,
             self.grading.d0,
+            if self.zones.is_empty() {
+                ""
+            } else {
+                " outside the zones"
+            },
             self.grading.da,
             self.grading.simulated_share,
             self.grading.ks_statistic,
             self.grading.ks_critical_1pct
         );
+        for z in &self.zones {
+            let d0 =
+                z.d0.map_or("graded".to_string(), |d| format!("d0 = {d} mm"));
+            let target = z
+                .target_fraction
+                .map_or(String::new(), |t| format!(" (target {t:.4})"));
+            let ks = match (z.ks_statistic, z.ks_critical_1pct) {
+                (Some(k), Some(c)) => format!("; KS D = {k:.4} (1% critical {c:.4})"),
+                _ => String::new(),
+            };
+            s += &format!(
+                "  zone {}: {d0}, {:.4e} mm³, {} particles, aggregate fraction {:.4}{target}{ks}\n",
+                z.name, z.volume, z.particles, z.aggregate_fraction
+            );
+        }
+        let spacing = if self.zones.is_empty() {
+            format!("surface spacing {} mm", self.surface.spacing)
+        } else {
+            format!(
+                "surface spacing {} mm outside the zones, finer in them",
+                self.surface.spacing
+            )
+        };
         s += &format!(
-            "  nodes: {} vertex, {} edge, {} face, {} particles ({} in all); surface spacing {} mm\n",
-            c.vertex, c.edge, c.face, c.interior, c.total, self.surface.spacing
+            "  nodes: {} vertex, {} edge, {} face, {} particles ({} in all); {spacing}\n",
+            c.vertex, c.edge, c.face, c.interior, c.total
         );
         s += &format!(
             "  volume: target {:.6e} mm³ ({:.4} of the specimen), placed {:.6e} mm³ ({:.4}); shortfall {:.3} largest-particle volumes\n",
@@ -374,6 +428,14 @@ pub struct AttemptStats {
     pub drawn_from_live_voxels: u64,
     /// Fraction of the dead-voxel map marked at the end.
     pub dead_voxel_fraction: f64,
+    /// Positions rejected because the particle is finer than the zoning's `d_min` there
+    /// (present only for a zoned specimen).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rejected_zone: u64,
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }
 
 /// Smallest gaps and rule violations of a particle set.

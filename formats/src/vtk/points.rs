@@ -208,6 +208,7 @@ mod tests {
                 nodes: vec![0, 1, 2],
                 triangles: vec![[0, 2, 1]],
             }],
+            zoning: None,
         }
     }
 

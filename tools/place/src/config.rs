@@ -42,10 +42,11 @@ use ldpm_formats::particles::Specimen;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{PlaceError, input};
-use crate::geometry;
+use crate::geometry::{self, Geometry};
 use crate::grading::Fuller;
 use crate::mix::{MixDesign, MixRoute};
 use crate::placement::{Sampler, Scheme};
+use ldpm_formats::zoning::{Zone, Zoning};
 
 /// Specimen shape names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -133,6 +134,25 @@ pub struct PlacementLayer {
     pub sampler: Option<Sampler>,
     /// Seed (default 1).
     pub seed: Option<u64>,
+    /// Width of the graded band between a `[[zone]]` and the rest, mm (default 2 d_a).
+    pub zone_transition: Option<f64>,
+}
+
+/// `[[zone]]`: a region of finer particles, where every given range holds
+/// ([`ldpm_formats::zoning`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ZoneLayer {
+    /// Name (default `zone<i>`).
+    pub name: Option<String>,
+    /// Smallest particle diameter in the zone, mm (below grading.d0).
+    pub d0: Option<f64>,
+    /// `[lo, hi]` along x, mm.
+    pub x: Option<[f64; 2]>,
+    /// `[lo, hi]` along y, mm.
+    pub y: Option<[f64; 2]>,
+    /// `[lo, hi]` along z, mm.
+    pub z: Option<[f64; 2]>,
 }
 
 /// One configuration layer (a TOML file or the command-line overrides).
@@ -151,6 +171,9 @@ pub struct ConfigLayer {
     /// `[placement]`.
     #[serde(default)]
     pub placement: PlacementLayer,
+    /// `[[zone]]` tables (a later layer's list replaces an earlier one's).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub zone: Vec<ZoneLayer>,
 }
 
 /// Placement parameters after defaults.
@@ -184,6 +207,9 @@ pub struct Resolved {
     pub grading: Fuller,
     /// Placement.
     pub placement: PlacementConfig,
+    /// Zones of finer particles (`None`: one d0 everywhere).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zoning: Option<Zoning>,
 }
 
 impl Resolved {
@@ -195,6 +221,29 @@ impl Resolved {
     /// Radius a surface node counts with in the gap rule, mm.
     pub fn surface_node_radius_mm(&self) -> f64 {
         0.5 * self.placement.surface_node_diameter * self.grading.d0
+    }
+
+    /// The gap-rule radius of each surface node at `positions` (that of the local d0), mm.
+    pub fn surface_node_radii(&self, positions: &[[f64; 3]]) -> Vec<f64> {
+        positions
+            .iter()
+            .map(|&x| 0.5 * self.placement.surface_node_diameter * self.d0_at(x))
+            .collect()
+    }
+
+    /// The local d0 at `x`: the zoning's `d_min`, or the grading's d0, mm.
+    pub fn d0_at(&self, x: [f64; 3]) -> f64 {
+        match &self.zoning {
+            Some(z) => z.d_min(x),
+            None => self.grading.d0,
+        }
+    }
+
+    /// The finest d0 anywhere in the specimen, mm.
+    pub fn finest_d0(&self) -> f64 {
+        self.zoning
+            .as_ref()
+            .map_or(self.grading.d0, Zoning::finest_d0)
     }
 }
 
@@ -275,12 +324,19 @@ impl ConfigLayer {
             max_attempts: or(&b.max_attempts, &a.max_attempts),
             sampler: or(&b.sampler, &a.sampler),
             seed: or(&b.seed, &a.seed),
+            zone_transition: or(&b.zone_transition, &a.zone_transition),
+        };
+        let zone = if later.zone.is_empty() {
+            self.zone.clone()
+        } else {
+            later.zone.clone()
         };
         ConfigLayer {
             specimen,
             mix,
             grading,
             placement,
+            zone,
         }
     }
 
@@ -432,8 +488,14 @@ impl ConfigLayer {
                 g.inscribed_diameter()
             )));
         }
-        let target = g.volume() * mix_report.aggregate_fraction * grading.simulated_share();
-        let n = target / grading.mean_particle_volume();
+        let zoning = self.zoning(&grading, g.as_ref())?;
+        // the particle count is bounded by that of the specimen at its finest d0
+        let finest = match &zoning {
+            Some(z) => Fuller::new(grading.n, z.finest_d0(), grading.da).map_err(input)?,
+            None => grading,
+        };
+        let target = g.volume() * mix_report.aggregate_fraction * finest.simulated_share();
+        let n = target / finest.mean_particle_volume();
         if n > 5.0e7 {
             return Err(input(format!(
                 "about {n:.2e} particles for d0 = {} mm in {}: too many (limit 5e7); raise grading.d0",
@@ -446,7 +508,55 @@ impl ConfigLayer {
             mix,
             grading,
             placement,
+            zoning,
         })
+    }
+
+    /// The `[[zone]]` tables as a checked zoning (`None` without zones). Each zone must meet
+    /// the specimen.
+    fn zoning(&self, grading: &Fuller, g: &dyn Geometry) -> Result<Option<Zoning>, PlaceError> {
+        if self.zone.is_empty() {
+            if let Some(w) = self.placement.zone_transition {
+                return Err(input(format!(
+                    "placement.zone_transition = {w} mm is set but no [[zone]] is declared; remove it or add a zone"
+                )));
+            }
+            return Ok(None);
+        }
+        let zones = self
+            .zone
+            .iter()
+            .enumerate()
+            .map(|(i, z)| {
+                let name = z.name.clone().unwrap_or_else(|| format!("zone{i}"));
+                let d0 = z.d0.ok_or_else(|| {
+                    input(format!(
+                        "zone[{i}] '{name}': d0 is missing; give the zone's smallest particle size in mm (e.g. d0 = 4)"
+                    ))
+                })?;
+                Ok(Zone {
+                    name,
+                    d0,
+                    ranges: [z.x, z.y, z.z],
+                })
+            })
+            .collect::<Result<Vec<_>, PlaceError>>()?;
+        let zoning = Zoning {
+            d0_elsewhere: grading.d0,
+            transition: self.placement.zone_transition.unwrap_or(2.0 * grading.da),
+            zones,
+        };
+        zoning.validate().map_err(input)?;
+        let bbox = g.bbox();
+        for (i, z) in zoning.zones.iter().enumerate() {
+            if z.distance_to_box([0.0; 3], bbox) > 0.0 {
+                return Err(input(format!(
+                    "zone[{i}] '{}' lies outside the specimen's box [0, {}] × [0, {}] × [0, {}] mm; fix its x, y, z ranges",
+                    z.name, bbox[0], bbox[1], bbox[2]
+                )));
+            }
+        }
+        Ok(Some(zoning))
     }
 }
 

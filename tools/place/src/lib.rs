@@ -59,5 +59,6 @@ pub mod run;
 pub mod stage;
 pub mod surface;
 pub mod verify;
+pub mod zones;
 
 pub use error::{JamInfo, PlaceError};

@@ -55,6 +55,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use ldpm_formats::field::Field;
+use ldpm_formats::zoning::Zoning;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -173,12 +174,25 @@ impl<'a> FieldMap<'a> {
 enum Outcome {
     Accept,
     Boundary,
+    /// Finer than the zoning allows there.
+    Zone,
     DeadVoxel,
     Overlap,
 }
 
+/// The zones of a multi-resolution specimen as the placement sees them: where each size may
+/// go, and the gap-rule radius of each surface node (that of the local d0).
+#[derive(Debug, Clone, Copy)]
+pub struct Zoned<'a> {
+    /// The zoning.
+    pub zoning: &'a Zoning,
+    /// Gap-rule radius of each surface node, mm (same order as the surface positions).
+    pub surface_radii: &'a [f64],
+}
+
 struct Placer<'a> {
     geometry: &'a dyn Geometry,
+    zoning: Option<&'a Zoning>,
     grid: SphereGrid,
     /// Dead-voxel map for the smallest radius of the list (see `deadmap`).
     dead: Option<DeadMap>,
@@ -193,19 +207,24 @@ impl<'a> Placer<'a> {
         surface: &[[f64; 3]],
         diameters: &[f64],
         rules: &Rules,
+        zoned: Option<Zoned<'a>>,
     ) -> Self {
         let (d_max, d_min) = extremes(diameters);
         let factor = 1.0 + rules.gap_factor;
         let reach_min = factor * 0.5 * d_min;
-        let reach_max = factor * (0.5 * d_max).max(rules.surface_node_radius);
+        let radius_of = |i: usize| zoned.map_or(rules.surface_node_radius, |z| z.surface_radii[i]);
+        let rs_max = (0..surface.len())
+            .map(radius_of)
+            .fold(rules.surface_node_radius, f64::max);
+        let reach_max = factor * (0.5 * d_max).max(rs_max);
         let mut grid = SphereGrid::new(geometry.bbox(), reach_max, 2.0 * reach_min);
         let mut dead = (rules.dead_voxels && !diameters.is_empty()).then(|| {
             let mut m = DeadMap::new(geometry.bbox(), reach_min);
             m.mark_outside(geometry);
             m
         });
-        let rs = factor * rules.surface_node_radius;
-        for &p in surface {
+        for (i, &p) in surface.iter().enumerate() {
+            let rs = factor * radius_of(i);
             grid.insert(p, rs);
             if let Some(m) = dead.as_mut() {
                 m.mark_ball(p, rs);
@@ -213,6 +232,7 @@ impl<'a> Placer<'a> {
         }
         Self {
             geometry,
+            zoning: zoned.map(|z| z.zoning),
             grid,
             dead,
             n_surface: surface.len() as u32,
@@ -234,6 +254,15 @@ impl<'a> Placer<'a> {
         if !boundary_known_ok && !self.geometry.contains(x, reach) {
             self.stats.rejected_boundary += 1;
             return Outcome::Boundary;
+        }
+        // a size may only go where the zoning's d_min allows it (sizes only decrease, so a
+        // position refused here is refused for every later particle too)
+        if self
+            .zoning
+            .is_some_and(|z| z.d_min(x) > 2.0 * r * (1.0 + 1e-12))
+        {
+            self.stats.rejected_zone += 1;
+            return Outcome::Zone;
         }
         if self.dead.as_ref().is_some_and(|m| m.is_dead(x)) {
             self.stats.rejected_dead_voxel += 1;
@@ -279,23 +308,36 @@ fn uniform_in(lo: [f64; 3], hi: [f64; 3], rng: &mut Pcg64Mcg) -> [f64; 3] {
 /// Places `diameters` (largest first) with independent random positions (IRPP).
 ///
 /// `field`, if given, is only sampled at the placed centres (recorded, not governing).
+#[allow(clippy::too_many_arguments)]
 pub fn place_irpp(
     geometry: &dyn Geometry,
     surface: &[[f64; 3]],
     diameters: &[f64],
     rules: &Rules,
+    zoned: Option<Zoned<'_>>,
     field: Option<FieldMap<'_>>,
     seed: u64,
     progress: &mut dyn FnMut(usize),
 ) -> Placed {
     let mut rng = Pcg64Mcg::seed_from_u64(ldpm_formats::seed::derive(seed, STREAM_POSITIONS));
-    let mut placer = Placer::new(geometry, surface, diameters, rules);
+    let mut placer = Placer::new(geometry, surface, diameters, rules, zoned);
     let mut positions = Vec::with_capacity(diameters.len());
     let box_like = is_box(geometry);
     let mut jam = None;
     for (i, &d) in diameters.iter().enumerate() {
         let r = 0.5 * d;
         let (lo, hi) = geometry.sampling_box(placer.factor * r);
+        // a zoned specimen: draw where this size may go (a box inside the sampling box)
+        let (lo, hi) = match zoned {
+            Some(z) => match z.zoning.allowed_box(d, lo, hi) {
+                Some(b) => b,
+                None => {
+                    jam = Some((i, 0));
+                    break;
+                }
+            },
+            None => (lo, hi),
+        };
         let mut tries = 0u64;
         // once most voxels are dead, draw from the live ones only (see `deadmap`)
         let live = rules.sampler == Sampler::Voxel
@@ -321,7 +363,7 @@ pub fn place_irpp(
                             m.mark_if_in_margin(x, geometry);
                         }
                     }
-                    Outcome::Overlap | Outcome::DeadVoxel => {}
+                    Outcome::Zone | Outcome::Overlap | Outcome::DeadVoxel => {}
                 }
             } else {
                 let x = uniform_in(lo, hi, &mut rng);
@@ -481,12 +523,13 @@ pub fn place_pggf(
     surface: &[[f64; 3]],
     diameters: &[f64],
     rules: &Rules,
+    zoned: Option<Zoned<'_>>,
     field: FieldMap<'_>,
     seed: u64,
     progress: &mut dyn FnMut(usize),
 ) -> Placed {
     let mut rng = Pcg64Mcg::seed_from_u64(ldpm_formats::seed::derive(seed, STREAM_POSITIONS));
-    let mut placer = Placer::new(geometry, surface, diameters, rules);
+    let mut placer = Placer::new(geometry, surface, diameters, rules, zoned);
     let mut source = CandidateSource::new(geometry, field);
     let n0 = diameters.len();
     // Candidates in a voxel that is dead for the smallest radius can never be used: they
@@ -671,7 +714,7 @@ mod tests {
         };
         let surf = crate::surface::build_surface(&g, 2.0, 1).positions;
         let ds = sizes(100);
-        let p = place_irpp(&g, &surf, &ds, &rules(), None, 5, &mut |_| {});
+        let p = place_irpp(&g, &surf, &ds, &rules(), None, None, 5, &mut |_| {});
         assert!(p.jam.is_none());
         assert_eq!(p.positions.len(), ds.len());
         brute_ok(&g, &surf, &ds, &p.positions, &rules());
@@ -685,7 +728,7 @@ mod tests {
         // intensity = z / d (a +z gradient)
         let field = Field::from_fn([4, 4, 16], |_, _, k| (k as f32 + 0.5) / 16.0);
         let fm = FieldMap::new(&field, 40.0);
-        let p = place_pggf(&g, &surf, &ds, &rules(), fm, 5, &mut |_| {});
+        let p = place_pggf(&g, &surf, &ds, &rules(), None, fm, 5, &mut |_| {});
         assert!(p.jam.is_none());
         brute_ok(&g, &surf, &ds, &p.positions, &rules());
         assert_eq!(p.intensity.len(), p.positions.len());
@@ -709,7 +752,7 @@ mod tests {
             max_attempts: 2000,
             ..rules()
         };
-        let p = place_irpp(&g, &[], &ds, &r, None, 1, &mut |_| {});
+        let p = place_irpp(&g, &[], &ds, &r, None, None, 1, &mut |_| {});
         let (i, tries) = p.jam.expect("400 spheres of 6 mm do not fit in 20 mm");
         assert_eq!(i, p.positions.len());
         assert_eq!(tries, 2000);
@@ -743,9 +786,9 @@ mod tests {
             cube: true,
         };
         let ds = sizes(200);
-        let a = place_irpp(&g, &[], &ds, &rules(), None, 77, &mut |_| {});
-        let b = place_irpp(&g, &[], &ds, &rules(), None, 77, &mut |_| {});
-        let c = place_irpp(&g, &[], &ds, &rules(), None, 78, &mut |_| {});
+        let a = place_irpp(&g, &[], &ds, &rules(), None, None, 77, &mut |_| {});
+        let b = place_irpp(&g, &[], &ds, &rules(), None, None, 77, &mut |_| {});
+        let c = place_irpp(&g, &[], &ds, &rules(), None, None, 78, &mut |_| {});
         assert_eq!(a, b);
         assert_ne!(a.positions, c.positions);
     }
@@ -781,14 +824,14 @@ mod tests {
             dead_voxels: false,
             ..on
         };
-        let a = place_irpp(&g, &surf, &ds, &on, None, 9, &mut |_| {});
-        let b = place_irpp(&g, &surf, &ds, &off, None, 9, &mut |_| {});
+        let a = place_irpp(&g, &surf, &ds, &on, None, None, 9, &mut |_| {});
+        let b = place_irpp(&g, &surf, &ds, &off, None, None, 9, &mut |_| {});
         assert!(a.jam.is_none());
         assert!(a.stats.rejected_dead_voxel > 0);
         assert_eq!(a.positions, b.positions);
         let field = Field::from_fn([8, 8, 8], |i, j, k| ((i * 3 + j * 5 + k * 7) % 11) as f32);
         let fm = FieldMap::new(&field, 40.0);
-        let a = place_pggf(&g, &surf, &ds, &seed_rules(), fm, 9, &mut |_| {});
+        let a = place_pggf(&g, &surf, &ds, &seed_rules(), None, fm, 9, &mut |_| {});
         let b = place_pggf(
             &g,
             &surf,
@@ -797,6 +840,7 @@ mod tests {
                 dead_voxels: false,
                 ..seed_rules()
             },
+            None,
             fm,
             9,
             &mut |_| {},
@@ -821,7 +865,7 @@ mod tests {
                     sampler,
                     ..seed_rules()
                 };
-                let p = place_irpp(&g, &surf, &ds, &r, None, 1000 + seed, &mut |_| {});
+                let p = place_irpp(&g, &surf, &ds, &r, None, None, 1000 + seed, &mut |_| {});
                 assert!(p.jam.is_none());
                 if k == 0 {
                     live_draws += p.stats.drawn_from_live_voxels;

@@ -17,12 +17,13 @@ use crate::geometry::{self, Geometry};
 use crate::grading::{self, Fuller, sphere_volume};
 use crate::import::CsvData;
 use crate::mix::MixReport;
-use crate::placement::{self, AttemptStats, FieldMap, Rules, Scheme};
+use crate::placement::{self, AttemptStats, FieldMap, Rules, Scheme, Zoned};
 use crate::report::{
     Counts, FaceSummary, FieldReport, GradingReport, Report, SurfaceReport, Timings, VolumeReport,
 };
 use crate::surface::{self, Surface};
 use crate::verify;
+use crate::zones;
 
 /// Random stream of the particle sizes.
 pub const STREAM_SIZES: u64 = 1;
@@ -122,11 +123,51 @@ pub fn generate(
         return Err(PlaceError::NoField);
     }
     let seed = cfg.placement.seed;
-    let target = geom.volume() * mix.aggregate_fraction * cfg.grading.simulated_share();
     let mut rng = Pcg64Mcg::seed_from_u64(ldpm_formats::seed::derive(seed, STREAM_SIZES));
-    let diameters = grading::sample_diameters(&cfg.grading, target, &mut rng);
+    let table = cfg
+        .zoning
+        .as_ref()
+        .map(|z| zones::DMinTable::new(geom.as_ref(), z));
+    let (target, diameters) = match &table {
+        None => {
+            let target = geom.volume() * mix.aggregate_fraction * cfg.grading.simulated_share();
+            (
+                target,
+                grading::sample_diameters(&cfg.grading, target, &mut rng),
+            )
+        }
+        Some(t) => {
+            let finest =
+                Fuller::new(cfg.grading.n, cfg.finest_d0(), cfg.grading.da).map_err(input)?;
+            let target = geom.volume() * mix.aggregate_fraction * t.target_share(&cfg.grading);
+            let ds = zones::sample_diameters_thinned(
+                &finest,
+                target,
+                |d| t.fraction_at_most(d),
+                &mut rng,
+            );
+            (target, ds)
+        }
+    };
     let t_sizes = t0.elapsed().as_secs_f64();
-    let surf = surface::build_surface(geom.as_ref(), cfg.surface_spacing_mm(), seed);
+    let surf = match &cfg.zoning {
+        None => surface::build_surface(geom.as_ref(), cfg.surface_spacing_mm(), seed),
+        Some(z) => zones::thin_surface(
+            surface::build_surface(
+                geom.as_ref(),
+                cfg.placement.surface_spacing * cfg.finest_d0(),
+                seed,
+            ),
+            geom.as_ref(),
+            z,
+            cfg.placement.surface_spacing,
+        ),
+    };
+    let surface_radii = cfg.surface_node_radii(&surf.positions);
+    let zoned = cfg.zoning.as_ref().map(|z| Zoned {
+        zoning: z,
+        surface_radii: &surface_radii,
+    });
     let t_surface = t0.elapsed().as_secs_f64() - t_sizes;
     let rules = Rules {
         gap_factor: cfg.placement.gap_factor,
@@ -144,6 +185,7 @@ pub fn generate(
             &surf.positions,
             &diameters,
             &rules,
+            zoned,
             fmap,
             seed,
             &mut prog,
@@ -153,6 +195,7 @@ pub fn generate(
             &surf.positions,
             &diameters,
             &rules,
+            zoned,
             fmap.expect("checked above"),
             seed,
             &mut prog,
@@ -232,6 +275,11 @@ pub fn import_particles(
     strict: bool,
 ) -> Result<Outcome, PlaceError> {
     let t0 = Instant::now();
+    if cfg.zoning.is_some() {
+        return Err(input(
+            "place import does not take [[zone]] tables (an imported list brings its own sizes); remove them from the config",
+        ));
+    }
     let geom = geometry::from_specimen(&cfg.specimen).map_err(input)?;
     let mix = cfg.mix.evaluate().map_err(input)?;
     if let Some(f) = field {
@@ -462,7 +510,7 @@ fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
     let gaps = verify::check_gaps(
         geom,
         &a.surface.positions,
-        cfg.surface_node_radius_mm(),
+        &cfg.surface_node_radii(&a.surface.positions),
         &a.positions,
         &a.diameters,
         cfg.placement.gap_factor,
@@ -568,7 +616,16 @@ fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
         _ => None,
     };
     let fuller: &Fuller = &cfg.grading;
-    let ks = grading::ks_statistic(&a.diameters, |d| fuller.cdf(d));
+    let table = cfg.zoning.as_ref().map(|z| zones::DMinTable::new(geom, z));
+    // a zoned set against its own size distribution (the Fuller curve of the finest d0,
+    // thinned where the zones do not reach), otherwise against the grading's
+    let ks = match &table {
+        None => grading::ks_statistic(&a.diameters, |d| fuller.cdf(d)),
+        Some(t) => {
+            let finest = Fuller::new(fuller.n, cfg.finest_d0(), fuller.da).map_err(input)?;
+            grading::ks_statistic(&a.diameters, zones::zoned_cdf(t, &finest))
+        }
+    };
     let largest = sphere_volume(fuller.da);
     let report = Report {
         tool: "place".into(),
@@ -617,6 +674,17 @@ fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
         jam: a.jam,
         warnings,
         sieve: grading::sieve_curve(fuller, &a.diameters, 25),
+        zones: match (&cfg.zoning, &table) {
+            (Some(z), Some(t)) => zones::region_reports(
+                z,
+                t,
+                fuller,
+                a.mix.aggregate_fraction,
+                &a.positions,
+                &a.diameters,
+            ),
+            _ => Vec::new(),
+        },
         timings: Timings {
             verify: verify_s,
             total: a.t0.elapsed().as_secs_f64(),
@@ -648,6 +716,7 @@ fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
         kinds,
         intensity,
         faces: a.surface.faces,
+        zoning: cfg.zoning.clone(),
     };
     let params = serde_json::json!({
         "config": cfg,

@@ -54,12 +54,12 @@ fn finite(v: f64) -> Option<f64> {
 }
 
 /// Checks the particles (`positions`, `diameters`) against each other, the surface nodes
-/// (`surface`, counted with radius `r_s`) and the boundary of `geometry`, for gap factor
-/// `gap_factor`. The result does not depend on the thread count.
+/// (`surface`, node `k` counted with radius `surface_radii[k]`) and the boundary of
+/// `geometry`, for gap factor `gap_factor`. The result does not depend on the thread count.
 pub fn check_gaps(
     geometry: &dyn Geometry,
     surface: &[[f64; 3]],
-    r_s: f64,
+    surface_radii: &[f64],
     positions: &[[f64; 3]],
     diameters: &[f64],
     gap_factor: f64,
@@ -67,7 +67,12 @@ pub fn check_gaps(
     let search = (2.5 * gap_factor).max(0.25);
     let f = 1.0 + search;
     let d_min = diameters.iter().copied().fold(f64::INFINITY, f64::min);
-    let d_max = diameters.iter().copied().fold(0.0, f64::max).max(2.0 * r_s);
+    let r_s_max = surface_radii.iter().copied().fold(0.0, f64::max);
+    let d_max = diameters
+        .iter()
+        .copied()
+        .fold(0.0, f64::max)
+        .max(2.0 * r_s_max);
     let cell = if d_min.is_finite() && d_min > 0.0 {
         f * d_min
     } else {
@@ -75,7 +80,7 @@ pub fn check_gaps(
     };
     let mut grid = SphereGrid::new(geometry.bbox(), f * 0.5 * d_max + 1.0, cell);
     let ns = surface.len();
-    for &p in surface {
+    for (&p, &r_s) in surface.iter().zip(surface_radii) {
         grid.insert(p, f * r_s);
     }
     for (x, d) in positions.iter().zip(diameters) {
@@ -98,6 +103,7 @@ pub fn check_gaps(
                 let dist =
                     ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) + (x[2] - c[2]).powi(2)).sqrt();
                 if (id as usize) < ns {
+                    let r_s = surface_radii[id as usize];
                     let ratio = (dist - ri - r_s) / (ri + r_s);
                     l.min_surf = l.min_surf.min(ratio);
                     if limit(ratio) {
@@ -191,7 +197,7 @@ mod tests {
             .map(|_| [0, 1, 2].map(|_| 30.0 * rng.random::<f64>()))
             .collect();
         let ds: Vec<f64> = (0..300).map(|_| 0.5 + 1.5 * rng.random::<f64>()).collect();
-        let r = check_gaps(&g, &[], 0.5, &xs, &ds, 0.1);
+        let r = check_gaps(&g, &[], &[], &xs, &ds, 0.1);
         let brute = brute_force_min_ratio(&xs, &ds);
         assert!(brute < r.search_ratio);
         assert_eq!(r.min_ratio, Some(brute));

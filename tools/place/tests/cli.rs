@@ -99,7 +99,14 @@ fn seed_cube_obeys_the_rules_and_threads_do_not_change_the_bytes() {
         );
     }
     // grid check of every pair (and of the surface nodes at r_s = 0.55 d0)
-    let gaps = place::verify::check_gaps(g.as_ref(), &pa.positions[..s], 0.55 * 4.0, pos, ds, 0.1);
+    let gaps = place::verify::check_gaps(
+        g.as_ref(),
+        &pa.positions[..s],
+        &vec![0.55 * 4.0; s],
+        pos,
+        ds,
+        0.1,
+    );
     assert_eq!(gaps.pair_violations, 0, "{gaps:?}");
     assert_eq!(gaps.surface_node_violations, 0, "{gaps:?}");
     assert_eq!(gaps.boundary_violations, 0, "{gaps:?}");

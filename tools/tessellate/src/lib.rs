@@ -158,7 +158,8 @@ fn unused_node(n: usize, tets: &[[u32; 4]]) -> Option<usize> {
 pub struct Params {
     /// Density ρ, t/mm³. Default 2.4e-9 (2400 kg/m³).
     pub density: f64,
-    /// d_0 for the fictitious surface diameter, mm. Default: the particles' grading d_0.
+    /// d_0 for the fictitious surface diameter, mm. Default: the particles' grading d_0, or for a
+    /// zoned set (`Particles::zoning`) the local d_0 at each surface node.
     pub d0: Option<f64>,
     /// Fictitious surface-node diameter as a multiple of d_0. Default 1.1 (§5.1).
     pub surface_factor: f64,
@@ -276,14 +277,20 @@ pub fn tessellate(
     for m in materials {
         material::check_spec(&m.spec)?;
     }
+    // A zoned set (place `[[zone]]`): a surface node takes the fictitious diameter of its
+    // local d0, unless --d0 fixes one for all.
+    let zoning = particles.zoning.as_ref().filter(|_| params.d0.is_none());
     let surface_d = params.surface_factor * d0;
     let diameters: Vec<f64> = particles
         .diameters
         .iter()
         .zip(&particles.kinds)
-        .map(|(&d, k)| {
+        .zip(&particles.positions)
+        .map(|((&d, k), &x)| {
             if *k == NodeKind::Interior {
                 d
+            } else if let Some(z) = zoning {
+                params.surface_factor * z.d_min(x)
             } else {
                 surface_d
             }

@@ -152,6 +152,7 @@ fn assemble(
         kinds,
         intensity: vec![0.0; n],
         faces,
+        zoning: None,
     }
 }
 

@@ -207,6 +207,7 @@ fn single_tet_through_tessellate() {
         kinds: vec![NodeKind::Interior; 4],
         intensity: vec![0.0; 4],
         faces: vec![],
+        zoning: None,
     };
     let out = tessellate(&p, &Params::default(), &[]).unwrap();
     let t = &out.tess;
