@@ -21,8 +21,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::container::Artifact;
+use crate::Provenance;
+use crate::container::{Artifact, decode_payload};
 use crate::particles::{NodeKind, Specimen};
+use crate::zoning::{Region, Zoning};
 
 /// Marks a tet face on the specimen surface in [`Tessellation::tet_neighbors`].
 pub const NO_NEIGHBOR: u32 = u32::MAX;
@@ -173,9 +175,33 @@ pub struct Tessellation {
     pub boundary: Vec<BoundarySet>,
     /// Optional material property fields on the facets.
     pub materials: Vec<MaterialField>,
+    /// The zones of a multi-resolution specimen (from the particles file), `None` otherwise:
+    /// [`Tessellation::facet_regions`] places each facet in a zone, the transition or the rest.
+    pub zoning: Option<Zoning>,
+}
+
+/// Version 1 of the layout: [`Tessellation`] before zones (read, never written).
+#[derive(Deserialize)]
+struct TessellationV1 {
+    specimen: Specimen,
+    d0: f64,
+    density: f64,
+    nodes: Nodes,
+    tets: Vec<[u32; 4]>,
+    tet_neighbors: Vec<[u32; 4]>,
+    facets: Facets,
+    cells: Cells,
+    boundary: Vec<BoundarySet>,
+    materials: Vec<MaterialField>,
 }
 
 impl Tessellation {
+    /// The region of every facet's centroid (`None` for an unzoned tessellation).
+    pub fn facet_regions(&self) -> Option<Vec<Region>> {
+        let z = self.zoning.as_ref()?;
+        Some(self.facets.centroid.iter().map(|&c| z.region(c)).collect())
+    }
+
     /// The multipliers of `property`, if present.
     pub fn material(&self, property: &str) -> Option<&MaterialField> {
         self.materials.iter().find(|m| m.property == property)
@@ -193,7 +219,27 @@ fn finite3(v: &[f64; 3]) -> bool {
 
 impl Artifact for Tessellation {
     const KIND: &'static str = "tessellation";
-    const VERSION: u32 = 1;
+    /// 2: [`Tessellation::zoning`] added; version 1 files are read as unzoned.
+    const VERSION: u32 = 2;
+    const OLDER: &'static [u32] = &[1];
+
+    fn decode_older(_version: u32, payload: &[u8]) -> Result<(Provenance, Self, usize), String> {
+        let (p, v, used) = decode_payload::<TessellationV1>(payload)?;
+        let t = Tessellation {
+            specimen: v.specimen,
+            d0: v.d0,
+            density: v.density,
+            nodes: v.nodes,
+            tets: v.tets,
+            tet_neighbors: v.tet_neighbors,
+            facets: v.facets,
+            cells: v.cells,
+            boundary: v.boundary,
+            materials: v.materials,
+            zoning: None,
+        };
+        Ok((p, t, used))
+    }
 
     fn validate(&self) -> Result<(), String> {
         let n = self.nodes.positions.len();
@@ -296,6 +342,9 @@ impl Artifact for Tessellation {
                 ));
             }
         }
+        if let Some(z) = &self.zoning {
+            z.validate()?;
+        }
         Ok(())
     }
 }
@@ -349,7 +398,27 @@ mod tests {
                 field_checksum: 7,
                 multipliers: vec![1.1; nf],
             }],
+            zoning: None,
         }
+    }
+
+    /// A version-1 file (the layout before zones) reads as an unzoned tessellation.
+    #[test]
+    fn version_1_files_read_as_unzoned() {
+        use crate::container::{HEADER_LEN, checksum, from_bytes, to_bytes};
+        let t = one_tet();
+        let prov = crate::Provenance::new("t", "0", "{}", None);
+        let v2 = to_bytes(&prov, &t).unwrap();
+        assert_eq!(*v2.last().unwrap(), 0, "zoning None is one trailing 0");
+        let payload = &v2[HEADER_LEN..v2.len() - 1];
+        let mut v1 = v2[..HEADER_LEN].to_vec();
+        v1[24..28].copy_from_slice(&1u32.to_le_bytes());
+        v1[32..40].copy_from_slice(&(payload.len() as u64).to_le_bytes());
+        v1[40..48].copy_from_slice(&checksum(payload).to_le_bytes());
+        v1.extend_from_slice(payload);
+        let back = from_bytes::<Tessellation>(std::path::Path::new("v1.tess"), &v1).unwrap();
+        assert_eq!(back.value, t);
+        assert_eq!(back.value.facet_regions(), None);
     }
 
     #[test]

@@ -45,6 +45,9 @@ pub struct RunConfig {
     /// Post-processing.
     #[serde(default)]
     pub analysis: AnalysisConfig,
+    /// A zoned tessellation (place `[[zone]]`): which regions run the elastic law.
+    #[serde(default, skip_serializing_if = "ZonesConfig::is_default")]
+    pub zones: ZonesConfig,
 }
 
 /// Which facet law a run uses.
@@ -500,6 +503,25 @@ impl Default for EndConfig {
             kinetic_warning: default_ke_ratio(),
             kinetic_error: default_ke_error(),
         }
+    }
+}
+
+/// `[zones]`: the law of each region of a zoned tessellation (`Tessellation::zoning`).
+/// Regions are named by their zone's name, `transition` and `elsewhere`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ZonesConfig {
+    /// Regions whose facets are elastic (no cracking; the lattice's elastic constants do not
+    /// depend on d_0). Default `["elsewhere"]` for a zoned tessellation and the `cusatis`
+    /// law; `[]` runs the full law everywhere.
+    #[serde(default)]
+    pub elastic: Option<Vec<String>>,
+}
+
+impl ZonesConfig {
+    /// True when nothing is set (the table is then not written into a run's config.toml).
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
     }
 }
 

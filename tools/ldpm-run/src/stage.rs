@@ -467,6 +467,11 @@ pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, StageError
     };
     match config.material.law {
         LawKind::Elastic => {
+            // every facet is elastic; [zones] is still checked against the tessellation
+            elastic_regions(&tess, &config.zones).map_err(|problem| StageError::Config {
+                file: r.name.clone(),
+                problem,
+            })?;
             let law = Elastic::new(config.material.e0, config.material.alpha);
             let (setup, law) = build(&ctx, tess, config, |_| law)?;
             let none = |_: &State<()>| Vec::new();
@@ -486,10 +491,20 @@ pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, StageError
             let d0 = tess.d0;
             let mut unused = Vec::new();
             let materials = std::mem::take(&mut tess.materials);
+            let elastic =
+                elastic_regions(&tess, &config.zones).map_err(|problem| StageError::Config {
+                    file: r.name.clone(),
+                    problem,
+                })?;
             let (setup, law) = build(&ctx, tess, config, |model| {
                 let (law, u) = Cusatis::with_fields(params, &materials, model);
                 unused = u;
-                law
+                match &elastic {
+                    Some(mask) => law.with_elastic_facets(
+                        model.file_facet.iter().map(|&f| mask[f as usize]).collect(),
+                    ),
+                    None => law,
+                }
             })?;
             let model = &setup.model;
             let arrays =
@@ -556,6 +571,47 @@ fn build<L: FacetLaw>(
 type Arrays<'a, H> = &'a (dyn Fn(&State<H>) -> crate::output::ExtraFacetArrays + Sync);
 type Post<'a, H> = &'a (dyn Fn(&State<H>) -> Option<Analysis> + Sync);
 type Dissipation<'a, H> = Option<crate::run::FacetEnergies<'a, H>>;
+
+/// Which facets (file order) of a zoned tessellation run elastic under `[zones]` (default:
+/// those `elsewhere`); `None` for an unzoned tessellation or when every region runs the full
+/// law. The message names the key and the fix.
+fn elastic_regions(
+    tess: &ldpm_formats::tessellation::Tessellation,
+    zones: &crate::config::ZonesConfig,
+) -> Result<Option<Vec<bool>>, String> {
+    use ldpm_formats::zoning::Region;
+    let (Some(zoning), Some(regions)) = (&tess.zoning, tess.facet_regions()) else {
+        return match &zones.elastic {
+            Some(_) => Err(
+                "zones.elastic is set but the tessellation has no zones (place [[zone]]); remove [zones]"
+                    .into(),
+            ),
+            None => Ok(None),
+        };
+    };
+    let default = vec!["elsewhere".to_string()];
+    let names = zones.elastic.as_ref().unwrap_or(&default);
+    let mut known: Vec<&str> = zoning.zones.iter().map(|z| z.name.as_str()).collect();
+    known.extend(["transition", "elsewhere"]);
+    if let Some(bad) = names.iter().find(|n| !known.contains(&n.as_str())) {
+        return Err(format!(
+            "zones.elastic: '{bad}' is not a region of the tessellation (its regions: {})",
+            known.join(", ")
+        ));
+    }
+    if names.is_empty() {
+        return Ok(None);
+    }
+    let is_elastic = |r: &Region| {
+        let name = match *r {
+            Region::Zone(i) => zoning.zones[i].name.as_str(),
+            Region::Transition => "transition",
+            Region::Elsewhere => "elsewhere",
+        };
+        names.iter().any(|n| n == name)
+    };
+    Ok(Some(regions.iter().map(is_elastic).collect()))
+}
 
 fn drive<L: FacetLaw>(
     ctx: &Ctx<'_>,

@@ -9,27 +9,9 @@ use ldpm_formats::tessellation::Tessellation;
 use ldpm_run::config::RunConfig;
 use ldpm_run::law::elastic::Elastic;
 use ldpm_run::run::Setup;
-use ldpm_run::solver::{Solver, State};
+use ldpm_run::solver::State;
 
 const E0: f64 = 60000.0;
-
-/// Runs an elastic case for `steps` steps with mass-proportional damping `c` (1/s);
-/// returns the setup and the final state.
-fn settle(tess: &Tessellation, config: &str, alpha: f64, steps: u64) -> (Setup, State<()>) {
-    let text = format!("[material]\nE0 = {E0}\nalpha = {alpha}\n\n{config}");
-    let cfg = RunConfig::from_toml(&text).unwrap();
-    let law = Elastic::new(E0, alpha);
-    let su = Setup::new(tess, None, cfg, &law, false).unwrap();
-    let mut solver = Solver::new(&su.model, &su.constraints, su.dt, su.config.damping.mass);
-    let mut s = State::for_constraints(&su.model, &su.constraints);
-    solver.start(&mut s, &su.model);
-    for _ in 0..steps {
-        solver
-            .step(&su.model, &law, &su.constraints, &mut s)
-            .unwrap();
-    }
-    (su, s)
-}
 
 fn gauge(su: &Setup, s: &State<()>, name: &str) -> f64 {
     su.gauges
@@ -109,10 +91,10 @@ radius = 3.0
         xa = 0.3 * lx,
         xb = 0.7 * lx,
     );
-    let probe = settle(tess, &config, alpha, 0).0;
+    let probe = common::settle(tess, &config, E0, alpha, 0).0;
     // Ramp, then hold for as long again (the axial period is ~4 H/c ≈ 5e-5 s).
     let steps = (6e-4 / probe.dt) as u64;
-    settle(tess, &config, alpha, steps)
+    common::settle(tess, &config, E0, alpha, steps)
 }
 
 #[test]
@@ -260,53 +242,6 @@ radius = 7.0
     );
 }
 
-/// The lattice's Young's modulus and Poisson ratio, from the beam's own tessellation
-/// compressed along its length between frictionless plates: E = σ/ε over the whole length
-/// (200 mm: the end layers weigh little), ν from the lateral strains across y and z at three
-/// sections.
-fn lattice_elastic_constants(tess: &Tessellation, alpha: f64, size: [f64; 3]) -> (f64, f64) {
-    let [lx, ly, lz] = size;
-    let strain = 1e-4;
-    let mut gauges = String::new();
-    for (k, x) in [0.3 * lx, 0.5 * lx, 0.7 * lx].into_iter().enumerate() {
-        gauges += &format!(
-            "[[gauge]]\nname = \"ly{k}\"\ndirection = [0.0, 1.0, 0.0]\nat = [[{x}, {ly}, {zc}]]\nfrom = [[{x}, 0.0, {zc}]]\nlength = {ly}\nradius = 8.0\n\n[[gauge]]\nname = \"lz{k}\"\ndirection = [0.0, 0.0, 1.0]\nat = [[{x}, {yc}, {lz}]]\nfrom = [[{x}, {yc}, 0.0]]\nlength = {lz}\nradius = 8.0\n\n",
-            yc = ly / 2.0,
-            zc = lz / 2.0
-        );
-    }
-    let config = format!(
-        r#"
-[time]
-t_end = 1.0
-
-[damping]
-mass = 2.0e4
-
-[[plate]]
-name = "left"
-set = "x-"
-axis = "x"
-mode = "frictionless"
-
-[[constraint]]
-set = "x+"
-dofs = ["ux"]
-type = "displacement"
-value = {v:e}
-ramp = 4e-4
-
-{gauges}"#,
-        v = -strain * lx
-    );
-    let probe = settle(tess, &config, alpha, 0).0;
-    let steps = (8e-4 / probe.dt) as u64;
-    let (su, s) = settle(tess, &config, alpha, steps);
-    let sigma = s.plates[0].reaction[0] / (ly * lz);
-    let lateral: f64 = su.gauges.iter().map(|g| g.value(&s.u)).sum::<f64>() / 6.0;
-    (sigma / strain, lateral / strain)
-}
-
 #[test]
 fn elastic_beam_net_deflection_follows_timoshenko_theory() {
     let alpha = 0.25;
@@ -317,7 +252,7 @@ fn elastic_beam_net_deflection_follows_timoshenko_theory() {
     let (lx, b, h, span): (f64, f64, f64, f64) = (280.0, 40.0, 40.0, 240.0);
     let (xl, xr, xm) = (20.0, 260.0, 140.0);
     let tess = common::placed_prism([lx, b, h], 4.0, 10.0, 1);
-    let (e, nu) = lattice_elastic_constants(&tess, alpha, [lx, b, h]);
+    let (e, nu) = common::lattice_elastic_constants(&tess, E0, alpha, [lx, b, h], 8.0);
     let config = format!(
         r#"
 [time]
@@ -361,9 +296,9 @@ radius = 8.0
         z1 = h + 1.0,
         ramp = 6e-4 * (span / 160.0).powi(2),
     );
-    let probe = settle(&tess, &config, alpha, 0).0;
+    let probe = common::settle(&tess, &config, E0, alpha, 0).0;
     let steps = (1.2e-3 * (span / 160.0).powi(2) / probe.dt) as u64;
-    let (su, s) = settle(&tess, &config, alpha, steps);
+    let (su, s) = common::settle(&tess, &config, E0, alpha, steps);
     let f = s.plates[0].reaction[2] + s.plates[1].reaction[2];
     let net = gauge(&su, &s, "net");
     let i = b * h.powi(3) / 12.0;

@@ -135,7 +135,9 @@ fn each_region_follows_the_fuller_curve_of_its_d0_and_fills_its_share() {
 fn pggf_respects_the_zones() {
     let text = ZONED.replace("seed = 3\n", "seed = 3\nscheme = \"pggf\"\n");
     let cfg = parse_layer(&text, "zoned.toml").unwrap().resolve().unwrap();
-    let field = ldpm_formats::field::Field::from_fn([16, 16, 16], |i, j, k| ((i * 7 + j * 5 + k * 3) % 11) as f32);
+    let field = ldpm_formats::field::Field::from_fn([16, 16, 16], |i, j, k| {
+        ((i * 7 + j * 5 + k * 3) % 11) as f32
+    });
     let input = place::run::FieldInput {
         field,
         path: "gradient.field".into(),
@@ -148,12 +150,22 @@ fn pggf_respects_the_zones() {
     let mut fine = 0;
     for i in ns..p.len() {
         let (x, d) = (p.positions[i], p.diameters[i]);
-        assert!(d >= z.d_min(x) * (1.0 - 1e-12), "particle {i}: d = {d} at {x:?}");
+        assert!(
+            d >= z.d_min(x) * (1.0 - 1e-12),
+            "particle {i}: d = {d} at {x:?}"
+        );
         fine += (d < 8.0) as usize;
     }
     assert!(fine > 100, "{fine}");
-    assert_eq!(out.report.gaps.pair_violations + out.report.gaps.surface_node_violations, 0);
-    assert!(out.report.attempts.rejected_zone > 0, "{:?}", out.report.attempts);
+    assert_eq!(
+        out.report.gaps.pair_violations + out.report.gaps.surface_node_violations,
+        0
+    );
+    assert!(
+        out.report.attempts.rejected_zone > 0,
+        "{:?}",
+        out.report.attempts
+    );
     assert!(out.report.jam.is_none());
 }
 

@@ -458,6 +458,7 @@ pub fn tessellate(
         cells: built.cells,
         boundary,
         materials: mats,
+        zoning: particles.zoning.clone(),
     };
     debug_assert!(
         tess.tet_neighbors

@@ -320,6 +320,8 @@ pub struct Cusatis {
     base: Local,
     /// True when no multiplier is given.
     uniform: bool,
+    /// Facets that stay elastic (internal order): the coarse regions of a zoned model.
+    elastic: Option<Vec<bool>>,
     sqrt_a: f64,
     inv_a: f64,
 }
@@ -375,11 +377,24 @@ impl Cusatis {
         Self {
             base: Local::new(&p, 1.0, 1.0, 1.0, 1.0),
             uniform,
+            elastic: None,
             sqrt_a: p.alpha.sqrt(),
             inv_a: 1.0 / p.alpha,
             p,
             mult,
         }
+    }
+
+    /// The law with the facets of `mask` (internal order, `true`: elastic) kept elastic:
+    /// σ = σ_old + (E_0, E_T, E_T) Δε on them, the full law elsewhere.
+    pub fn with_elastic_facets(mut self, mask: Vec<bool>) -> Self {
+        self.elastic = Some(mask);
+        self
+    }
+
+    /// The facets kept elastic (internal order), if any.
+    pub fn elastic_facets(&self) -> Option<&[bool]> {
+        self.elastic.as_deref()
     }
 
     /// The parameters.
@@ -543,6 +558,20 @@ impl FacetLaw for Cusatis {
         let e = input.eps;
         let eo = input.eps_old;
         let so = input.sigma_old;
+        if let Some(mask) = &self.elastic
+            && mask[input.facet]
+        {
+            let sigma = [
+                so[0] + l.e0 * (e[0] - eo[0]),
+                so[1] + l.et * (e[1] - eo[1]),
+                so[2] + l.et * (e[2] - eo[2]),
+            ];
+            h.work += 0.5
+                * ((so[0] + sigma[0]) * (e[0] - eo[0])
+                    + (so[1] + sigma[1]) * (e[1] - eo[1])
+                    + (so[2] + sigma[2]) * (e[2] - eo[2]));
+            return sigma;
+        }
         let et2 = e[1] * e[1] + e[2] * e[2];
         let et_now = et2.sqrt();
         h.eps_n_max = h.eps_n_max.max(e[0]);

@@ -3,6 +3,10 @@
 #![allow(dead_code)]
 
 use ldpm_formats::tessellation::Tessellation;
+use ldpm_run::config::RunConfig;
+use ldpm_run::law::elastic::Elastic;
+use ldpm_run::run::Setup;
+use ldpm_run::solver::{Solver, State};
 use tessellate::synthetic::{SyntheticSpec, box_particles};
 
 /// A tessellated box `size` (mm) with particles d ∈ [d0, 2.5 d0], surface spacing ~1.5 d0.
@@ -59,10 +63,93 @@ pub fn placed_prism(size: [f64; 3], d0: f64, da: f64, seed: u64) -> Tessellation
     let text = format!(
         "[specimen]\nshape = \"prism\"\nlx = {lx}\nly = {ly}\nlz = {lz}\n\n[grading]\nd0 = {d0}\nda = {da}\n\n[placement]\nseed = {seed}\n"
     );
-    let layer = place::config::parse_layer(&text, "test").unwrap();
+    placed(&text)
+}
+
+/// A specimen placed by `place` from the config `text` and tessellated.
+pub fn placed(text: &str) -> Tessellation {
+    let layer = place::config::parse_layer(text, "test").unwrap();
     let cfg = place::config::resolve_layers(&[layer]).unwrap();
     let out = place::run::generate(&cfg, None, false, &mut |_, _| {}).unwrap();
     tessellate::tessellate(&out.particles, &tessellate::Params::default(), &[])
         .unwrap()
         .tess
+}
+
+/// Runs an elastic case (modulus `e0`) for `steps` steps with the damping of `config`;
+/// returns the setup and the final state.
+pub fn settle(
+    tess: &Tessellation,
+    config: &str,
+    e0: f64,
+    alpha: f64,
+    steps: u64,
+) -> (Setup, State<()>) {
+    let text = format!("[material]\nE0 = {e0}\nalpha = {alpha}\n\n{config}");
+    let cfg = RunConfig::from_toml(&text).unwrap();
+    let law = Elastic::new(e0, alpha);
+    let su = Setup::new(tess, None, cfg, &law, false).unwrap();
+    let mut solver = Solver::new(&su.model, &su.constraints, su.dt, su.config.damping.mass);
+    let mut s = State::for_constraints(&su.model, &su.constraints);
+    solver.start(&mut s, &su.model);
+    for _ in 0..steps {
+        solver
+            .step(&su.model, &law, &su.constraints, &mut s)
+            .unwrap();
+    }
+    (su, s)
+}
+
+/// The lattice's Young's modulus and Poisson ratio, from the beam's own tessellation
+/// compressed along its length between frictionless plates: E = σ/ε over the whole length
+/// (200 mm: the end layers weigh little), ν from the lateral strains across y and z at three
+/// sections.
+/// `radius` is the gauges' search radius (about twice the surface spacing).
+pub fn lattice_elastic_constants(
+    tess: &Tessellation,
+    e0: f64,
+    alpha: f64,
+    size: [f64; 3],
+    radius: f64,
+) -> (f64, f64) {
+    let [lx, ly, lz] = size;
+    let strain = 1e-4;
+    let mut gauges = String::new();
+    for (k, x) in [0.3 * lx, 0.5 * lx, 0.7 * lx].into_iter().enumerate() {
+        gauges += &format!(
+            "[[gauge]]\nname = \"ly{k}\"\ndirection = [0.0, 1.0, 0.0]\nat = [[{x}, {ly}, {zc}]]\nfrom = [[{x}, 0.0, {zc}]]\nlength = {ly}\nradius = {radius}\n\n[[gauge]]\nname = \"lz{k}\"\ndirection = [0.0, 0.0, 1.0]\nat = [[{x}, {yc}, {lz}]]\nfrom = [[{x}, {yc}, 0.0]]\nlength = {lz}\nradius = {radius}\n\n",
+            yc = ly / 2.0,
+            zc = lz / 2.0
+        );
+    }
+    let config = format!(
+        r#"
+[time]
+t_end = 1.0
+
+[damping]
+mass = 2.0e4
+
+[[plate]]
+name = "left"
+set = "x-"
+axis = "x"
+mode = "frictionless"
+
+[[constraint]]
+set = "x+"
+dofs = ["ux"]
+type = "displacement"
+value = {v:e}
+ramp = 4e-4
+
+{gauges}"#,
+        v = -strain * lx
+    );
+    let probe = settle(tess, &config, e0, alpha, 0).0;
+    let steps = (8e-4 / probe.dt) as u64;
+    let (su, s) = settle(tess, &config, e0, alpha, steps);
+    let sigma = s.plates[0].reaction[0] / (ly * lz);
+    let lateral: f64 = su.gauges.iter().map(|g| g.value(&s.u)).sum::<f64>() / 6.0;
+    (sigma / strain, lateral / strain)
 }

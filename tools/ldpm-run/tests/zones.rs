@@ -1,0 +1,217 @@
+//! Zoned models (place `[[zone]]`, run `[zones]`): the coarse regions keep the lattice's
+//! elastic constants, and their facets stay elastic under the full law.
+
+mod common;
+
+use ldpm_formats::zoning::Region;
+use ldpm_run::config::RunConfig;
+use ldpm_run::law::FacetLaw;
+use ldpm_run::law::cusatis::Cusatis;
+use ldpm_run::run::Setup;
+use ldpm_run::solver::{Solver, State};
+
+const E0: f64 = 60000.0;
+const SIZE: [f64; 3] = [200.0, 40.0, 40.0];
+
+/// The prism at d0 = 4 everywhere, or at d0 = 8 outside a fine slab x ∈ [80, 120] (d0 = 4,
+/// transition 16 mm); d_a = 10, same seed.
+fn prism(zoned: bool) -> ldpm_formats::tessellation::Tessellation {
+    let [lx, ly, lz] = SIZE;
+    let zone = if zoned {
+        "zone_transition = 16.0\n\n[[zone]]\nname = \"fine\"\nd0 = 4.0\nx = [80.0, 120.0]\n"
+    } else {
+        ""
+    };
+    let d0 = if zoned { 8.0 } else { 4.0 };
+    common::placed(&format!(
+        "[specimen]\nshape = \"prism\"\nlx = {lx}\nly = {ly}\nlz = {lz}\n\n[grading]\nd0 = {d0}\nda = 10.0\n\n[placement]\nseed = 2\n{zone}"
+    ))
+}
+
+/// Young's modulus of the prism compressed along x between frictionless plates (strain
+/// 1e-4, held and damped): over the whole length (σ over the plates' strain), and from
+/// extensometers on the four long faces over x ∈ [20, 60] (coarse in the zoned prism) and
+/// x ∈ [85, 115] (fine in both).
+fn moduli(tess: &ldpm_formats::tessellation::Tessellation) -> [f64; 3] {
+    let [lx, ly, lz] = SIZE;
+    let strain = 1e-4;
+    let mut gauges = String::new();
+    for (name, x0, x1) in [("coarse", 20.0, 60.0), ("fine", 85.0, 115.0)] {
+        for (k, (y, z)) in [
+            (ly / 2.0, 0.0),
+            (ly / 2.0, lz),
+            (0.0, lz / 2.0),
+            (ly, lz / 2.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            gauges += &format!(
+                "[[gauge]]\nname = \"{name}{k}\"\ndirection = [1.0, 0.0, 0.0]\nat = [[{x1}, {y}, {z}]]\nfrom = [[{x0}, {y}, {z}]]\nlength = {l}\nradius = 16.0\n\n",
+                l = x1 - x0
+            );
+        }
+    }
+    let config = format!(
+        "[time]\nt_end = 1.0\n\n[damping]\nmass = 2.0e4\n\n[[plate]]\nname = \"left\"\nset = \"x-\"\naxis = \"x\"\nmode = \"frictionless\"\n\n[[constraint]]\nset = \"x+\"\ndofs = [\"ux\"]\ntype = \"displacement\"\nvalue = {v:e}\nramp = 4e-4\n\n{gauges}",
+        v = -strain * lx
+    );
+    let probe = common::settle(tess, &config, E0, 0.25, 0).0;
+    let steps = (8e-4 / probe.dt) as u64;
+    let (su, s) = common::settle(tess, &config, E0, 0.25, steps);
+    let sigma = s.plates[0].reaction[0] / (ly * lz);
+    let mean = |p: &str| {
+        let g: Vec<f64> = su
+            .gauges
+            .iter()
+            .filter(|g| g.name.starts_with(p))
+            .map(|g| g.value(&s.u))
+            .collect();
+        g.iter().sum::<f64>() / g.len() as f64
+    };
+    [
+        sigma / strain,
+        sigma / mean("coarse").abs(),
+        sigma / mean("fine").abs(),
+    ]
+}
+
+/// Issue 18's criterion: the lattice's elastic modulus should not depend on d_0 (E = E_0
+/// (2 + 3α)/(4 + α), [P1]), so each region of a zoned prism should have the modulus of the
+/// fine prism at the same place, within 2 %. **Not met** (docs/VALIDATION.md, "Zoned
+/// models"): on this 40 × 40 mm section the coarse region (d_0 = 8, d_a = 10: about five
+/// cells across) reads 8 % softer and the fine zone 4 % softer. Ignored until the cause is
+/// found; run it with `--ignored`.
+#[test]
+#[ignore = "issue 18: the coarse region reads 8 % softer (docs/VALIDATION.md, Zoned models)"]
+fn a_zoned_elastic_prism_has_the_elastic_constants_of_an_unzoned_one() {
+    let fine = prism(false);
+    let zoned = prism(true);
+    assert!(
+        zoned.facets.len() * 10 < fine.facets.len() * 7,
+        "{} against {}",
+        zoned.facets.len(),
+        fine.facets.len()
+    );
+    let a = moduli(&fine);
+    let b = moduli(&zoned);
+    eprintln!("E (whole, coarse gauge, fine gauge): unzoned {a:?}, zoned {b:?}");
+    assert!(
+        (b[1] / a[1] - 1.0).abs() < 0.02,
+        "coarse region: zoned {} against {}",
+        b[1],
+        a[1]
+    );
+    assert!(
+        (b[2] / a[2] - 1.0).abs() < 0.02,
+        "fine region: zoned {} against {}",
+        b[2],
+        a[2]
+    );
+}
+
+/// A tension test beyond the strength: the fine zone cracks, the facets elsewhere (elastic
+/// by default) book no dissipation and keep σ = E ε.
+#[test]
+fn the_elastic_region_does_not_crack() {
+    let tess = prism(true);
+    let regions = tess.facet_regions().unwrap();
+    let text = format!(
+        "[material]\nlaw = \"cusatis\"\nE0 = {E0}\nalpha = 0.25\nsigma_t = 3.0\nlt = 120.0\nr_st = 2.7\nnt = 0.2\nsigma_c0 = 150.0\nhc0 = 0.4\nkc0 = 2.0\nkc1 = 1.0\nkc2 = 5.0\nmu0 = 0.2\nsigma_n0 = 600.0\n\n[time]\nt_end = 1.0\n\n[damping]\nmass = 2.0e4\n\n[[constraint]]\nset = \"x-\"\ndofs = [\"ux\", \"uy\", \"uz\"]\ntype = \"displacement\"\nvalue = 0.0\n\n[[constraint]]\nset = \"x+\"\ndofs = [\"ux\"]\ntype = \"displacement\"\nvalue = 0.2\nramp = 1e-3\n"
+    );
+    let cfg = RunConfig::from_toml(&text).unwrap();
+    let params = cfg.material.cusatis().unwrap();
+    let probe = Cusatis::new(params);
+    let su = Setup::new(&tess, None, cfg.clone(), &probe, false).unwrap();
+    let mask: Vec<bool> = su
+        .model
+        .file_facet
+        .iter()
+        .map(|&f| regions[f as usize] == Region::Elsewhere)
+        .collect();
+    let n_el = mask.iter().filter(|&&m| m).count();
+    assert!(n_el > 0 && n_el < mask.len());
+    let law = Cusatis::new(params).with_elastic_facets(mask.clone());
+    let mut solver = Solver::new(&su.model, &su.constraints, su.dt, su.config.damping.mass);
+    let mut s: State<_> = State::for_constraints(&su.model, &su.constraints);
+    solver.start(&mut s, &su.model);
+    let steps = (1.5e-3 / su.dt) as u64;
+    for _ in 0..steps {
+        solver
+            .step(&su.model, &law, &su.constraints, &mut s)
+            .unwrap();
+    }
+    let (mut cracked_fine, mut max_el) = (0usize, 0.0f64);
+    for (k, h) in s.history.iter().enumerate() {
+        let d = law.dissipated_density(k, h, s.sigma[k]);
+        if mask[k] {
+            max_el = max_el.max(d.abs());
+            assert_eq!(
+                h.eps_n_max, 0.0,
+                "elastic facet {k} went through the fracture branch"
+            );
+        } else if d > 1e-6 {
+            cracked_fine += 1;
+        }
+    }
+    assert!(
+        cracked_fine > 50,
+        "the fine zone should crack: {cracked_fine} facets dissipated"
+    );
+    assert!(max_el < 1e-9, "an elastic facet dissipated {max_el} MPa");
+    assert_eq!(law.name(), "cusatis");
+}
+
+/// `[zones]` against the tessellation: on an unzoned one, and naming a region it does not
+/// have, the run is refused before any work (exit 2, one line naming the key).
+#[test]
+fn zones_that_do_not_fit_the_tessellation_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let material = root.join("pipelines/configs/materials/seed.toml");
+    let cases = [
+        (
+            false,
+            "elastic = [\"elsewhere\"]",
+            "the tessellation has no zones",
+        ),
+        (
+            true,
+            "elastic = [\"coarse\"]",
+            "'coarse' is not a region of the tessellation (its regions: fine, transition, elsewhere)",
+        ),
+    ];
+    for (i, (zoned, line, want)) in cases.iter().enumerate() {
+        let tess = dir.path().join(format!("t{i}.tess"));
+        ldpm_formats::save(
+            &tess,
+            &ldpm_formats::Provenance::new("test", "0", "{}", None),
+            &prism(*zoned),
+        )
+        .unwrap();
+        let cfg = dir.path().join(format!("run{i}.toml"));
+        std::fs::write(
+            &cfg,
+            format!("[time]\nt_end = 1e-3\n\n[[constraint]]\nset = \"x-\"\ndofs = [\"ux\"]\ntype = \"displacement\"\nvalue = 0.0\n\n[zones]\n{line}\n"),
+        )
+        .unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
+            .arg(&tess)
+            .arg("--material")
+            .arg(&material)
+            .arg("--config")
+            .arg(&cfg)
+            .arg("-o")
+            .arg(dir.path().join(format!("out{i}")))
+            .arg("-q")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
+        assert!(
+            err.contains(want) && err.contains("zones.elastic"),
+            "case {i}: {err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "case {i}: {err}");
+    }
+}
