@@ -265,6 +265,9 @@ pub struct RunSummary {
     pub assumptions: serde_json::Value,
     /// The kinetic-energy check before the peak.
     pub kinetic_energy_check: KineticCheck,
+    /// A zoned run: the largest stress-to-strength ratio of the facets held elastic.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elastic_strength_check: Option<StrengthCheck>,
     /// Step of the snapshot written at the peak.
     #[serde(default)]
     pub peak_snapshot_step: Option<u64>,
@@ -521,6 +524,23 @@ pub struct PrepeakDissipation {
     #[serde(rename = "regions_Nmm")]
     #[serde(deserialize_with = "map_f64_or_null")]
     pub regions_nmm: BTreeMap<String, f64>,
+}
+
+/// The strength check of a zoned run's elastic facets (ldpm-run `[zones]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StrengthCheck {
+    /// Largest stress over the full law's strength on an elastic facet, over the run's curve rows.
+    pub max_ratio: f64,
+    /// That facet's centroid, mm.
+    pub position_mm: [f64; 3],
+    /// That facet (file order).
+    pub facet: u32,
+    /// The step.
+    pub step: u64,
+    /// `zones.strength_warning`.
+    pub warning_limit: f64,
+    /// `zones.strength_error`.
+    pub error_limit: f64,
 }
 
 /// The kinetic-energy check of a run.

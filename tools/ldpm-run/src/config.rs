@@ -516,9 +516,25 @@ pub struct ZonesConfig {
     /// law; `[]` runs the full law everywhere.
     #[serde(default)]
     pub elastic: Option<Vec<String>>,
+    /// Stress-to-strength ratio of an elastic facet above which the run warns (default 0.8).
+    #[serde(default)]
+    pub strength_warning: Option<f64>,
+    /// Ratio at which the run stops and fails: the fine zone is too small (default 1.0).
+    #[serde(default)]
+    pub strength_error: Option<f64>,
 }
 
 impl ZonesConfig {
+    /// [`ZonesConfig::strength_warning`] with its default.
+    pub fn strength_warning(&self) -> f64 {
+        self.strength_warning.unwrap_or(0.8)
+    }
+
+    /// [`ZonesConfig::strength_error`] with its default.
+    pub fn strength_error(&self) -> f64 {
+        self.strength_error.unwrap_or(1.0)
+    }
+
     /// True when nothing is set (the table is then not written into a run's config.toml).
     pub fn is_default(&self) -> bool {
         *self == Self::default()

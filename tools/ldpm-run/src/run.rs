@@ -8,7 +8,8 @@ use ldpm_formats::container::Artifact;
 use ldpm_formats::particles::Specimen;
 use ldpm_formats::report::{
     Analysis, Energy, GaugeInfo, KineticCheck, Knobs, Linearity, MeasureLinearity, ModelSize,
-    Nominal, PrepeakDissipation, RollerInfo, RunPeak, RunSummary, TessRef, TimeStep, Timings,
+    Nominal, PrepeakDissipation, RollerInfo, RunPeak, RunSummary, StrengthCheck, TessRef, TimeStep,
+    Timings,
 };
 use ldpm_formats::stage::{Event, Observer};
 use ldpm_formats::tessellation::Tessellation;
@@ -524,11 +525,51 @@ pub struct Monitor {
     pub peak_wall_s: f64,
     /// Energy dissipated before the peak by region (laws that dissipate).
     pub prepeak_dissipation: Option<DissipationSplit>,
+    /// A zoned run: the largest stress-to-strength ratio an elastic facet reached.
+    pub elastic_strength: Option<StrengthWatch>,
+}
+
+/// The largest stress-to-strength ratio of the facets held elastic (a zoned run), checked
+/// at every curve row: where it was, and when.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StrengthWatch {
+    /// The ratio (1: the full law's strength).
+    pub max_ratio: f64,
+    /// The facet (file order).
+    pub facet: u32,
+    /// Its centroid, mm.
+    pub position: [f64; 3],
+    /// The step.
+    pub step: u64,
 }
 
 impl<H: Serialize + serde::de::DeserializeOwned> Artifact for Checkpoint<H> {
     const KIND: &'static str = "checkpoint";
-    const VERSION: u32 = 4;
+    /// 5: `Monitor::elastic_strength`.
+    const VERSION: u32 = 5;
+}
+
+/// The largest stress-to-strength ratio over the facets `law` holds elastic, and the facet
+/// (internal order; ties go to the lowest index, so the answer does not depend on threads).
+fn elastic_strength<L: FacetLaw>(
+    model: &Model,
+    law: &L,
+    sigma: &[[f64; 3]],
+) -> Option<(f64, usize)> {
+    use rayon::prelude::*;
+    (0..sigma.len())
+        .into_par_iter()
+        .filter_map(|k| {
+            law.elastic_strength_ratio(k, sigma[k], model.facet_geom[k].length)
+                .map(|r| (r, k))
+        })
+        .reduce_with(|a, b| {
+            if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
+                b
+            } else {
+                a
+            }
+        })
 }
 
 /// What a finished run reports.
@@ -746,8 +787,27 @@ pub fn run<L: FacetLaw>(
         let last = reached
             || s.t >= t_end * (1.0 - 1e-12)
             || (cfg.time.max_steps > 0 && s.step >= cfg.time.max_steps);
+        let mut strength_reached = false;
         if s.step % cfg.output.curve_every == 0 || last {
             curve.row(&row, &s).map_err(io_fail(dir))?;
+            if inp.law.watches_strength()
+                && let Some((ratio, k)) = elastic_strength(model, inp.law, &s.sigma)
+                && mon
+                    .elastic_strength
+                    .as_ref()
+                    .is_none_or(|w| ratio > w.max_ratio)
+            {
+                // the centroid: node I plus the lever arm x_C − x_I
+                let (i, ci) = (model.facet_nodes[k][0] as usize, model.facet_geom[k].ci);
+                let x = model.positions[i];
+                mon.elastic_strength = Some(StrengthWatch {
+                    max_ratio: ratio,
+                    facet: model.file_facet[k],
+                    position: [x[0] + ci[0], x[1] + ci[1], x[2] + ci[2]],
+                    step: s.step,
+                });
+                strength_reached = ratio >= cfg.zones.strength_error();
+            }
         }
         if !cfg.output.no_vtk && cfg.output.vtk_every > 0 && s.step % cfg.output.vtk_every == 0 {
             snaps.write(dir, model, &s, (inp.extra_arrays)(&s))?;
@@ -804,6 +864,11 @@ pub fn run<L: FacetLaw>(
         if inp.options.abort_after == Some(s.step) {
             // Testing aid: stop like a killed process (no summary, no cleanup).
             return Err(RunError::Aborted(s.step));
+        }
+        if strength_reached {
+            // the model no longer holds: an elastic facet reached its strength
+            stop_reason = "elastic_strength".to_string();
+            break;
         }
         if reached {
             stop_reason = if post_peak {
@@ -1029,6 +1094,14 @@ fn summarize<L: FacetLaw>(
             limit: cfg.end.kinetic_warning,
             warning: r.monitor.kinetic_ratio_prepeak > cfg.end.kinetic_warning,
         },
+        elastic_strength_check: r.monitor.elastic_strength.as_ref().map(|w| StrengthCheck {
+            max_ratio: w.max_ratio,
+            position_mm: w.position,
+            facet: w.facet,
+            step: w.step,
+            warning_limit: cfg.zones.strength_warning(),
+            error_limit: cfg.zones.strength_error(),
+        }),
         peak_snapshot_step: r.monitor.peak_snapshot_step,
         analysis: (inp.analysis)(s),
         energy: Energy {

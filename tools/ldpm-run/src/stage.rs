@@ -170,6 +170,30 @@ pub enum StageError {
         /// `end.kinetic_error`.
         limit: f64,
     },
+    /// A zoned run stopped: a facet held elastic reached `zones.strength_error` of the
+    /// strength the full law would give it. The outputs are kept.
+    #[error(
+        "{}: the scene needs a larger fine zone: an elastic facet at x = {:.1}, y = {:.1}, z = {:.1} mm reached {:.2} of its strength at step {} (zones.strength_error = {}); widen the zone there or run that region with the full law (outputs kept)",
+        dir.display(),
+        position[0],
+        position[1],
+        position[2],
+        ratio,
+        step,
+        limit
+    )]
+    Strength {
+        /// The run directory.
+        dir: PathBuf,
+        /// The facet's centroid, mm.
+        position: [f64; 3],
+        /// Its stress-to-strength ratio.
+        ratio: f64,
+        /// The step.
+        step: u64,
+        /// `zones.strength_error`.
+        limit: f64,
+    },
 }
 
 impl StageError {
@@ -187,7 +211,7 @@ impl StageError {
             StageError::Setup { source, .. } | StageError::Run(source) => {
                 matches!(source, RunError::Input(_) | RunError::DtAboveStable { .. })
             }
-            StageError::Dynamic { .. } => false,
+            StageError::Dynamic { .. } | StageError::Strength { .. } => false,
         }
     }
 }
@@ -704,6 +728,29 @@ fn drive<L: FacetLaw>(
         tags: r.tags.clone(),
     };
     let report = run::run(&inputs, resume, observer).map_err(StageError::Run)?;
+    let zones = &setup.config.zones;
+    if let Some(w) = &report.monitor.elastic_strength {
+        if w.max_ratio >= zones.strength_error() {
+            return Err(StageError::Strength {
+                dir: dir.to_path_buf(),
+                position: w.position,
+                ratio: w.max_ratio,
+                step: w.step,
+                limit: zones.strength_error(),
+            });
+        }
+        if w.max_ratio >= zones.strength_warning() {
+            observer.event(Event::Warning(&format!(
+                "an elastic facet at x = {:.1}, y = {:.1}, z = {:.1} mm reached {:.2} of its strength at step {} (zones.strength_warning = {}); the fine zone may be too small",
+                w.position[0],
+                w.position[1],
+                w.position[2],
+                w.max_ratio,
+                w.step,
+                zones.strength_warning()
+            )));
+        }
+    }
     let ke = report.monitor.kinetic_ratio_prepeak;
     let end = &setup.config.end;
     if end.kinetic_error > 0.0 && ke > end.kinetic_error {

@@ -215,3 +215,65 @@ fn zones_that_do_not_fit_the_tessellation_are_refused() {
         assert_eq!(err.trim().lines().count(), 1, "case {i}: {err}");
     }
 }
+
+/// The strength check of the elastic region: a zoned prism pulled along x past its tensile
+/// strength (uniform stress: the coarse region is as loaded as the fine zone) stops with
+/// exit 1 and names the facet; pulled to about 40 % of it, it runs to its end without a
+/// warning. Both keep their summary with the largest ratio.
+#[test]
+fn an_elastic_region_that_reaches_its_strength_stops_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let material = root.join("pipelines/configs/materials/seed.toml");
+    let tess = dir.path().join("z.tess");
+    ldpm_formats::save(
+        &tess,
+        &ldpm_formats::Provenance::new("test", "0", "{}", None),
+        &prism(true),
+    )
+    .unwrap();
+    let mut ratios = Vec::new();
+    for (i, pull) in [0.08, 0.003].into_iter().enumerate() {
+        let cfg = dir.path().join(format!("pull{i}.toml"));
+        std::fs::write(
+            &cfg,
+            format!(
+                "[time]\nt_end = 2e-3\nmass_scaling = 16.0\n\n[damping]\nmass = 2.0e3\n\n[end]\nkinetic_error = 0.0\nkinetic_warning = 1.0\n\n[output]\nno_vtk = true\ncurve_every = 20\n\n[[constraint]]\nset = \"x-\"\ndofs = [\"ux\", \"uy\", \"uz\"]\ntype = \"displacement\"\nvalue = 0.0\n\n[[constraint]]\nset = \"x+\"\ndofs = [\"ux\"]\ntype = \"displacement\"\nvalue = {pull}\nramp = 2e-3\n"
+            ),
+        )
+        .unwrap();
+        let out = dir.path().join(format!("out{i}"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
+            .arg(&tess)
+            .arg("--material")
+            .arg(&material)
+            .arg("--config")
+            .arg(&cfg)
+            .arg("-o")
+            .arg(&out)
+            .arg("-q")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let check = &summary["elastic_strength_check"];
+        let ratio = check["max_ratio"].as_f64().unwrap();
+        let x = check["position_mm"][0].as_f64().unwrap();
+        ratios.push(ratio);
+        if i == 0 {
+            assert_eq!(o.status.code(), Some(1), "{err}");
+            assert!(err.contains("the scene needs a larger fine zone"), "{err}");
+            assert_eq!(summary["stop_reason"], "elastic_strength");
+            assert!(ratio >= 1.0, "{ratio}");
+            // an elastic facet: outside the zone and its 16 mm transition
+            assert!(!(64.0..=136.0).contains(&x), "x = {x}");
+        } else {
+            assert!(o.status.success(), "{err}");
+            assert!(!err.contains("strength"), "{err}");
+            assert!(ratio > 0.05 && ratio < 0.8, "{ratio}");
+        }
+    }
+    assert!(ratios[0] > 2.0 * ratios[1]);
+}

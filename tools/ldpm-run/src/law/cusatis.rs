@@ -668,6 +668,31 @@ impl FacetLaw for Cusatis {
         let l = self.local(facet);
         (l.e0 * self.p.ed.max(1.0), l.et)
     }
+
+    fn watches_strength(&self) -> bool {
+        self.elastic.is_some()
+    }
+
+    /// Tension and shear (σ_N ≥ 0): σ_0(ω) in the direction of the elastic strain, in closed
+    /// form (σ_N + √(σ_N² + 4 σ_T²/r²)) / (2σ_t), 1 on the boundary, σ_N/σ_t in pure tension
+    /// and σ_T/σ_s in pure shear. Compression (σ_N < 0): the larger of σ_T over the frictional
+    /// boundary σ_bs(σ_N) and −σ_N/σ_c0. Rate effects are left out (the static strength).
+    fn elastic_strength_ratio(&self, facet: usize, sigma: [f64; 3], length: f64) -> Option<f64> {
+        if !self.elastic.as_ref().is_some_and(|m| m[facet]) {
+            return None;
+        }
+        let l = self.local(facet);
+        let st2 = sigma[1] * sigma[1] + sigma[2] * sigma[2];
+        Some(if sigma[0] >= 0.0 {
+            let (st, inv_r) = self.tensile_strength(&l, length);
+            (sigma[0] + (sigma[0] * sigma[0] + 4.0 * st2 * inv_r * inv_r).sqrt()) / (2.0 * st)
+        } else {
+            let sbs = self
+                .shear_boundary(l.sigma_s, sigma[0])
+                .max(f64::MIN_POSITIVE);
+            (st2.sqrt() / sbs).max(-sigma[0] / l.sigma_c0)
+        })
+    }
 }
 
 /// The property names a `.tess` material field may carry, and what they scale.

@@ -46,4 +46,14 @@ pub trait FacetLaw: Sync {
     fn dissipated(&self, _history: &Self::History) -> f64 {
         0.0
     }
+    /// Whether some facets are held elastic and their stress is to be checked against the
+    /// strength the full law would give them ([`FacetLaw::elastic_strength_ratio`]).
+    fn watches_strength(&self) -> bool {
+        false
+    }
+    /// For a facet held elastic: its stress `sigma` over the strength of the full law in the
+    /// same direction (1 = on the boundary); `None` for a facet that runs the full law.
+    fn elastic_strength_ratio(&self, _facet: usize, _sigma: [f64; 3], _length: f64) -> Option<f64> {
+        None
+    }
 }
