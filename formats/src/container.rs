@@ -289,6 +289,21 @@ fn check_len(path: &Path, header: &Header, len: usize) -> Result<(), Error> {
     Ok(())
 }
 
+/// Test aid for the readers of older versions: the container `bytes` with its payload less
+/// its last `drop_tail` bytes, under format `version`, the header made consistent (length
+/// and checksum). Dropping a trailing `Option` tag of `None` (one 0) turns a payload into
+/// the layout before that field was added.
+#[cfg(test)]
+pub(crate) fn rewrap(bytes: &[u8], version: u32, drop_tail: usize) -> Vec<u8> {
+    let payload = &bytes[HEADER_LEN..bytes.len() - drop_tail];
+    let kind = std::str::from_utf8(&bytes[8..8 + KIND_LEN])
+        .expect("ASCII kind")
+        .trim_end_matches('\0');
+    let mut out = encode_header(kind, version, payload).to_vec();
+    out.extend_from_slice(payload);
+    out
+}
+
 /// Encodes an artifact into container bytes (header + payload).
 pub fn to_bytes<T: Artifact>(provenance: &Provenance, value: &T) -> Result<Vec<u8>, String> {
     let payload = bincode::serde::encode_to_vec((provenance, value), bincode_config())

@@ -309,24 +309,18 @@ mod tests {
     /// A version-1 file (the layout before zones) reads as an unzoned set.
     #[test]
     fn version_1_files_read_as_unzoned() {
-        use crate::container::{HEADER_LEN, checksum, from_bytes, to_bytes};
+        use crate::container::{from_bytes, rewrap, to_bytes};
         let p = sample();
         let prov = Provenance::new("t", "0", "{}", Some(3));
         let v2 = to_bytes(&prov, &p).unwrap();
         // version 1 is version 2 without the trailing `Option` tag of `zoning` (None: one 0)
         assert_eq!(*v2.last().unwrap(), 0);
-        let payload = &v2[HEADER_LEN..v2.len() - 1];
-        let mut v1 = v2[..HEADER_LEN].to_vec();
-        v1[24..28].copy_from_slice(&1u32.to_le_bytes());
-        v1[32..40].copy_from_slice(&(payload.len() as u64).to_le_bytes());
-        v1[40..48].copy_from_slice(&checksum(payload).to_le_bytes());
-        v1.extend_from_slice(payload);
+        let v1 = rewrap(&v2, 1, 1);
         let back = from_bytes::<Particles>(std::path::Path::new("v1.particles"), &v1).unwrap();
         assert_eq!(back.value, p);
         assert_eq!(back.provenance, prov);
         // a version this build does not know is still refused
-        let mut v9 = v1.clone();
-        v9[24..28].copy_from_slice(&9u32.to_le_bytes());
+        let v9 = rewrap(&v2, 9, 1);
         assert!(from_bytes::<Particles>(std::path::Path::new("v9.particles"), &v9).is_err());
     }
 

@@ -405,17 +405,12 @@ mod tests {
     /// A version-1 file (the layout before zones) reads as an unzoned tessellation.
     #[test]
     fn version_1_files_read_as_unzoned() {
-        use crate::container::{HEADER_LEN, checksum, from_bytes, to_bytes};
+        use crate::container::{from_bytes, rewrap, to_bytes};
         let t = one_tet();
         let prov = crate::Provenance::new("t", "0", "{}", None);
         let v2 = to_bytes(&prov, &t).unwrap();
         assert_eq!(*v2.last().unwrap(), 0, "zoning None is one trailing 0");
-        let payload = &v2[HEADER_LEN..v2.len() - 1];
-        let mut v1 = v2[..HEADER_LEN].to_vec();
-        v1[24..28].copy_from_slice(&1u32.to_le_bytes());
-        v1[32..40].copy_from_slice(&(payload.len() as u64).to_le_bytes());
-        v1[40..48].copy_from_slice(&checksum(payload).to_le_bytes());
-        v1.extend_from_slice(payload);
+        let v1 = rewrap(&v2, 1, 1);
         let back = from_bytes::<Tessellation>(std::path::Path::new("v1.tess"), &v1).unwrap();
         assert_eq!(back.value, t);
         assert_eq!(back.value.facet_regions(), None);

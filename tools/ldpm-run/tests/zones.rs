@@ -162,13 +162,32 @@ fn the_elastic_region_does_not_crack() {
     assert_eq!(law.name(), "cusatis");
 }
 
+/// `ldpm-run TESS --material <the seed material> --config CFG -o OUT -q`.
+fn run_binary(
+    tess: &std::path::Path,
+    cfg: &std::path::Path,
+    out: &std::path::Path,
+) -> std::process::Output {
+    let material = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../pipelines/configs/materials/seed.toml");
+    std::process::Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
+        .arg(tess)
+        .arg("--material")
+        .arg(material)
+        .arg("--config")
+        .arg(cfg)
+        .arg("-o")
+        .arg(out)
+        .arg("-q")
+        .output()
+        .unwrap()
+}
+
 /// `[zones]` against the tessellation: on an unzoned one, and naming a region it does not
 /// have, the run is refused before any work (exit 2, one line naming the key).
 #[test]
 fn zones_that_do_not_fit_the_tessellation_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let material = root.join("pipelines/configs/materials/seed.toml");
     let cases = [
         (
             false,
@@ -195,17 +214,7 @@ fn zones_that_do_not_fit_the_tessellation_are_refused() {
             format!("[time]\nt_end = 1e-3\n\n[[constraint]]\nset = \"x-\"\ndofs = [\"ux\"]\ntype = \"displacement\"\nvalue = 0.0\n\n[zones]\n{line}\n"),
         )
         .unwrap();
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
-            .arg(&tess)
-            .arg("--material")
-            .arg(&material)
-            .arg("--config")
-            .arg(&cfg)
-            .arg("-o")
-            .arg(dir.path().join(format!("out{i}")))
-            .arg("-q")
-            .output()
-            .unwrap();
+        let o = run_binary(&tess, &cfg, &dir.path().join(format!("out{i}")));
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
         assert!(
@@ -223,8 +232,6 @@ fn zones_that_do_not_fit_the_tessellation_are_refused() {
 #[test]
 fn an_elastic_region_that_reaches_its_strength_stops_the_run() {
     let dir = tempfile::tempdir().unwrap();
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let material = root.join("pipelines/configs/materials/seed.toml");
     let tess = dir.path().join("z.tess");
     ldpm_formats::save(
         &tess,
@@ -243,17 +250,7 @@ fn an_elastic_region_that_reaches_its_strength_stops_the_run() {
         )
         .unwrap();
         let out = dir.path().join(format!("out{i}"));
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
-            .arg(&tess)
-            .arg("--material")
-            .arg(&material)
-            .arg("--config")
-            .arg(&cfg)
-            .arg("-o")
-            .arg(&out)
-            .arg("-q")
-            .output()
-            .unwrap();
+        let o = run_binary(&tess, &cfg, &out);
         let err = String::from_utf8_lossy(&o.stderr);
         let summary: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
