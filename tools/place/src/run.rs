@@ -77,17 +77,48 @@ pub struct Plan {
 pub fn plan(cfg: &Resolved) -> Result<Plan, PlaceError> {
     let g = geometry::from_specimen(&cfg.specimen).map_err(input)?;
     let mix = cfg.mix.evaluate().map_err(input)?;
-    let target = g.volume() * mix.aggregate_fraction * cfg.grading.simulated_share();
     let h = cfg.surface_spacing_mm();
-    let area: f64 = (0..g.face_labels().len()).map(|f| g.face_area(f)).sum();
+    let (target, expected_particles, expected_surface_nodes) = match &cfg.zoning {
+        None => {
+            let target = g.volume() * mix.aggregate_fraction * cfg.grading.simulated_share();
+            let area: f64 = (0..g.face_labels().len()).map(|f| g.face_area(f)).sum();
+            (
+                target,
+                target / cfg.grading.mean_particle_volume(),
+                0.7 * area / (h * h),
+            )
+        }
+        Some(z) => {
+            // the sizes' quadrature, and the surface itself (it takes milliseconds)
+            let t = zones::DMinTable::new(g.as_ref(), z);
+            let finest =
+                Fuller::new(cfg.grading.n, cfg.finest_d0(), cfg.grading.da).map_err(input)?;
+            let target = g.volume() * mix.aggregate_fraction * t.target_share(&cfg.grading);
+            let surface = zones::thin_surface(
+                surface::build_surface(
+                    g.as_ref(),
+                    cfg.placement.surface_spacing * cfg.finest_d0(),
+                    cfg.placement.seed,
+                ),
+                g.as_ref(),
+                z,
+                cfg.placement.surface_spacing,
+            );
+            (
+                target,
+                target / zones::mean_particle_volume(&t, &finest),
+                surface.len() as f64,
+            )
+        }
+    };
     Ok(Plan {
         specimen: g.describe(),
         specimen_volume: g.volume(),
         target_volume: target,
         target_fraction: target / g.volume(),
-        expected_particles: target / cfg.grading.mean_particle_volume(),
+        expected_particles,
         surface_spacing: h,
-        expected_surface_nodes: 0.7 * area / (h * h),
+        expected_surface_nodes,
         mix,
     })
 }

@@ -127,6 +127,26 @@ pub fn zoned_cdf(table: &DMinTable, finest: &Fuller) -> impl Fn(f64) -> f64 + us
     }
 }
 
+/// The mean particle volume of a zoned specimen's size distribution (the Fuller number
+/// density of `finest` thinned by `A(d)/V`; the quadrature of [`zoned_cdf`]), mm³.
+pub fn mean_particle_volume(table: &DMinTable, finest: &Fuller) -> f64 {
+    const N: usize = 2000;
+    let (d0, da, q) = (finest.d0, finest.da, finest.q());
+    let (mut num, mut den) = (0.0, 0.0);
+    let mut prev: Option<(f64, f64, f64)> = None;
+    for k in 0..N {
+        let d = d0 * (da / d0).powf(k as f64 / (N - 1) as f64);
+        let w = table.fraction_at_most(d) * d.powf(-(q + 1.0));
+        let v = sphere_volume(d) * w;
+        if let Some((dp, wp, vp)) = prev {
+            den += 0.5 * (w + wp) * (d - dp);
+            num += 0.5 * (v + vp) * (d - dp);
+        }
+        prev = Some((d, w, v));
+    }
+    num / den.max(f64::MIN_POSITIVE)
+}
+
 /// Draws diameters from `finest` (the Fuller curve of the finest d0), each kept with
 /// probability `accept(d)`, until the kept volume reaches `target`; then drops the last one
 /// kept, as [`crate::grading::sample_diameters`] does. Largest first.

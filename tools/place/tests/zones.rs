@@ -308,3 +308,23 @@ fn bad_zones_are_refused_with_the_zone_and_the_key() {
         assert!(!dir.path().join("x.particles").exists());
     }
 }
+
+/// `--dry-run` of a zoned config: the target is the placement's, the expected particle
+/// count close to what is placed, the surface nodes exactly those placed.
+#[test]
+fn the_plan_of_a_zoned_config_matches_its_placement() {
+    let cfg = parse_layer(ZONED, "zoned.toml").unwrap().resolve().unwrap();
+    let plan = place::run::plan(&cfg).unwrap();
+    let out = generate(&cfg, None, false, &mut |_, _| {}).unwrap();
+    assert!((plan.target_volume / out.report.volume.target - 1.0).abs() < 1e-12);
+    let placed = out.report.counts.interior as f64;
+    assert!(
+        (plan.expected_particles / placed - 1.0).abs() < 0.15,
+        "{} expected, {placed} placed",
+        plan.expected_particles
+    );
+    assert_eq!(
+        plan.expected_surface_nodes,
+        out.report.counts.surface as f64
+    );
+}
