@@ -448,3 +448,60 @@ fn the_parameter_table_drives_defaults_and_validation() {
         );
     }
 }
+
+/// The strength check of a zoned run's elastic facets (`elastic_strength_ratio`) reads 1
+/// exactly where the full law reaches its strength: at the largest effective stress of a
+/// proportional strain path in tension and shear (ω = π/2, π/4, π/8 and pure shear), and at
+/// the onset of compressive yield. The path's stress at that peak, fed to the check of a
+/// facet held elastic, gives 1 within the path's resolution.
+#[test]
+fn the_elastic_strength_ratio_is_one_on_the_full_laws_boundary() {
+    let p = params();
+    let masked = Cusatis::new(p).with_elastic_facets(vec![true]);
+    let length = 8.0;
+    let a = p.alpha;
+    for omega in [
+        std::f64::consts::FRAC_PI_2,
+        std::f64::consts::FRAC_PI_4,
+        std::f64::consts::FRAC_PI_8,
+        0.0,
+    ] {
+        // strain direction: tan ω = ε_N / (√α ε_T)
+        let (en, et) = (omega.sin(), omega.cos() / a.sqrt());
+        let scale = 4e-4 / (en * en + a * et * et).sqrt();
+        let mut f = Facet::new(p, length);
+        let (mut best, mut at) = (0.0f64, [0.0; 3]);
+        for i in 1..=20_000 {
+            let t = scale * i as f64 / 20_000.0;
+            let s = f.to([en * t, et * t, 0.0], 0.0);
+            let eff = (s[0].max(0.0).powi(2) + (s[1] * s[1] + s[2] * s[2]) / a).sqrt();
+            if eff > best {
+                best = eff;
+                at = s;
+            }
+        }
+        let r = masked.elastic_strength_ratio(0, at, length).unwrap();
+        assert!(
+            (r - 1.0).abs() < 2e-3,
+            "ω = {omega}: ratio {r} at the full law's peak {at:?}"
+        );
+        // below the peak on the same ray the ratio scales with the stress
+        let half = masked
+            .elastic_strength_ratio(0, at.map(|x| 0.5 * x), length)
+            .unwrap();
+        assert!(
+            (half - 0.5 * r).abs() < 1e-12 * r.max(1.0) + 1e-12,
+            "ω = {omega}: {half}"
+        );
+    }
+    // compression: σ_N = −σ_c0 is the cap, whatever the (small) shear
+    let r = masked
+        .elastic_strength_ratio(0, [-p.sigma_c0, 0.1, 0.0], length)
+        .unwrap();
+    assert!((r - 1.0).abs() < 1e-12, "{r}");
+    // a facet that runs the full law is not checked
+    assert_eq!(
+        Cusatis::new(p).elastic_strength_ratio(0, [1.0, 0.0, 0.0], length),
+        None
+    );
+}
