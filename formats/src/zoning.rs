@@ -32,14 +32,7 @@ pub struct Zone {
 impl Zone {
     /// Euclidean distance from `x` to the zone (0 inside), mm.
     pub fn distance(&self, x: [f64; 3]) -> f64 {
-        let mut s = 0.0;
-        for (a, r) in self.ranges.iter().enumerate() {
-            if let Some([lo, hi]) = *r {
-                let d = (lo - x[a]).max(x[a] - hi).max(0.0);
-                s += d * d;
-            }
-        }
-        s.sqrt()
+        self.distance_to_box(x, x)
     }
 
     /// The smallest distance from any point of the box `[lo, hi]` to the zone, mm.
@@ -145,6 +138,46 @@ impl Zoning {
             d = d.min(z.d0 + (base - z.d0) * t);
         }
         d
+    }
+
+    /// The number of regions: the zones, the transition, elsewhere.
+    pub fn region_count(&self) -> usize {
+        self.zones.len() + 2
+    }
+
+    /// Every region in [`Zoning::region_index`] order.
+    pub fn regions(&self) -> impl Iterator<Item = Region> + use<> {
+        (0..self.zones.len())
+            .map(Region::Zone)
+            .chain([Region::Transition, Region::Elsewhere])
+    }
+
+    /// The smallest particle size of `r`, mm (`None` in the transition, where it varies).
+    pub fn region_d0(&self, r: Region) -> Option<f64> {
+        match r {
+            Region::Zone(i) => Some(self.zones[i].d0),
+            Region::Transition => None,
+            Region::Elsewhere => Some(self.d0_elsewhere),
+        }
+    }
+
+    /// The index of `r` among the regions: zones in order, then the transition, then
+    /// elsewhere (the order of reports and per-region tables).
+    pub fn region_index(&self, r: Region) -> usize {
+        match r {
+            Region::Zone(i) => i,
+            Region::Transition => self.zones.len(),
+            Region::Elsewhere => self.zones.len() + 1,
+        }
+    }
+
+    /// The name of `r`: the zone's, `transition` or `elsewhere` (as configs name regions).
+    pub fn region_name(&self, r: Region) -> &str {
+        match r {
+            Region::Zone(i) => &self.zones[i].name,
+            Region::Transition => "transition",
+            Region::Elsewhere => "elsewhere",
+        }
     }
 
     /// The smallest `d0` of all zones, mm.

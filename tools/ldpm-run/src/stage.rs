@@ -489,13 +489,13 @@ pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, StageError
         r: &r,
         checksum,
     };
+    // checked against the tessellation for either law (with `elastic` every facet is)
+    let elastic = elastic_regions(&tess, &config.zones).map_err(|problem| StageError::Config {
+        file: r.name.clone(),
+        problem,
+    })?;
     match config.material.law {
         LawKind::Elastic => {
-            // every facet is elastic; [zones] is still checked against the tessellation
-            elastic_regions(&tess, &config.zones).map_err(|problem| StageError::Config {
-                file: r.name.clone(),
-                problem,
-            })?;
             let law = Elastic::new(config.material.e0, config.material.alpha);
             let (setup, law) = build(&ctx, tess, config, |_| law)?;
             let none = |_: &State<()>| Vec::new();
@@ -515,11 +515,6 @@ pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, StageError
             let d0 = tess.d0;
             let mut unused = Vec::new();
             let materials = std::mem::take(&mut tess.materials);
-            let elastic =
-                elastic_regions(&tess, &config.zones).map_err(|problem| StageError::Config {
-                    file: r.name.clone(),
-                    problem,
-                })?;
             let (setup, law) = build(&ctx, tess, config, |model| {
                 let (law, u) = Cusatis::with_fields(params, &materials, model);
                 unused = u;
@@ -603,7 +598,6 @@ fn elastic_regions(
     tess: &ldpm_formats::tessellation::Tessellation,
     zones: &crate::config::ZonesConfig,
 ) -> Result<Option<Vec<bool>>, String> {
-    use ldpm_formats::zoning::Region;
     let (Some(zoning), Some(regions)) = (&tess.zoning, tess.facet_regions()) else {
         return match &zones.elastic {
             Some(_) => Err(
@@ -615,8 +609,7 @@ fn elastic_regions(
     };
     let default = vec!["elsewhere".to_string()];
     let names = zones.elastic.as_ref().unwrap_or(&default);
-    let mut known: Vec<&str> = zoning.zones.iter().map(|z| z.name.as_str()).collect();
-    known.extend(["transition", "elsewhere"]);
+    let known: Vec<&str> = zoning.regions().map(|r| zoning.region_name(r)).collect();
     if let Some(bad) = names.iter().find(|n| !known.contains(&n.as_str())) {
         return Err(format!(
             "zones.elastic: '{bad}' is not a region of the tessellation (its regions: {})",
@@ -626,15 +619,17 @@ fn elastic_regions(
     if names.is_empty() {
         return Ok(None);
     }
-    let is_elastic = |r: &Region| {
-        let name = match *r {
-            Region::Zone(i) => zoning.zones[i].name.as_str(),
-            Region::Transition => "transition",
-            Region::Elsewhere => "elsewhere",
-        };
-        names.iter().any(|n| n == name)
-    };
-    Ok(Some(regions.iter().map(is_elastic).collect()))
+    // one lookup per region, not per facet
+    let elastic: Vec<bool> = zoning
+        .regions()
+        .map(|r| names.iter().any(|n| n == zoning.region_name(r)))
+        .collect();
+    Ok(Some(
+        regions
+            .iter()
+            .map(|&r| elastic[zoning.region_index(r)])
+            .collect(),
+    ))
 }
 
 fn drive<L: FacetLaw>(

@@ -239,6 +239,15 @@ impl Resolved {
         }
     }
 
+    /// The Fuller curve of the finest d0 (the grading itself without zones): the curve a
+    /// zoned specimen's sizes are drawn from before thinning.
+    pub fn finest_grading(&self) -> Fuller {
+        Fuller {
+            d0: self.finest_d0(),
+            ..self.grading
+        }
+    }
+
     /// The finest d0 anywhere in the specimen, mm.
     pub fn finest_d0(&self) -> f64 {
         self.zoning
@@ -489,10 +498,11 @@ impl ConfigLayer {
             )));
         }
         let zoning = self.zoning(&grading, g.as_ref())?;
-        // the particle count is bounded by that of the specimen at its finest d0
-        let finest = match &zoning {
-            Some(z) => Fuller::new(grading.n, z.finest_d0(), grading.da).map_err(input)?,
-            None => grading,
+        // the particle count is bounded by that of the specimen at its finest d0 (zones are
+        // finer than grading.d0 and positive, so the curve stays valid)
+        let finest = Fuller {
+            d0: zoning.as_ref().map_or(grading.d0, Zoning::finest_d0),
+            ..grading
         };
         let target = g.volume() * mix_report.aggregate_fraction * finest.simulated_share();
         let n = target / finest.mean_particle_volume();

@@ -91,23 +91,12 @@ pub fn plan(cfg: &Resolved) -> Result<Plan, PlaceError> {
         Some(z) => {
             // the sizes' quadrature, and the surface itself (it takes milliseconds)
             let t = zones::DMinTable::new(g.as_ref(), z);
-            let finest =
-                Fuller::new(cfg.grading.n, cfg.finest_d0(), cfg.grading.da).map_err(input)?;
             let target = g.volume() * mix.aggregate_fraction * t.target_share(&cfg.grading);
-            let surface = zones::thin_surface(
-                surface::build_surface(
-                    g.as_ref(),
-                    cfg.placement.surface_spacing * cfg.finest_d0(),
-                    cfg.placement.seed,
-                ),
-                g.as_ref(),
-                z,
-                cfg.placement.surface_spacing,
-            );
+            let sizes = zones::ZonedSizes::new(&t, &cfg.finest_grading());
             (
                 target,
-                target / zones::mean_particle_volume(&t, &finest),
-                surface.len() as f64,
+                target / sizes.mean_particle_volume(),
+                generated_surface(cfg, g.as_ref()).len() as f64,
             )
         }
     };
@@ -121,6 +110,21 @@ pub fn plan(cfg: &Resolved) -> Result<Plan, PlaceError> {
         expected_surface_nodes,
         mix,
     })
+}
+
+/// The surface nodes of a generated set: at the surface spacing, or, for a zoned specimen,
+/// at the finest spacing thinned to the local one.
+fn generated_surface(cfg: &Resolved, geom: &dyn Geometry) -> Surface {
+    let seed = cfg.placement.seed;
+    match &cfg.zoning {
+        None => surface::build_surface(geom, cfg.surface_spacing_mm(), seed),
+        Some(z) => zones::thin_surface(
+            surface::build_surface(geom, cfg.placement.surface_spacing * cfg.finest_d0(), seed),
+            geom,
+            z,
+            cfg.placement.surface_spacing,
+        ),
+    }
 }
 
 fn check_field(field: &FieldInput) -> Result<(), PlaceError> {
@@ -168,11 +172,9 @@ pub fn generate(
             )
         }
         Some(t) => {
-            let finest =
-                Fuller::new(cfg.grading.n, cfg.finest_d0(), cfg.grading.da).map_err(input)?;
             let target = geom.volume() * mix.aggregate_fraction * t.target_share(&cfg.grading);
             let ds = zones::sample_diameters_thinned(
-                &finest,
+                &cfg.finest_grading(),
                 target,
                 |d| t.fraction_at_most(d),
                 &mut rng,
@@ -181,19 +183,7 @@ pub fn generate(
         }
     };
     let t_sizes = t0.elapsed().as_secs_f64();
-    let surf = match &cfg.zoning {
-        None => surface::build_surface(geom.as_ref(), cfg.surface_spacing_mm(), seed),
-        Some(z) => zones::thin_surface(
-            surface::build_surface(
-                geom.as_ref(),
-                cfg.placement.surface_spacing * cfg.finest_d0(),
-                seed,
-            ),
-            geom.as_ref(),
-            z,
-            cfg.placement.surface_spacing,
-        ),
-    };
+    let surf = generated_surface(cfg, geom.as_ref());
     let surface_radii = cfg.surface_node_radii(&surf.positions);
     let zoned = cfg.zoning.as_ref().map(|z| Zoned {
         zoning: z,
@@ -290,6 +280,7 @@ pub fn generate(
         },
         t0,
         extra_params: None,
+        table,
     })
 }
 
@@ -471,6 +462,7 @@ pub fn import_particles(
         },
         t0,
         extra_params: Some((csv_path.to_string(), data.checksum)),
+        table: None,
     })?;
     let g = &out.report.gaps;
     let violations = g.pair_violations + g.surface_node_violations + g.boundary_violations;
@@ -511,6 +503,8 @@ struct Assembly<'a> {
     timings: Timings,
     t0: Instant,
     extra_params: Option<(String, u64)>,
+    /// The `d_min` quadrature of a zoned specimen (built once, for the sizes and the report).
+    table: Option<zones::DMinTable>,
 }
 
 fn pearson(a: &[f64], b: &[f64]) -> f64 {
@@ -647,14 +641,13 @@ fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
         _ => None,
     };
     let fuller: &Fuller = &cfg.grading;
-    let table = cfg.zoning.as_ref().map(|z| zones::DMinTable::new(geom, z));
     // a zoned set against its own size distribution (the Fuller curve of the finest d0,
     // thinned where the zones do not reach), otherwise against the grading's
-    let ks = match &table {
+    let ks = match &a.table {
         None => grading::ks_statistic(&a.diameters, |d| fuller.cdf(d)),
         Some(t) => {
-            let finest = Fuller::new(fuller.n, cfg.finest_d0(), fuller.da).map_err(input)?;
-            grading::ks_statistic(&a.diameters, zones::zoned_cdf(t, &finest))
+            let sizes = zones::ZonedSizes::new(t, &cfg.finest_grading());
+            grading::ks_statistic(&a.diameters, |d| sizes.cdf(d))
         }
     };
     let largest = sphere_volume(fuller.da);
@@ -705,7 +698,7 @@ fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
         jam: a.jam,
         warnings,
         sieve: grading::sieve_curve(fuller, &a.diameters, 25),
-        zones: match (&cfg.zoning, &table) {
+        zones: match (&cfg.zoning, &a.table) {
             (Some(z), Some(t)) => zones::region_reports(
                 z,
                 t,

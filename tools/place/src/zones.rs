@@ -22,7 +22,7 @@ use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 
 use ldpm_formats::particles::SurfaceFace;
-use ldpm_formats::zoning::{Region, Zoning};
+use ldpm_formats::zoning::Zoning;
 
 use crate::geometry::Geometry;
 use crate::grading::{Fuller, sphere_volume};
@@ -52,8 +52,7 @@ impl DMinTable {
         }
         let n = b.map(|l| ((l / h).ceil() as usize).max(1));
         let mut sorted = Vec::with_capacity(n[0] * n[1] * n[2]);
-        let nz = zoning.zones.len();
-        let mut counts = vec![0usize; nz + 2];
+        let mut counts = vec![0usize; zoning.region_count()];
         for k in 0..n[2] {
             let z = (k as f64 + 0.5) * b[2] / n[2] as f64;
             for j in 0..n[1] {
@@ -62,11 +61,7 @@ impl DMinTable {
                     let x = [(i as f64 + 0.5) * b[0] / n[0] as f64, y, z];
                     if geometry.contains(x, 0.0) {
                         sorted.push(zoning.d_min(x));
-                        counts[match zoning.region(x) {
-                            Region::Zone(i) => i,
-                            Region::Transition => nz,
-                            Region::Elsewhere => nz + 1,
-                        }] += 1;
+                        counts[zoning.region_index(zoning.region(x))] += 1;
                     }
                 }
             }
@@ -96,55 +91,63 @@ impl DMinTable {
     }
 }
 
-/// The number CDF of the diameters of a zoned specimen: the Fuller density of `finest`
-/// thinned by `A(d)/V` (trapezoidal quadrature on 2,000 log-spaced sizes, then linear
-/// interpolation), for the KS test of the whole set.
-pub fn zoned_cdf(table: &DMinTable, finest: &Fuller) -> impl Fn(f64) -> f64 + use<> {
-    const N: usize = 2000;
-    let (d0, da, q) = (finest.d0, finest.da, finest.q());
-    let ds: Vec<f64> = (0..N)
-        .map(|k| d0 * (da / d0).powf(k as f64 / (N - 1) as f64))
-        .collect();
-    let w: Vec<f64> = ds
-        .iter()
-        .map(|&d| table.fraction_at_most(d) * d.powf(-(q + 1.0)))
-        .collect();
-    let mut cum = vec![0.0; N];
-    for k in 1..N {
-        cum[k] = cum[k - 1] + 0.5 * (w[k] + w[k - 1]) * (ds[k] - ds[k - 1]);
+/// The number distribution of a zoned specimen's diameters: the Fuller density of `finest`
+/// thinned by `A(d)/V`, by trapezoidal quadrature on 2,000 log-spaced sizes.
+#[derive(Debug, Clone)]
+pub struct ZonedSizes {
+    ds: Vec<f64>,
+    /// Cumulative number density (unnormalised) at each size.
+    cum: Vec<f64>,
+    /// ∫ v(d) n(d) dd over the whole range (unnormalised).
+    volume: f64,
+}
+
+impl ZonedSizes {
+    /// The quadrature of `table`'s acceptance on the Fuller curve `finest`.
+    pub fn new(table: &DMinTable, finest: &Fuller) -> Self {
+        const N: usize = 2000;
+        let (d0, da, q) = (finest.d0, finest.da, finest.q());
+        let ds: Vec<f64> = (0..N)
+            .map(|k| d0 * (da / d0).powf(k as f64 / (N - 1) as f64))
+            .collect();
+        let w: Vec<f64> = ds
+            .iter()
+            .map(|&d| table.fraction_at_most(d) * d.powf(-(q + 1.0)))
+            .collect();
+        let mut cum = vec![0.0; N];
+        let mut volume = 0.0;
+        for k in 1..N {
+            let dd = ds[k] - ds[k - 1];
+            cum[k] = cum[k - 1] + 0.5 * (w[k] + w[k - 1]) * dd;
+            volume +=
+                0.5 * (sphere_volume(ds[k]) * w[k] + sphere_volume(ds[k - 1]) * w[k - 1]) * dd;
+        }
+        Self { ds, cum, volume }
     }
-    let total = cum[N - 1].max(f64::MIN_POSITIVE);
-    move |d: f64| {
+
+    /// The number CDF (linear between the quadrature sizes), for the KS test of the set.
+    pub fn cdf(&self, d: f64) -> f64 {
+        let (ds, cum) = (&self.ds, &self.cum);
+        let n = ds.len();
         if d <= ds[0] {
             return 0.0;
         }
-        if d >= ds[N - 1] {
+        if d >= ds[n - 1] {
             return 1.0;
         }
-        let k = ds.partition_point(|&x| x <= d).clamp(1, N - 1);
+        let k = ds.partition_point(|&x| x <= d).clamp(1, n - 1);
         let t = (d - ds[k - 1]) / (ds[k] - ds[k - 1]);
-        (cum[k - 1] + t * (cum[k] - cum[k - 1])) / total
+        (cum[k - 1] + t * (cum[k] - cum[k - 1])) / self.total()
     }
-}
 
-/// The mean particle volume of a zoned specimen's size distribution (the Fuller number
-/// density of `finest` thinned by `A(d)/V`; the quadrature of [`zoned_cdf`]), mm³.
-pub fn mean_particle_volume(table: &DMinTable, finest: &Fuller) -> f64 {
-    const N: usize = 2000;
-    let (d0, da, q) = (finest.d0, finest.da, finest.q());
-    let (mut num, mut den) = (0.0, 0.0);
-    let mut prev: Option<(f64, f64, f64)> = None;
-    for k in 0..N {
-        let d = d0 * (da / d0).powf(k as f64 / (N - 1) as f64);
-        let w = table.fraction_at_most(d) * d.powf(-(q + 1.0));
-        let v = sphere_volume(d) * w;
-        if let Some((dp, wp, vp)) = prev {
-            den += 0.5 * (w + wp) * (d - dp);
-            num += 0.5 * (v + vp) * (d - dp);
-        }
-        prev = Some((d, w, v));
+    /// The mean particle volume, mm³.
+    pub fn mean_particle_volume(&self) -> f64 {
+        self.volume / self.total()
     }
-    num / den.max(f64::MIN_POSITIVE)
+
+    fn total(&self) -> f64 {
+        self.cum[self.cum.len() - 1].max(f64::MIN_POSITIVE)
+    }
 }
 
 /// Draws diameters from `finest` (the Fuller curve of the finest d0), each kept with
@@ -183,41 +186,31 @@ pub fn thin_surface(
     let cell = spacing * zoning.d0_elsewhere;
     let b = geometry.bbox();
     let dims = b.map(|l| ((l / cell).ceil() as i64).max(1) + 1);
-    let key = |p: [f64; 3]| {
-        let c = [0, 1, 2].map(|a| ((p[a] / cell).floor() as i64).clamp(0, dims[a] - 1));
-        c[0] + dims[0] * (c[1] + dims[1] * c[2])
-    };
+    let key = |c: [i64; 3]| c[0] + dims[0] * (c[1] + dims[1] * c[2]);
     let mut buckets: std::collections::HashMap<i64, Vec<usize>> = Default::default();
     let mut kept: Vec<usize> = Vec::new();
     for (i, &p) in surface.positions.iter().enumerate() {
         let dp = zoning.d_min(p);
         let c = [0, 1, 2].map(|a| ((p[a] / cell).floor() as i64).clamp(0, dims[a] - 1));
-        let mut clear = true;
-        'search: for dz in -1..=1 {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let q = [c[0] + dx, c[1] + dy, c[2] + dz];
-                    if (0..3).any(|a| q[a] < 0 || q[a] >= dims[a]) {
-                        continue;
-                    }
-                    let k = q[0] + dims[0] * (q[1] + dims[1] * q[2]);
-                    for &j in buckets.get(&k).into_iter().flatten() {
-                        let pj = surface.positions[j];
-                        let r = spacing * dp.min(zoning.d_min(pj));
-                        let d2: f64 = (0..3).map(|a| (p[a] - pj[a]).powi(2)).sum();
-                        // vertices are always kept (the corners of the specimen)
-                        if d2 < r * r * (1.0 - 1e-9)
-                            && surface.kinds[i] != ldpm_formats::particles::NodeKind::Vertex
-                        {
-                            clear = false;
-                            break 'search;
-                        }
-                    }
-                }
-            }
-        }
-        if clear {
-            buckets.entry(key(p)).or_default().push(i);
+        // a node too close to a kept one (closer than the spacing of the finer of the two)
+        let crowded = |j: usize| {
+            let pj = surface.positions[j];
+            let r = spacing * dp.min(zoning.d_min(pj));
+            (0..3).map(|a| (p[a] - pj[a]).powi(2)).sum::<f64>() < r * r * (1.0 - 1e-9)
+        };
+        let neighbours = (-1..=1)
+            .flat_map(|dz| {
+                (-1..=1)
+                    .flat_map(move |dy| (-1..=1).map(move |dx| [c[0] + dx, c[1] + dy, c[2] + dz]))
+            })
+            .filter(|q| (0..3).all(|a| (0..dims[a]).contains(&q[a])));
+        // vertices are always kept (the corners of the specimen)
+        let keep = surface.kinds[i] == ldpm_formats::particles::NodeKind::Vertex
+            || !neighbours
+                .flat_map(|q| buckets.get(&key(q)).into_iter().flatten())
+                .any(|&j| crowded(j));
+        if keep {
+            buckets.entry(key(c)).or_default().push(i);
             kept.push(i);
         }
     }
@@ -261,32 +254,23 @@ pub fn region_reports(
     positions: &[[f64; 3]],
     diameters: &[f64],
 ) -> Vec<ldpm_formats::report::place::ZoneReport> {
-    let n = zoning.zones.len();
-    let mut per: Vec<Vec<f64>> = vec![Vec::new(); n + 2];
+    let mut per: Vec<Vec<f64>> = vec![Vec::new(); zoning.region_count()];
     for (&x, &d) in positions.iter().zip(diameters) {
-        per[match zoning.region(x) {
-            Region::Zone(i) => i,
-            Region::Transition => n,
-            Region::Elsewhere => n + 1,
-        }]
-        .push(d);
+        per[zoning.region_index(zoning.region(x))].push(d);
     }
-    per.into_iter()
-        .enumerate()
-        .map(|(k, ds)| {
-            let (name, d0) = match k {
-                k if k < n => (zoning.zones[k].name.clone(), Some(zoning.zones[k].d0)),
-                k if k == n => ("transition".to_string(), None),
-                _ => ("elsewhere".to_string(), Some(zoning.d0_elsewhere)),
-            };
-            let volume = table.region_volumes[k];
+    zoning
+        .regions()
+        .zip(per)
+        .zip(&table.region_volumes)
+        .map(|((r, ds), &volume)| {
+            let d0 = zoning.region_d0(r);
             let placed: f64 = ds.iter().map(|&d| sphere_volume(d)).sum();
             let fuller = d0.and_then(|d0| Fuller::new(grading.n, d0, grading.da).ok());
             let ks = fuller
                 .filter(|_| ds.len() >= 2)
                 .map(|f| crate::grading::ks_statistic(&ds, |d| f.cdf(d)));
             ldpm_formats::report::place::ZoneReport {
-                name,
+                name: zoning.region_name(r).to_string(),
                 d0,
                 volume,
                 particles: ds.len(),

@@ -392,11 +392,6 @@ impl Cusatis {
         self
     }
 
-    /// The facets kept elastic (internal order), if any.
-    pub fn elastic_facets(&self) -> Option<&[bool]> {
-        self.elastic.as_deref()
-    }
-
     /// The parameters.
     pub fn params(&self) -> &CusatisParams {
         &self.p
