@@ -25,8 +25,10 @@ if smoke; then N3=32 N2=128 STEPS=120 D0=(--d0 8) RUN_EXTRA="--set gauge.0.radiu
 "$NEW/place" --config $M/specimens/cube150.toml --config $M/mix/seed.toml "${D0[@]}" --seed 1 -q -o "$tmp/c.particles" >&2
 "$NEW/tessellate" "$tmp/c.particles" -o "$tmp/c.tess" -q > /dev/null
 # the demo's runs as the golden test last wrote them (make test), else make demo's
-RUNS=$(find target/golden-demo -name summary.json -printf '%h\n' 2>/dev/null | sort | tr '\n' ' ')
-[ -n "$RUNS" ] || RUNS=$(find out/demo -name summary.json -printf '%h\n' 2>/dev/null | sort | tr '\n' ' ')
+# (neither may exist: on a fresh checkout find fails, which must not end the script)
+runs_in() { [ -d "$1" ] && find "$1" -name summary.json -printf '%h\n' | sort | tr '\n' ' ' || true; }
+RUNS=$(runs_in target/golden-demo)
+[ -n "$RUNS" ] || RUNS=$(runs_in out/demo)
 
 cases=(
   "rfgen random ${N3}³|rfgen random --n $N3 -q --threads 1 -o $tmp/o.field"
