@@ -12,6 +12,7 @@
 
 pub mod field;
 pub mod mmed;
+pub mod pilot;
 pub mod place;
 pub mod tess;
 

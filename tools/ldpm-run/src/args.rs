@@ -49,6 +49,24 @@ pub struct Cli {
     /// Testing aid: exit abruptly after this step, as if killed.
     #[arg(long, hide = true)]
     pub abort_after: Option<u64>,
+    /// Pilot: instead of a run, an elastic pass of this (coarse) model to the expected peak
+    /// load N (newtons, the loading body's reaction), then the fine zones the stress map asks
+    /// for: `pilot.json` and `zones.toml` (a `place` config layer) in the run directory
+    /// (docs/ldpm-run.md "Pilot"). Needs --pilot-d0 and the Cusatis law's parameters.
+    #[arg(long, value_name = "LOAD_N", conflicts_with = "restart")]
+    pub pilot: Option<f64>,
+    /// With --pilot: d0 of the proposed fine zones, mm (below the model's d0).
+    #[arg(long, value_name = "MM", requires = "pilot")]
+    pub pilot_d0: Option<f64>,
+    /// With --pilot: facets at or above this stress-to-strength ratio at the expected peak
+    /// mark the fine zone (default: zones.strength_error, 1: the facets that would stop a
+    /// zoned run).
+    #[arg(long, value_name = "RATIO", requires = "pilot")]
+    pub pilot_threshold: Option<f64>,
+    /// With --pilot: margin of fine particles around the marked facets, mm (default 0: place's
+    /// transition band of 2 d_a, where the full law runs too, is the margin).
+    #[arg(long, value_name = "MM", requires = "pilot")]
+    pub pilot_pad: Option<f64>,
     /// Tag the run for `mcstats` grouping: KEY=VALUE, repeatable (e.g. --tag geometry=cube
     /// --tag scheme=pggf-r --tag a=3.0 --tag realization=7); recorded in summary.json.
     #[arg(long, value_name = "KEY=VALUE", value_parser = key_value)]

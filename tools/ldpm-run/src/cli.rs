@@ -123,11 +123,80 @@ fn job(cli: &Cli) -> Result<Job, CliError> {
     Ok(Job { start, options })
 }
 
+/// `--pilot`: the pass, then the proposal printed (or the report as JSON).
+fn pilot(cli: &Cli, job: Job, load: f64) -> Result<(), CliError> {
+    let Start::Fresh(fresh) = job.start else {
+        return Err(input("--pilot with --restart: a pilot is a new pass"));
+    };
+    let d0 = cli.pilot_d0.ok_or_else(|| {
+        input("--pilot needs --pilot-d0: the d0 of the fine zones it proposes, mm (e.g. 4)")
+    })?;
+    let pj = stage::PilotJob {
+        fresh,
+        options: job.options,
+        expected_peak: load,
+        fine_d0: d0,
+        threshold: cli.pilot_threshold,
+        pad: cli.pilot_pad,
+    };
+    let out = stage::pilot(&pj, &mut Terminal::new("ldpm-run", &cli.shared)).map_err(|e| {
+        match e {
+            StageError::Pilot(m) => input(format!("--pilot: {m}")),
+            e => map_err(e, cli.force_dt),
+        }
+    })?;
+    let p = &out.report;
+    if cli.shared.json {
+        let text =
+            ldpm_formats::report::to_json_text(p).map_err(|e| CliError::Run(e.to_string()))?;
+        println!("{text}");
+        return Ok(());
+    }
+    println!(
+        "{}: pilot on {} facets, elastic to {:.4e} N in {} steps: {} facets at or above {} of their strength (largest {:.2} at x = {:.1}, y = {:.1}, z = {:.1} mm; the first facet reaches its strength at {:.4e} N)",
+        out.run.dir.display(),
+        p.facets,
+        p.load_reached_n,
+        p.steps,
+        p.facets_above,
+        p.threshold,
+        p.max_ratio,
+        p.max_position[0],
+        p.max_position[1],
+        p.max_position[2],
+        p.first_facet_at_strength_n,
+    );
+    println!("  {}", p.verdict);
+    for z in &p.zones {
+        let r = |v: Option<[f64; 2]>| v.map_or("whole".to_string(), |[a, b]| format!("[{a}, {b}]"));
+        println!(
+            "  {}: x {}, y {}, z {} mm ({} marked facets, largest ratio {:.2})",
+            z.name,
+            r(z.x),
+            r(z.y),
+            r(z.z),
+            z.facets_above,
+            z.max_ratio
+        );
+    }
+    println!(
+        "  proposal: {}",
+        out.run
+            .dir
+            .join(ldpm_formats::report::pilot::ZONES)
+            .display()
+    );
+    Ok(())
+}
+
 /// Parses, runs the stage, prints its report.
 pub fn run() -> Result<(), CliError> {
     let cli = Cli::parse();
     cli.shared.start_threads()?;
     let job = job(&cli)?;
+    if let Some(load) = cli.pilot {
+        return pilot(&cli, job, load);
+    }
     let out: Outcome = stage::run(&job, &mut Terminal::new("ldpm-run", &cli.shared))
         .map_err(|e| map_err(e, cli.force_dt))?;
     let report = &out.report;

@@ -472,6 +472,10 @@ pub struct EndConfig {
     /// Stop when the loading displacement reaches this value, mm (0 = no limit).
     #[serde(default)]
     pub max_displacement: f64,
+    /// Stop when the load (the loading body's reaction, N) reaches this value (0 = no limit;
+    /// `ldpm-run --pilot` runs its elastic pass to the expected peak load with it).
+    #[serde(default)]
+    pub max_load: f64,
     /// Stop after the peak when the load has fallen below this fraction of the peak load
     /// (0 = off; the shipped specimen configs use 0.7 for compression and 0.5 for beams).
     #[serde(default)]
@@ -499,6 +503,7 @@ impl Default for EndConfig {
     fn default() -> Self {
         Self {
             max_displacement: 0.0,
+            max_load: 0.0,
             post_peak_fraction: 0.0,
             kinetic_warning: default_ke_ratio(),
             kinetic_error: default_ke_error(),
@@ -900,6 +905,13 @@ impl RunConfig {
         pos("loading.rate_scale", self.loading.rate_scale)?;
         nonneg("damping.mass", self.damping.mass)?;
         nonneg("end.max_displacement", self.end.max_displacement)?;
+        nonneg("end.max_load", self.end.max_load)?;
+        let (warn, err) = (self.zones.strength_warning(), self.zones.strength_error());
+        if !(warn > 0.0 && err > 0.0 && warn <= err) {
+            return Err(format!(
+                "zones.strength_warning = {warn} and zones.strength_error = {err}: both must be positive ratios with the warning at most the error (defaults 0.8 and 1)"
+            ));
+        }
         if !(0.0..1.0).contains(&self.end.post_peak_fraction) {
             return Err(format!(
                 "end.post_peak_fraction = {}: must be in [0, 1)",

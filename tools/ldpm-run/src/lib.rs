@@ -26,6 +26,7 @@ pub mod gauges;
 pub mod law;
 pub mod model;
 pub mod output;
+pub mod pilot;
 pub mod run;
 pub mod rundir;
 pub mod solver;

@@ -253,7 +253,6 @@ impl Model {
         }
     }
 
-    /// Number of nodes.
     /// Centroid of facet `f` in the reference configuration, mm.
     pub fn facet_centroid(&self, f: usize) -> [f64; 3] {
         let [i, _] = self.facet_nodes[f];
@@ -261,6 +260,7 @@ impl Model {
         [x[0] + c[0], x[1] + c[1], x[2] + c[2]]
     }
 
+    /// Number of nodes.
     pub fn node_count(&self) -> usize {
         self.positions.len()
     }

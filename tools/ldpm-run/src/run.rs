@@ -219,8 +219,8 @@ impl Setup {
 }
 
 /// How far a run under `c` is toward its nearest end, 0 … 1: the largest of the fractions of
-/// `time.t_end`, `end.max_displacement` and `time.max_steps` reached, and, past the peak, of
-/// the drop to `end.post_peak_fraction` of it.
+/// `time.t_end`, `end.max_displacement`, `end.max_load` and `time.max_steps` reached, and,
+/// past the peak, of the drop to `end.post_peak_fraction` of it.
 pub fn progress_of(
     c: &RunConfig,
     t: f64,
@@ -232,6 +232,9 @@ pub fn progress_of(
     let mut f = t / c.time.t_end;
     if c.end.max_displacement > 0.0 {
         f = f.max(displacement / c.end.max_displacement);
+    }
+    if c.end.max_load > 0.0 {
+        f = f.max(load / c.end.max_load);
     }
     if c.time.max_steps > 0 {
         f = f.max(step as f64 / c.time.max_steps as f64);
@@ -619,6 +622,9 @@ pub struct RunInputs<'a, L: FacetLaw> {
     pub assumptions: serde_json::Value,
     /// User tags (`--tag KEY=VALUE`), written to `summary.json` under `tags`.
     pub tags: std::collections::BTreeMap<String, String>,
+    /// Stop when a watched elastic facet reaches `zones.strength_error` (false for a pilot,
+    /// whose facets are all held elastic on purpose and expected to pass their strength).
+    pub strength_stop: bool,
 }
 
 impl<L: FacetLaw> std::fmt::Debug for RunInputs<'_, L> {
@@ -720,6 +726,7 @@ pub fn run<L: FacetLaw>(
     let mut last_ckpt = Instant::now();
     let t_end = cfg.time.t_end;
     let max_disp = cfg.end.max_displacement;
+    let max_load = cfg.end.max_load;
     let stop_reason;
     loop {
         if s.t >= t_end * (1.0 - 1e-12) {
@@ -783,7 +790,8 @@ pub fn run<L: FacetLaw>(
         if post_peak {
             mon.post_peak_reached = true;
         }
-        let reached = (max_disp > 0.0 && row.displacement >= max_disp) || post_peak;
+        let load_reached = max_load > 0.0 && row.reaction >= max_load;
+        let reached = (max_disp > 0.0 && row.displacement >= max_disp) || load_reached || post_peak;
         let last = reached
             || s.t >= t_end * (1.0 - 1e-12)
             || (cfg.time.max_steps > 0 && s.step >= cfg.time.max_steps);
@@ -797,16 +805,13 @@ pub fn run<L: FacetLaw>(
                     .as_ref()
                     .is_none_or(|w| ratio > w.max_ratio)
             {
-                // the centroid: node I plus the lever arm x_C − x_I
-                let (i, ci) = (model.facet_nodes[k][0] as usize, model.facet_geom[k].ci);
-                let x = model.positions[i];
                 mon.elastic_strength = Some(StrengthWatch {
                     max_ratio: ratio,
                     facet: model.file_facet[k],
-                    position: [x[0] + ci[0], x[1] + ci[1], x[2] + ci[2]],
+                    position: model.facet_centroid(k),
                     step: s.step,
                 });
-                strength_reached = ratio >= cfg.zones.strength_error();
+                strength_reached = inp.strength_stop && ratio >= cfg.zones.strength_error();
             }
         }
         if !cfg.output.no_vtk && cfg.output.vtk_every > 0 && s.step % cfg.output.vtk_every == 0 {
@@ -873,6 +878,8 @@ pub fn run<L: FacetLaw>(
         if reached {
             stop_reason = if post_peak {
                 "post_peak".to_string()
+            } else if load_reached {
+                "max_load".to_string()
             } else {
                 "max_displacement".to_string()
             };

@@ -170,6 +170,24 @@ pub enum StageError {
         /// `end.kinetic_error`.
         limit: f64,
     },
+    /// A pilot's inputs cannot make a pilot (the message names the value and the fix).
+    #[error("{0}")]
+    Pilot(String),
+    /// A pilot's elastic pass ended before the load reached the expected peak.
+    #[error(
+        "{}: the pilot's elastic pass ended ({stop}) at {reached:.4e} N, below the expected peak load {expected:.4e} N; raise time.t_end or end.max_displacement (--set), or check the expected load (outputs kept)",
+        dir.display()
+    )]
+    PilotShort {
+        /// The run directory.
+        dir: PathBuf,
+        /// Why the pass stopped.
+        stop: String,
+        /// The largest load reached, N.
+        reached: f64,
+        /// The expected peak load, N.
+        expected: f64,
+    },
     /// A zoned run stopped: a facet held elastic reached `zones.strength_error` of the
     /// strength the full law would give it. The outputs are kept.
     #[error(
@@ -207,11 +225,14 @@ impl StageError {
             | StageError::Edited { .. }
             | StageError::TessChanged { .. }
             | StageError::Tessellation(_)
+            | StageError::Pilot(_)
             | StageError::Checkpoint(_) => true,
             StageError::Setup { source, .. } | StageError::Run(source) => {
                 matches!(source, RunError::Input(_) | RunError::DtAboveStable { .. })
             }
-            StageError::Dynamic { .. } | StageError::Strength { .. } => false,
+            StageError::Dynamic { .. }
+            | StageError::Strength { .. }
+            | StageError::PilotShort { .. } => false,
         }
     }
 }
@@ -472,6 +493,144 @@ pub const TAGS: &str = "tags.json";
 /// Runs a job to its end: reads and validates its inputs, runs or continues the
 /// simulation, writes the run directory, and checks that the run stayed quasi-static.
 pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, StageError> {
+    execute(job, None, observer)
+}
+
+/// A pilot (`ldpm-run --pilot`, [`crate::pilot`]): an elastic pass of a (coarse) model to the
+/// expected peak load under a run config's loading, and the fine zones it asks for.
+#[derive(Debug, Clone)]
+pub struct PilotJob {
+    /// The pass's inputs (the run config's loading; `end.max_load` and
+    /// `end.post_peak_fraction = 0` are added to its overrides).
+    pub fresh: Fresh,
+    /// Options that are not physics.
+    pub options: RunOptions,
+    /// The expected peak load, N (the loading body's reaction).
+    pub expected_peak: f64,
+    /// d_0 of the proposed fine zones, mm (below the model's).
+    pub fine_d0: f64,
+    /// Ratio marking a facet (default: the config's `zones.strength_error`).
+    pub threshold: Option<f64>,
+    /// Margin of fine particles around the marked facets, mm (default 0: `place`'s
+    /// transition band is the margin, see [`crate::pilot`]).
+    pub pad: Option<f64>,
+}
+
+/// What a pilot returns: the pass (its run directory holds `pilot.json` and `zones.toml`
+/// beside the run's own files) and the report.
+#[derive(Debug)]
+pub struct PilotOutcome {
+    /// The elastic pass.
+    pub run: Outcome,
+    /// The proposal.
+    pub report: ldpm_formats::report::pilot::PilotReport,
+}
+
+/// What the law's post-processing hands back to a pilot: the ratio and centroid of every
+/// facet at the end of the pass, and d_a.
+#[derive(Default)]
+struct PilotCapture {
+    ratios: std::sync::Mutex<Vec<(f64, [f64; 3])>>,
+    extent: [f64; 3],
+    d0: f64,
+    da: f64,
+    /// The config's `zones.strength_error` (the default threshold).
+    strength_error: f64,
+}
+
+/// Runs a [`PilotJob`]: the elastic pass, then the proposal written into its run directory.
+pub fn pilot(job: &PilotJob, observer: &mut dyn Observer) -> Result<PilotOutcome, StageError> {
+    use ldpm_formats::report::pilot::{REPORT, ZONES};
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !positive(job.expected_peak) {
+        return Err(StageError::Pilot(format!(
+            "the expected peak load {} N must be a positive load (the loading body's reaction at the peak, in N)",
+            job.expected_peak
+        )));
+    }
+    if !positive(job.fine_d0) {
+        return Err(StageError::Pilot(format!(
+            "the fine zones' d0 {} mm must be a positive size",
+            job.fine_d0
+        )));
+    }
+    if let Some(t) = job.threshold.filter(|&t| !positive(t)) {
+        return Err(StageError::Pilot(format!(
+            "the threshold {t} must be a positive stress-to-strength ratio (e.g. 0.8)"
+        )));
+    }
+    if let Some(p) = job.pad.filter(|&p| !(p.is_finite() && p >= 0.0)) {
+        return Err(StageError::Pilot(format!(
+            "the margin {p} mm must be a size ≥ 0"
+        )));
+    }
+    let mut fresh = job.fresh.clone();
+    fresh
+        .overrides
+        .push(format!("end.max_load={:e}", job.expected_peak));
+    fresh.overrides.push("end.post_peak_fraction=0".into());
+    let pass = Job {
+        start: Start::Fresh(fresh),
+        options: job.options.clone(),
+    };
+    let mut capture = PilotCapture::default();
+    let run = execute(&pass, Some(&mut capture), observer)?;
+    let report = &run.report;
+    if report.stop_reason != "max_load" {
+        return Err(StageError::PilotShort {
+            dir: run.dir.clone(),
+            stop: report.stop_reason.clone(),
+            reached: report.peak.reaction,
+            expected: job.expected_peak,
+        });
+    }
+    if job.fine_d0 >= capture.d0 {
+        return Err(StageError::Pilot(format!(
+            "the fine zones' d0 {} mm must be below the model's d0 = {} mm (the pilot runs a coarse model and proposes where it must be finer)",
+            job.fine_d0, capture.d0
+        )));
+    }
+    let threshold = job.threshold.unwrap_or(capture.strength_error);
+    let ratios = std::mem::take(&mut *capture.ratios.lock().expect("pilot capture"));
+    let proposal = crate::pilot::report(
+        run_tess(&pass),
+        job.expected_peak,
+        report.peak.reaction,
+        report.steps,
+        capture.d0,
+        job.fine_d0,
+        capture.da,
+        threshold,
+        job.pad.unwrap_or(0.0),
+        &ratios,
+        capture.extent,
+    );
+    let io = |e: ldpm_formats::Error| StageError::Run(e.into());
+    ldpm_formats::report::write_json(&run.dir.join(REPORT), &proposal).map_err(io)?;
+    let text = proposal.zones_toml();
+    ldpm_formats::container::write_atomic(&run.dir.join(ZONES), |w| {
+        std::io::Write::write_all(w, text.as_bytes())
+    })
+    .map_err(io)?;
+    Ok(PilotOutcome {
+        run,
+        report: proposal,
+    })
+}
+
+/// The tessellation of a fresh job as given.
+fn run_tess(job: &Job) -> String {
+    match &job.start {
+        Start::Fresh(f) => f.tess.to_string_lossy().into_owned(),
+        Start::Restart { dir, .. } => dir.display().to_string(),
+    }
+}
+
+fn execute(
+    job: &Job,
+    mut pilot: Option<&mut PilotCapture>,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, StageError> {
     let r = resolve(&job.start)?;
     let config = RunConfig::from_toml(&r.text).map_err(|problem| match &job.start {
         Start::Fresh(f) => blame(f, problem),
@@ -494,13 +653,22 @@ pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, StageError
         file: r.name.clone(),
         problem,
     })?;
+    if let Some(p) = pilot.as_deref_mut() {
+        p.extent = tess.specimen.bbox();
+        p.d0 = tess.d0;
+        p.strength_error = config.zones.strength_error();
+    }
     match config.material.law {
+        LawKind::Elastic if pilot.is_some() => Err(StageError::Pilot(format!(
+            "{}: material.law = \"elastic\": the pilot compares each facet's elastic stress with the strength of the Cusatis law; give law = \"cusatis\" with its strength parameters (the pass holds every facet elastic itself)",
+            r.name
+        ))),
         LawKind::Elastic => {
             let law = Elastic::new(config.material.e0, config.material.alpha);
             let (setup, law) = build(&ctx, tess, config, |_| law)?;
             let none = |_: &State<()>| Vec::new();
             let null = |_: &State<()>| None;
-            drive(&ctx, &setup, &law, &none, &null, None, observer)
+            drive(&ctx, &setup, &law, &none, &null, None, true, observer)
         }
         LawKind::Cusatis => {
             let params = config
@@ -515,10 +683,13 @@ pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, StageError
             let d0 = tess.d0;
             let mut unused = Vec::new();
             let materials = std::mem::take(&mut tess.materials);
+            let all_elastic = pilot.is_some();
             let (setup, law) = build(&ctx, tess, config, |model| {
                 let (law, u) = Cusatis::with_fields(params, &materials, model);
                 unused = u;
                 match &elastic {
+                    // a pilot holds every facet elastic and watches them all
+                    _ if all_elastic => law.with_elastic_facets(vec![true; model.facet_count()]),
                     Some(mask) => law.with_elastic_facets(
                         model.file_facet.iter().map(|&f| mask[f as usize]).collect(),
                     ),
@@ -526,9 +697,30 @@ pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, StageError
                 }
             })?;
             let model = &setup.model;
-            let arrays =
-                |s: &State<CusatisHistory>| crate::analysis::cusatis_arrays(model, &law, s);
+            if let Some(p) = pilot.as_deref_mut() {
+                p.da = setup.largest_particle;
+            }
+            let pilot = pilot.as_deref();
+            let ratios = |s: &State<CusatisHistory>| -> Vec<(f64, [f64; 3])> {
+                (0..model.facet_count())
+                    .map(|k| {
+                        let r = law.elastic_strength_ratio(k, s.sigma[k], model.facet_geom[k].length);
+                        (r.unwrap_or(0.0), model.facet_centroid(k))
+                    })
+                    .collect()
+            };
+            let arrays = |s: &State<CusatisHistory>| {
+                let mut a = crate::analysis::cusatis_arrays(model, &law, s);
+                if pilot.is_some() {
+                    let r = ratios(s).iter().map(|r| r.0 as f32).collect();
+                    a.push(("strength_ratio".into(), 1, r));
+                }
+                a
+            };
             let post = |s: &State<CusatisHistory>| {
+                if let Some(p) = pilot {
+                    *p.ratios.lock().expect("pilot capture") = ratios(s);
+                }
                 let w = crate::analysis::crack_openings(model, &law, s);
                 let wmax = w.iter().copied().fold(0.0, f64::max);
                 Some(Analysis {
@@ -549,6 +741,7 @@ pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, StageError
                 &arrays,
                 &post,
                 Some(&dissipation),
+                pilot.is_none(),
                 observer,
             )
         }
@@ -639,6 +832,7 @@ fn drive<L: FacetLaw>(
     arrays: Arrays<'_, L::History>,
     post: Post<'_, L::History>,
     dissipation: Dissipation<'_, L::History>,
+    check_strength: bool,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, StageError> {
     let r = ctx.r;
@@ -721,10 +915,16 @@ fn drive<L: FacetLaw>(
         dissipation,
         assumptions: setup.config.assumptions(&r.text),
         tags: r.tags.clone(),
+        strength_stop: check_strength,
     };
     let report = run::run(&inputs, resume, observer).map_err(StageError::Run)?;
     let zones = &setup.config.zones;
-    if let Some(w) = &report.monitor.elastic_strength {
+    if let Some(w) = report
+        .monitor
+        .elastic_strength
+        .as_ref()
+        .filter(|_| check_strength)
+    {
         if w.max_ratio >= zones.strength_error() {
             return Err(StageError::Strength {
                 dir: dir.to_path_buf(),

@@ -48,6 +48,7 @@ fn run_case(tess: &Tessellation, config: &str) -> (RunReport, serde_json::Value,
         dissipation: Some(&dissipation),
         assumptions,
         tags: Default::default(),
+        strength_stop: true,
     };
     let r = ldpm_run::run::run(&inp, None, &mut ()).unwrap();
     let summary: serde_json::Value =
