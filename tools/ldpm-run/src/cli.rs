@@ -139,12 +139,11 @@ fn pilot(cli: &Cli, job: Job, load: f64) -> Result<(), CliError> {
         threshold: cli.pilot_threshold,
         pad: cli.pilot_pad,
     };
-    let out = stage::pilot(&pj, &mut Terminal::new("ldpm-run", &cli.shared)).map_err(|e| {
-        match e {
+    let out =
+        stage::pilot(&pj, &mut Terminal::new("ldpm-run", &cli.shared)).map_err(|e| match e {
             StageError::Pilot(m) => input(format!("--pilot: {m}")),
             e => map_err(e, cli.force_dt),
-        }
-    })?;
+        })?;
     let p = &out.report;
     if cli.shared.json {
         let text =

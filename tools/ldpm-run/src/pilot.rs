@@ -40,12 +40,7 @@ pub struct Marked {
 /// merged (until none does), and the bounds are rounded outward to whole mm. An axis a zone spans whole is `None`. Zones are
 /// named `pilot1`, … in order of their lower corner (x, then y, then z). Returns the zones
 /// and their share of the bounding box's volume.
-pub fn propose(
-    marked: &[Marked],
-    extent: [f64; 3],
-    cell: f64,
-    pad: f64,
-) -> (Vec<PilotZone>, f64) {
+pub fn propose(marked: &[Marked], extent: [f64; 3], cell: f64, pad: f64) -> (Vec<PilotZone>, f64) {
     if marked.is_empty() {
         return (Vec::new(), 0.0);
     }
@@ -58,7 +53,10 @@ pub fn propose(
     // the marked facets of each occupied cell
     let mut members: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
     for (k, m) in marked.iter().enumerate() {
-        members.entry(flat(cell_of(m.position))).or_default().push(k);
+        members
+            .entry(flat(cell_of(m.position)))
+            .or_default()
+            .push(k);
     }
     // groups of touching cells, by a flood fill in cell order (deterministic)
     let mut group_of: std::collections::BTreeMap<usize, usize> = Default::default();
@@ -279,7 +277,11 @@ pub fn report(
         } else {
             f64::INFINITY
         },
-        fine_share: if zones.is_empty() { share.min(1.0) } else { share },
+        fine_share: if zones.is_empty() {
+            share.min(1.0)
+        } else {
+            share
+        },
         max_share: MAX_SHARE,
         zones,
         verdict,
@@ -328,7 +330,11 @@ mod tests {
     fn overlapping_boxes_merge_and_whole_axes_are_left_out() {
         // three groups in cells that do not touch, whose padded boxes overlap in a chain;
         // the merged box spans y and z
-        let marked = vec![m(107.0, 1.0, 1.0), m(107.0, 99.0, 99.0), m(145.0, 50.0, 50.0)];
+        let marked = vec![
+            m(107.0, 1.0, 1.0),
+            m(107.0, 99.0, 99.0),
+            m(145.0, 50.0, 50.0),
+        ];
         let (zones, _) = propose(&marked, [400.0, 100.0, 100.0], 36.0, 36.0);
         assert_eq!(zones.len(), 1, "{zones:?}");
         assert_eq!(zones[0].x, Some([71.0, 181.0]));
@@ -340,16 +346,28 @@ mod tests {
     fn the_verdict_refuses_zones_that_cover_most_of_the_specimen() {
         // spans x and y, z from 4 to 146 mm: 95 % of a 150 mm cube
         let marked: Vec<Marked> = (0..72)
-            .map(|k| m(10.0 + 25.0 * (k % 6) as f64, 10.0 + 25.0 * (k / 6 % 6) as f64, [40.0, 110.0][k / 36]))
+            .map(|k| {
+                m(
+                    10.0 + 25.0 * (k % 6) as f64,
+                    10.0 + 25.0 * (k / 6 % 6) as f64,
+                    [40.0, 110.0][k / 36],
+                )
+            })
             .collect();
         let (zones, share) = propose(&marked, [150.0; 3], 36.0, 36.0);
         assert_eq!(zones.len(), 1, "{zones:?}");
-        assert_eq!((zones[0].x, zones[0].y, zones[0].z), (None, None, Some([4.0, 146.0])));
+        assert_eq!(
+            (zones[0].x, zones[0].y, zones[0].z),
+            (None, None, Some([4.0, 146.0]))
+        );
         assert!((share - 142.0 / 150.0).abs() < 1e-12, "{share}");
         let (kept, v) = verdict(zones, share, marked.len(), 0.8, 1e5);
         assert!(kept.is_empty());
         assert!(v.contains("model the whole specimen fine"), "{v}");
         let (kept, v) = verdict(Vec::new(), 0.0, 0, 0.8, 1e5);
-        assert!(kept.is_empty() && v.contains("no fine zone is needed"), "{v}");
+        assert!(
+            kept.is_empty() && v.contains("no fine zone is needed"),
+            "{v}"
+        );
     }
 }

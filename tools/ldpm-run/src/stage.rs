@@ -704,7 +704,8 @@ fn execute(
             let ratios = |s: &State<CusatisHistory>| -> Vec<(f64, [f64; 3])> {
                 (0..model.facet_count())
                     .map(|k| {
-                        let r = law.elastic_strength_ratio(k, s.sigma[k], model.facet_geom[k].length);
+                        let r =
+                            law.elastic_strength_ratio(k, s.sigma[k], model.facet_geom[k].length);
                         (r.unwrap_or(0.0), model.facet_centroid(k))
                     })
                     .collect()
