@@ -13,6 +13,7 @@ MAT   := pipelines/configs/materials/seed.toml
 RUNCFG := pipelines/configs/runs/demo_cube_compression.toml
 BEAMSPEC := pipelines/configs/specimens/demo_beam40x40x160.toml
 BEAMCFG  := pipelines/configs/runs/demo_beam_bending.toml
+BEAMZONES := pipelines/configs/specimens/demo_beam40x40x160_adaptive.toml
 
 FIELD_N ?= 64
 
@@ -22,8 +23,8 @@ ifneq ($(V),1)
 .SILENT:
 endif
 
-.PHONY: all fields correlation placement tessellation runs
-all: fields correlation placement tessellation runs campaign
+.PHONY: all fields correlation placement tessellation runs adaptive
+all: fields correlation placement tessellation runs adaptive campaign
 	@echo "demo: results in $(OUT)/ (statistics and charts of the reduced campaign in $(OUT)/stats/)"
 
 placement: $(OUT)/cube_irpp.particles $(OUT)/cube_pggf.particles
@@ -96,6 +97,31 @@ $(OUT)/beam_irpp.particles: $(BEAMSPEC)
 
 $(OUT)/run_beam_irpp/summary.json: $(OUT)/beam_irpp.tess $(MAT) $(BEAMCFG)
 	$(RUN) $< --material $(MAT) --config $(BEAMCFG) -o $(OUT)/run_beam_irpp -q --tag geometry=beam --tag scheme=irpp --tag realization=0
+
+# Model no more than the scene needs (docs/ldpm-run.md "Zoned tessellations", "Pilot"): the
+# demo beam with d0 = 4 mm only through the depth within 30 mm of mid-span and over the
+# supports, 8 mm elsewhere, its coarse region elastic (facets, wall time and the three measures
+# against run_beam_irpp in its summary.json); and the pilot: an elastic pass of the beam at
+# d0 = 8 everywhere to the fine beam's peak, whose proposal is pilot_beam/zones.toml. The
+# yoke's support points sit in the coarse region (surface nodes 8 mm apart): a 12 mm radius.
+adaptive: $(OUT)/run_beam_adaptive/summary.json $(OUT)/pilot_beam/pilot.json
+
+$(OUT)/beam_adaptive.particles: $(BEAMSPEC) $(BEAMZONES)
+	@mkdir -p $(OUT)
+	$(PLACE) -c $(BEAMSPEC) -c $(BEAMZONES) --scheme irpp --seed 1 -q -o $@ --report $(OUT)/beam_adaptive_place.json > $@.log
+	echo "place (beam, zoned): $@"
+
+$(OUT)/run_beam_adaptive/summary.json: $(OUT)/beam_adaptive.tess $(MAT) $(BEAMCFG)
+	$(RUN) $< --material $(MAT) --config $(BEAMCFG) -o $(OUT)/run_beam_adaptive -q --set gauge.0.radius=12 --tag geometry=beam --tag scheme=irpp --tag model=adaptive --tag realization=0
+
+$(OUT)/beam_coarse.particles: $(BEAMSPEC)
+	@mkdir -p $(OUT)
+	$(PLACE) -c $(BEAMSPEC) --d0 8 --scheme irpp --seed 1 -q -o $@ > $@.log
+	echo "place (beam, d0 = 8): $@"
+
+$(OUT)/pilot_beam/pilot.json: $(OUT)/beam_coarse.tess $(OUT)/run_beam_irpp/summary.json $(MAT) $(BEAMCFG)
+	$(RUN) $< --material $(MAT) --config $(BEAMCFG) -o $(OUT)/pilot_beam --set output.no_vtk=true --set gauge.0.radius=12 --pilot $(OUT)/run_beam_irpp --pilot-d0 4 > $(OUT)/pilot_beam.log
+	echo "ldpm-run --pilot: $(OUT)/pilot_beam/zones.toml"
 
 # A reduced Monte Carlo campaign (pipelines/campaign.mk): beams and cubes at a quarter of the
 # seed's size, IRPP, PGGF-R with a = 1 and 3, PGGF-G in the seed's directions, 3 realizations

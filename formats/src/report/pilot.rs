@@ -17,6 +17,9 @@ pub struct PilotReport {
     pub tessellation: String,
     /// The expected peak load the pass ran to (the loading body's reaction), N.
     pub expected_peak_n: f64,
+    /// The `summary.json` it was read from (`None`: given as a load).
+    #[serde(default)]
+    pub expected_peak_from: Option<String>,
     /// The load at the end of the pass, N (at least `expected_peak_n`).
     pub load_reached_n: f64,
     /// Steps of the pass.

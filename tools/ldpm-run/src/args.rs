@@ -50,11 +50,12 @@ pub struct Cli {
     #[arg(long, hide = true)]
     pub abort_after: Option<u64>,
     /// Pilot: instead of a run, an elastic pass of this (coarse) model to the expected peak
-    /// load N (newtons, the loading body's reaction), then the fine zones the stress map asks
-    /// for: `pilot.json` and `zones.toml` (a `place` config layer) in the run directory
-    /// (docs/ldpm-run.md "Pilot"). Needs --pilot-d0 and the Cusatis law's parameters.
-    #[arg(long, value_name = "LOAD_N", conflicts_with = "restart")]
-    pub pilot: Option<f64>,
+    /// load, then the fine zones the stress map asks for: `pilot.json` and `zones.toml` (a
+    /// `place` config layer) in the run directory (docs/ldpm-run.md "Pilot"). The load in N
+    /// (the loading body's reaction), or a finished run's directory whose peak it is (e.g.
+    /// the coarse model's own run). Needs --pilot-d0 and the Cusatis law's parameters.
+    #[arg(long, value_name = "LOAD_N|RUN_DIR", conflicts_with = "restart")]
+    pub pilot: Option<String>,
     /// With --pilot: d0 of the proposed fine zones, mm (below the model's d0).
     #[arg(long, value_name = "MM", requires = "pilot")]
     pub pilot_d0: Option<f64>,

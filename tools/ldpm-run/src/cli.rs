@@ -124,7 +124,11 @@ fn job(cli: &Cli) -> Result<Job, CliError> {
 }
 
 /// `--pilot`: the pass, then the proposal printed (or the report as JSON).
-fn pilot(cli: &Cli, job: Job, load: f64) -> Result<(), CliError> {
+fn pilot(cli: &Cli, job: Job, peak: &str) -> Result<(), CliError> {
+    let expected_peak = match peak.parse::<f64>() {
+        Ok(f) => stage::ExpectedPeak::Load(f),
+        Err(_) => stage::ExpectedPeak::FromRun(PathBuf::from(peak)),
+    };
     let Start::Fresh(fresh) = job.start else {
         return Err(input("--pilot with --restart: a pilot is a new pass"));
     };
@@ -134,7 +138,7 @@ fn pilot(cli: &Cli, job: Job, load: f64) -> Result<(), CliError> {
     let pj = stage::PilotJob {
         fresh,
         options: job.options,
-        expected_peak: load,
+        expected_peak,
         fine_d0: d0,
         threshold: cli.pilot_threshold,
         pad: cli.pilot_pad,
@@ -193,8 +197,8 @@ pub fn run() -> Result<(), CliError> {
     let cli = Cli::parse();
     cli.shared.start_threads()?;
     let job = job(&cli)?;
-    if let Some(load) = cli.pilot {
-        return pilot(&cli, job, load);
+    if let Some(peak) = &cli.pilot {
+        return pilot(&cli, job, peak);
     }
     let out: Outcome = stage::run(&job, &mut Terminal::new("ldpm-run", &cli.shared))
         .map_err(|e| map_err(e, cli.force_dt))?;

@@ -261,6 +261,7 @@ pub fn report(
     PilotReport {
         tessellation,
         expected_peak_n,
+        expected_peak_from: None,
         load_reached_n,
         steps,
         facets: ratios.len(),

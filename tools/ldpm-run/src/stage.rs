@@ -505,8 +505,8 @@ pub struct PilotJob {
     pub fresh: Fresh,
     /// Options that are not physics.
     pub options: RunOptions,
-    /// The expected peak load, N (the loading body's reaction).
-    pub expected_peak: f64,
+    /// The expected peak load.
+    pub expected_peak: ExpectedPeak,
     /// d_0 of the proposed fine zones, mm (below the model's).
     pub fine_d0: f64,
     /// Ratio marking a facet (default: the config's `zones.strength_error`).
@@ -514,6 +514,16 @@ pub struct PilotJob {
     /// Margin of fine particles around the marked facets, mm (default 0: `place`'s
     /// transition band is the margin, see [`crate::pilot`]).
     pub pad: Option<f64>,
+}
+
+/// Where a pilot's expected peak load comes from.
+#[derive(Debug, Clone)]
+pub enum ExpectedPeak {
+    /// A load, N (the loading body's reaction).
+    Load(f64),
+    /// The peak of a finished run (its `summary.json`), e.g. the coarse model's own run
+    /// with the full law.
+    FromRun(PathBuf),
 }
 
 /// What a pilot returns: the pass (its run directory holds `pilot.json` and `zones.toml`
@@ -542,10 +552,23 @@ struct PilotCapture {
 pub fn pilot(job: &PilotJob, observer: &mut dyn Observer) -> Result<PilotOutcome, StageError> {
     use ldpm_formats::report::pilot::{REPORT, ZONES};
     let positive = |v: f64| v.is_finite() && v > 0.0;
-    if !positive(job.expected_peak) {
+    let (expected_peak, source) = match &job.expected_peak {
+        ExpectedPeak::Load(f) => (*f, None),
+        ExpectedPeak::FromRun(dir) => {
+            let file = dir.join("summary.json");
+            let s: ldpm_formats::report::RunSummary = ldpm_formats::report::read_json(&file)
+                .map_err(|e| {
+                    StageError::Pilot(format!(
+                        "{e} (the expected peak is read from a finished run's summary.json)"
+                    ))
+                })?;
+            (s.peak.force_n, Some(file.display().to_string()))
+        }
+    };
+    if !positive(expected_peak) {
         return Err(StageError::Pilot(format!(
-            "the expected peak load {} N must be a positive load (the loading body's reaction at the peak, in N)",
-            job.expected_peak
+            "the expected peak load {expected_peak} N{} must be a positive load (the loading body's reaction at the peak, in N)",
+            source.as_ref().map_or(String::new(), |f| format!(" (peak.force_N of {f})"))
         )));
     }
     if !positive(job.fine_d0) {
@@ -567,7 +590,7 @@ pub fn pilot(job: &PilotJob, observer: &mut dyn Observer) -> Result<PilotOutcome
     let mut fresh = job.fresh.clone();
     fresh
         .overrides
-        .push(format!("end.max_load={:e}", job.expected_peak));
+        .push(format!("end.max_load={expected_peak:e}"));
     fresh.overrides.push("end.post_peak_fraction=0".into());
     let pass = Job {
         start: Start::Fresh(fresh),
@@ -581,7 +604,7 @@ pub fn pilot(job: &PilotJob, observer: &mut dyn Observer) -> Result<PilotOutcome
             dir: run.dir.clone(),
             stop: report.stop_reason.clone(),
             reached: report.peak.reaction,
-            expected: job.expected_peak,
+            expected: expected_peak,
         });
     }
     if job.fine_d0 >= capture.d0 {
@@ -592,9 +615,9 @@ pub fn pilot(job: &PilotJob, observer: &mut dyn Observer) -> Result<PilotOutcome
     }
     let threshold = job.threshold.unwrap_or(capture.strength_error);
     let ratios = std::mem::take(&mut *capture.ratios.lock().expect("pilot capture"));
-    let proposal = crate::pilot::report(
+    let mut proposal = crate::pilot::report(
         run_tess(&pass),
-        job.expected_peak,
+        expected_peak,
         report.peak.reaction,
         report.steps,
         capture.d0,
@@ -605,6 +628,7 @@ pub fn pilot(job: &PilotJob, observer: &mut dyn Observer) -> Result<PilotOutcome
         &ratios,
         capture.extent,
     );
+    proposal.expected_peak_from = source;
     let io = |e: ldpm_formats::Error| StageError::Run(e.into());
     ldpm_formats::report::write_json(&run.dir.join(REPORT), &proposal).map_err(io)?;
     let text = proposal.zones_toml();

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use ldpm_formats::provenance::Provenance;
 use ldpm_formats::report::pilot::{PilotReport, REPORT, ZONES};
 use ldpm_run::run::RunOptions;
-use ldpm_run::stage::{self, Fresh, PilotJob, StageError};
+use ldpm_run::stage::{self, ExpectedPeak, Fresh, PilotJob, StageError};
 
 /// The seed's material (Table 2, σ_t = 2.54 MPa), as the pipelines run it.
 fn material() -> PathBuf {
@@ -94,7 +94,7 @@ fn job(dir: &Path, tess: &Path, run: &str, load: f64, fine_d0: f64, out: &str) -
             tags: Default::default(),
         },
         options: RunOptions::default(),
-        expected_peak: load,
+        expected_peak: ExpectedPeak::Load(load),
         fine_d0,
         threshold: None,
         pad: None,
@@ -207,6 +207,15 @@ fn a_pilot_refuses_what_cannot_make_one() {
     match stage::pilot(&j, &mut ()) {
         Err(e @ StageError::Pilot(_)) => {
             assert!(e.to_string().contains("law = \"cusatis\""), "{e}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // a run directory without a summary to read the peak from
+    let mut j = job(dir, &beam, BEAM_RUN, 100.0, 3.0, "from");
+    j.expected_peak = ExpectedPeak::FromRun(dir.join("nowhere"));
+    match stage::pilot(&j, &mut ()) {
+        Err(e @ StageError::Pilot(_)) => {
+            assert!(e.to_string().contains("nowhere/summary.json"), "{e}")
         }
         other => panic!("{other:?}"),
     }
