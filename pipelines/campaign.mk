@@ -59,7 +59,14 @@ VTK        ?= yes
 CURVE_EVERY ?=
 MIX        ?= $(CONFIGS)/mix/seed.toml
 MATERIAL   ?= $(CONFIGS)/materials/seed.toml
-SPEC_beam     ?= $(CONFIGS)/specimens/beam100x100x400.toml
+# Multi-resolution beams (issue 18, docs/pipelines.md): ADAPTIVE=1 places each beam with the
+# fine zones of its specimen config (the zones' d0 become D0, their bounds scale with SCALE)
+# and ADAPTIVE_D0 elsewhere, and runs the coarse region elastic (ldpm-run's [zones] default)
+# under its strength check. Cylinders and cubes stay fine everywhere: ldpm-run --pilot
+# proposes the whole specimen for them (docs/ldpm-run.md "Pilot").
+ADAPTIVE    ?= 0
+ADAPTIVE_D0 ?= $(shell awk 'BEGIN{print 3*$(D0)}')
+SPEC_beam     ?= $(CONFIGS)/specimens/$(if $(filter 1,$(ADAPTIVE)),beam100x100x400_adaptive.toml,beam100x100x400.toml)
 SPEC_cylinder ?= $(CONFIGS)/specimens/cylinder150x300.toml
 SPEC_cube     ?= $(CONFIGS)/specimens/cube150.toml
 # Beams: rollers at full size; bearing strips below it, where a scaled roller bears on one or
@@ -78,9 +85,17 @@ CHECKPOINT ?=
 # Threads per tool: all cores for a serial make, one under make -j (evaluated per recipe).
 THREADS ?= $(if $(filter -j -j%,$(MAKEFLAGS)),1,0)
 
-STAMP_KNOBS := SCALE SPEED D0 DA FIELD_N CONVENTION SEED VTK CURVE_EVERY MIX MATERIAL \
+STAMP_KNOBS := SCALE SPEED D0 DA ADAPTIVE ADAPTIVE_D0 FIELD_N CONVENTION SEED VTK CURVE_EVERY MIX MATERIAL \
   SPEC_beam SPEC_cylinder SPEC_cube RUNCFG_beam RUNCFG_cylinder RUNCFG_cube \
   PLACE_ARGS TESS_ARGS RUN_ARGS MCSTATS_ARGS
+
+# Per geometry: the d0 given to place (a zoned beam's is the one outside its zones), extra run
+# arguments (the yoke's support points of a zoned beam sit in the coarse region, whose surface
+# nodes are ADAPTIVE_D0 apart) and tags.
+ZONED_beam := $(filter 1,$(ADAPTIVE))
+PLACE_D0 = $(if $(ZONED_$(1)),$(ADAPTIVE_D0),$(D0))
+ZONE_RUN_ARGS = $(if $(ZONED_$(1)),--set gauge.0.radius=$(shell awk 'BEGIN{print 1.5*$(ADAPTIVE_D0)}'))
+ZONE_TAGS = $(if $(ZONED_$(1)),--tag model=adaptive)
 
 # The seed's loading (DESIGN.md axes) and the rfgen arguments of each gradient direction
 # (docs/rfgen.md): Ax along the load (z), Tr transversal (x); beam Y+, Z+ (intensity grows
@@ -176,8 +191,19 @@ table == "output" && /^[ \t]*(no_vtk|curve_every)[ \t]*=/ {
 { print }
 END { if (!seen_output && (vtk == "no" || every != "")) { print "[output]"; if (vtk == "no") print "no_vtk = true"; if (every != "") print "curve_every = " every } }
 endef
-# The specimen rewriter for SCALE: every length of the [specimen] table.
+# The specimen rewriter for SCALE: every length of the [specimen] table and the bounds of
+# each [[zone]], whose d0 becomes zd0.
 define SPECIMEN_AWK
+/^[ \t]*\[/ { table = $$0; gsub(/[ \t\[\]]/, "", table) }
+table == "zone" && /^[ \t]*d0[ \t]*=/ { print "d0 = " zd0; next }
+table == "zone" && /^[ \t]*[xyz][ \t]*=/ {
+  line = $$0; key = line; sub(/[ \t]*=.*/, "", key); out = key " ="; sub(/^[^=]*=/, "", line)
+  while (match(line, /-?[0-9]+(\.[0-9]*)?([eE][-+]?[0-9]+)?/)) {
+    out = out substr(line, 1, RSTART - 1) sprintf("%.6g", substr(line, RSTART, RLENGTH) * s)
+    line = substr(line, RSTART + RLENGTH)
+  }
+  print out line; next
+}
 /^[ \t]*(edge|lx|ly|lz|diameter|height)[ \t]*=/ {
   k = $$0; sub(/[ \t]*=.*/, "", k); gsub(/[ \t]/, "", k)
   rest = $$0; sub(/^[^=]*=[ \t]*/, "", rest)
@@ -218,7 +244,7 @@ FORCE:
 define GEOMETRY
 $(OUT)/configs/$(1).specimen.toml: $(SPEC_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
-	awk -v s=$(SCALE) "$$$$SPECIMEN_AWK" $$< > $$@.$$$$$$$$.tmp && mv $$@.$$$$$$$$.tmp $$@
+	awk -v s=$(SCALE) -v zd0=$(D0) "$$$$SPECIMEN_AWK" $$< > $$@.$$$$$$$$.tmp && mv $$@.$$$$$$$$.tmp $$@
 $(OUT)/configs/$(1).run.toml: $(RUNCFG_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
 	awk -v s=$(SCALE) -v sp=$(SPEED) -v wmin=$$$$(awk 'BEGIN{print 1.5*$(D0)}') -v vtk=$(VTK) -v every=$(CURVE_EVERY) "$$$$RUN_AWK" $$< > $$@.$$$$$$$$.tmp && mv $$@.$$$$$$$$.tmp $$@
@@ -236,13 +262,13 @@ endef
 define REALIZATION
 $(OUT)/particles/$(1)/$(2)/r$(3).particles: $(OUT)/configs/$(1).specimen.toml $(MIX) $(5) $(STAMP)
 	@mkdir -p $$(@D)
-	$(PLACE) --config $(OUT)/configs/$(1).specimen.toml --config $(MIX) --d0 $(D0) --da $(DA) --scheme $(if $(5),pggf --field $(5),irpp) --seed $$(call seed_of,place/$(1)/$(2)/$(3)) -q --threads $$(THREADS) $(PLACE_ARGS) -o $$@ > $$@.log
+	$(PLACE) --config $(OUT)/configs/$(1).specimen.toml --config $(MIX) --d0 $(call PLACE_D0,$(1)) --da $(DA) --scheme $(if $(5),pggf --field $(5),irpp) --seed $$(call seed_of,place/$(1)/$(2)/$(3)) -q --threads $$(THREADS) $(PLACE_ARGS) -o $$@ > $$@.log
 $(OUT)/tess/$(1)/$(2)/r$(3).tess: $(OUT)/particles/$(1)/$(2)/r$(3).particles
 	@mkdir -p $$(@D)
 	$(TESSELLATE) $$< -o $$@ -q --threads $$(THREADS) $(TESS_ARGS) > $$@.log
 $(OUT)/runs/$(1)/$(2)/r$(3)/summary.json: $(OUT)/tess/$(1)/$(2)/r$(3).tess $(OUT)/configs/$(1).run.toml $(MATERIAL)
 	@mkdir -p $$(@D)
-	$(LDPM_RUN) $$(if $$(call resumable,$$(@D),$$<),--restart $$(@D),$$< --material $(MATERIAL) --config $(OUT)/configs/$(1).run.toml -o $$(@D) --tag geometry=$(1) --tag scheme=$(4) $(6) --tag realization=$(call unpad,$(3))) -q --threads $$(THREADS) $(if $(CHECKPOINT),--checkpoint-every $(CHECKPOINT)) $(RUN_ARGS)
+	$(LDPM_RUN) $$(if $$(call resumable,$$(@D),$$<),--restart $$(@D),$$< --material $(MATERIAL) --config $(OUT)/configs/$(1).run.toml -o $$(@D) --tag geometry=$(1) --tag scheme=$(4) $(6) $(call ZONE_TAGS,$(1)) --tag realization=$(call unpad,$(3)) $(call ZONE_RUN_ARGS,$(1))) -q --threads $$(THREADS) $(if $(CHECKPOINT),--checkpoint-every $(CHECKPOINT)) $(RUN_ARGS)
 endef
 
 # A random field per PGGF-R realization (the seed's d × d × d box).
@@ -321,7 +347,7 @@ campaign-help:
 	@echo "targets: campaign (runs + statistics), campaign-{runs,fields,particles,tessellations,prepare,stats,study-stats,list-runs,list-missing,count,print-VAR}"
 	@echo "selection: REPS=$(REPS) GEOMETRIES='$(GEOMETRIES)' SCHEMES='$(SCHEMES)' A_VALUES='$(A_VALUES)'"
 	@echo "           DIRECTIONS_COMPRESSION='$(DIRECTIONS_COMPRESSION)' DIRECTIONS_BEAM='$(DIRECTIONS_BEAM)' SS_REPS=$(SS_REPS) SS_GEOMETRY=$(SS_GEOMETRY) SS_DIRECTION=$(SS_DIRECTION)"
-	@echo "physics:   SCALE=$(SCALE) SPEED=$(SPEED) D0=$(D0) DA=$(DA) FIELD_N=$(FIELD_N) CONVENTION=$(CONVENTION) SEED=$(SEED) VTK=$(VTK) CURVE_EVERY=$(CURVE_EVERY)"
+	@echo "physics:   SCALE=$(SCALE) SPEED=$(SPEED) D0=$(D0) DA=$(DA) ADAPTIVE=$(ADAPTIVE) ADAPTIVE_D0=$(ADAPTIVE_D0) FIELD_N=$(FIELD_N) CONVENTION=$(CONVENTION) SEED=$(SEED) VTK=$(VTK) CURVE_EVERY=$(CURVE_EVERY)"
 	@echo "files:     OUT=$(OUT) BIN=$(BIN) MIX=$(MIX) MATERIAL=$(MATERIAL)"
 	@echo "extra:     PLACE_ARGS TESS_ARGS RUN_ARGS MCSTATS_ARGS CHECKPOINT=$(CHECKPOINT) THREADS"
 	@echo "see docs/pipelines.md"
