@@ -568,7 +568,9 @@ pub fn pilot(job: &PilotJob, observer: &mut dyn Observer) -> Result<PilotOutcome
     if !positive(expected_peak) {
         return Err(StageError::Pilot(format!(
             "the expected peak load {expected_peak} N{} must be a positive load (the loading body's reaction at the peak, in N)",
-            source.as_ref().map_or(String::new(), |f| format!(" (peak.force_N of {f})"))
+            source
+                .as_ref()
+                .map_or(String::new(), |f| format!(" (peak.force_N of {f})"))
         )));
     }
     if !positive(job.fine_d0) {
