@@ -1,4 +1,4 @@
-# Speed against accuracy (issue 9): six studies, each varying one knob, every case a
+# Speed against accuracy (issue 9, issue 18): seven studies, each varying one knob, every case a
 # directory with a case.json (pipelines/accuracy/case.sh) and the tools' JSON outputs; then
 # mcstats-accuracy tabulates the error against the reference setting and charts it against
 # the cost (docs/ACCURACY.md has the results and the recommended settings).
@@ -7,7 +7,7 @@
 #   make accuracy FULL=1          full size (the seed's 150 mm cube and 100×100×400 beam):
 #                                 hours; the same studies with the seed's d_a = 18 mm
 #   make -f pipelines/accuracy.mk timestep   one study (timestep massscale rate
-#                                 resolution placement fields), then `report`
+#                                 resolution placement fields zoning), then `report`
 #
 # Every case is a file target, so an interrupted run redoes only what is missing. Cases
 # run one after another (timings are the data: do not use -j, and keep the machine idle).
@@ -42,6 +42,13 @@ D0_BEAM := 12 8 6 4
 REALIZATIONS := 1 2 3
 FIELD_N := 128 256 512 1024 2048
 PLACE_SPEC := $(CONFIGS)/specimens/cube150.toml
+# 7. zoning: fine half-widths about mid-span (the largest: the whole beam fine), the d0
+# outside the zones, the support boxes (x0 x1 z1 of each), the yoke's radius
+ZONE_W := 25 50 75 200
+ZONE_MID := 200
+ZONE_COARSE := 12
+ZONE_SUPPORTS := 35 65 20 335 365 20
+ZONE_GAUGE := 16
 else
 CUBE_SPEC := $(CONFIGS)/specimens/demo_cube50.toml
 BEAM_SPEC := $(CONFIGS)/specimens/demo_beam40x40x160.toml
@@ -53,7 +60,13 @@ D0_BEAM := 8 6 4
 REALIZATIONS := 1 2 3
 FIELD_N := 64 128 256 512 1024
 PLACE_SPEC := $(CONFIGS)/specimens/demo_cube50.toml
+ZONE_W := 10 20 30 80
+ZONE_MID := 80
+ZONE_COARSE := 8
+ZONE_SUPPORTS := 14 26 8 134 146 8
+ZONE_GAUGE := 12
 endif
+ZONE_REPS := 1 2 3 4 5
 
 # the common run settings: quick-look rate, the power-iteration step, stop at 90 % past the
 # peak (the costs are wall time to the peak), no VTK
@@ -76,7 +89,7 @@ PLACE_REPS := 1 2 3
 # in a pretty-printed JSON file (the stable steps of a finished run's summary.json)
 json_num = $$(sed -n 's/.*"$(1)": *\([0-9.eE+-]*\).*/\1/p' $(2) | head -n 1)
 
-.PHONY: all report timestep massscale rate resolution placement fields
+.PHONY: all report timestep massscale rate resolution placement fields zoning
 all: report
 
 # ---- shared inputs ------------------------------------------------------------------------
@@ -160,7 +173,24 @@ $(OUT)/cases/fields/n%/case.json:
 	n=$$(echo $* | sed 's/_r.*//'); r=$$(echo $* | sed 's/.*_r//'); \
 	$(CASE) $(@D) $$n "a = 3 (power)" $$r sh -c "$(RFGEN) random --dim 2 --n $$n --a 3 --convention power --seed $$r -q --threads 1 -o $(@D)/f.field && $(RFGEN) spectrum $(@D)/f.field --json > $(@D)/spectrum.json && $(MMED) measure $(@D)/f.field --size 150 -q -o $(@D)/mmed.json && rm -f $(@D)/f.field"
 
+# ---- 7. zoning: the beam fine only within a half-width of mid-span and over its supports,
+# coarse and elastic elsewhere (issue 18), against the whole beam fine; the same place seeds,
+# but not the same particles in the fine zone (the zoned size list is drawn afresh). The
+# beams' own post-peak stop (70 %): a zoned beam's start-up transient dips by over 10 %
+ZONE_CASES := $(foreach w,$(ZONE_W),$(foreach r,$(ZONE_REPS),$(OUT)/cases/zoning/w$(w)_r$(r)/case.json))
+zoning: $(ZONE_CASES)
+
+ZONE_WHOLE := $(lastword $(ZONE_W))
+$(OUT)/cases/zoning/w%/case.json:
+	@mkdir -p $(@D)
+	w=$$(echo $* | sed 's/_r.*//'); r=$$(echo $* | sed 's/.*_r//'); \
+	if [ $$w = $(ZONE_WHOLE) ]; then series=fine; zones=""; else series=zoned; zones="-c $(@D)/zones.toml"; \
+	  set -- $(ZONE_SUPPORTS); \
+	  printf '[grading]\nd0 = %s\n\n[[zone]]\nname = "fine"\nd0 = %s\nx = [%s, %s]\n\n[[zone]]\nname = "support-left"\nd0 = %s\nx = [%s, %s]\nz = [0.0, %s]\n\n[[zone]]\nname = "support-right"\nd0 = %s\nx = [%s, %s]\nz = [0.0, %s]\n' \
+	    $(ZONE_COARSE) 4.0 $$(($(ZONE_MID) - w)) $$(($(ZONE_MID) + w)) 4.0 $$1 $$2 $$3 4.0 $$4 $$5 $$6 > $(@D)/zones.toml; fi; \
+	$(CASE) $(@D) $$w $$series $$r sh -c "$(PLACE) -c $(BEAM_SPEC) $$zones --seed $$r -q -o $(@D)/s.particles --report $(@D)/place.json > /dev/null && $(TESS) $(@D)/s.particles -o $(@D)/s.tess -q > /dev/null && $(RUN) $(@D)/s.tess -c $(BEAM_RUN) $(COMMON) --set gauge.0.radius=$(ZONE_GAUGE) --set end.post_peak_fraction=0.7 -o $(@D) && rm -f $(@D)/s.tess $(@D)/s.particles"
+
 # ---- report ------------------------------------------------------------------------------------
-report: $(TS_CASES) $(MS_CASES) $(RATE_CASES) $(RES_CUBE) $(RES_BEAM) $(PL_CASES) $(FIELD_CASES)
+report: $(TS_CASES) $(MS_CASES) $(RATE_CASES) $(RES_CUBE) $(RES_BEAM) $(PL_CASES) $(FIELD_CASES) $(ZONE_CASES)
 	$(ACC) --spec $(SPEC) --cases $(OUT)/cases -o $(OUT)/report
 	@echo "accuracy: tables and charts in $(OUT)/report/ (accuracy.md)"
