@@ -478,6 +478,8 @@ pub struct EndConfig {
     pub max_load: f64,
     /// Stop after the peak when the load has fallen below this fraction of the peak load
     /// (0 = off; the shipped specimen configs use 0.7 for compression and 0.5 for beams).
+    /// A peak at which the response was dynamic (kinetic energy above `kinetic_error` of the
+    /// external work, the start-up transient) does not arm it.
     #[serde(default)]
     pub post_peak_fraction: f64,
     /// Kinetic energy above this fraction of the external work before the peak raises a

@@ -782,11 +782,22 @@ pub fn run<L: FacetLaw>(
                 mon.peak_snapshot_step = Some(s.step);
             }
         }
+        // A drop after a dynamic peak is the start-up transient ringing, not the specimen's
+        // softening: the post-peak stop is armed by a peak at which the kinetic energy was at
+        // most `end.kinetic_error` of the external work (read at the last rising point, within
+        // 1 % of the peak load; none before the loads have done work; a run that stays
+        // dynamic fails the kinetic check instead).
         let frac = cfg.end.post_peak_fraction;
+        let quasi_static_peak = cfg.end.kinetic_error <= 0.0
+            || mon
+                .rising
+                .last()
+                .is_some_and(|p| p.kinetic_ratio <= cfg.end.kinetic_error);
         let post_peak = frac > 0.0
             && peak.reaction > 0.0
             && s.step > peak.step
-            && row.reaction < frac * peak.reaction;
+            && row.reaction < frac * peak.reaction
+            && quasi_static_peak;
         if post_peak {
             mon.post_peak_reached = true;
         }

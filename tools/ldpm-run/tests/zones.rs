@@ -274,3 +274,63 @@ fn an_elastic_region_that_reaches_its_strength_stops_the_run() {
     }
     assert!(ratios[0] > 2.0 * ratios[1]);
 }
+
+/// The demo beam (40 × 40 × 160 mm, span 120) fine within 20 mm of mid-span and over its
+/// supports, 8 mm elsewhere, place seed 4: at ten times the seed's loading rate its start-up
+/// transient rings, and the load dips by more than 30 % from 162 N while the kinetic energy is
+/// most of the external work. That dip must not stop the run as its post-peak branch.
+#[test]
+fn a_dynamic_start_up_peak_does_not_arm_the_post_peak_stop() {
+    let zones = "\n[[zone]]\nname = \"fine\"\nd0 = 4.0\nx = [60.0, 100.0]\n\n[[zone]]\nname = \"support-left\"\nd0 = 4.0\nx = [14.0, 26.0]\nz = [0.0, 8.0]\n\n[[zone]]\nname = \"support-right\"\nd0 = 4.0\nx = [134.0, 146.0]\nz = [0.0, 8.0]\n";
+    let tess = common::placed(&format!(
+        "[specimen]\nshape = \"prism\"\nlx = 160.0\nly = 40.0\nlz = 40.0\n\n[grading]\nd0 = 8.0\nda = 10.0\n\n[placement]\nseed = 4\n{zones}"
+    ));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("beam.tess");
+    ldpm_formats::save(
+        &path,
+        &ldpm_formats::Provenance::new("test", "0", "{}", None),
+        &tess,
+    )
+    .unwrap();
+    let configs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pipelines/configs");
+    let run = |ke: &str, out: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
+            .arg(&path)
+            .args(["-c"])
+            .arg(configs.join("runs/demo_beam_bending.toml"))
+            .arg("-m")
+            .arg(configs.join("materials/seed.toml"))
+            .arg("-o")
+            .arg(dir.path().join(out))
+            .args([
+                "-q",
+                "--set",
+                "end.post_peak_fraction=0.7",
+                "--set",
+                "output.no_vtk=true",
+                "--set",
+                "gauge.0.radius=12",
+                "--set",
+                &format!("end.kinetic_error={ke}"),
+            ])
+            .output()
+            .unwrap();
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join(out).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        (
+            o.status.code(),
+            s["stop_reason"].as_str().unwrap().to_string(),
+            s["peak"]["force_N"].as_f64().unwrap(),
+        )
+    };
+    // without the kinetic criterion (0: never) the dip stops the run at the transient's peak
+    let (_, stop, peak) = run("0", "armed");
+    assert_eq!(stop, "post_peak");
+    assert!(peak < 200.0, "{peak}");
+    // with it (the default 0.25) the run goes on past the transient
+    let (code, _, peak) = run("0.25", "default");
+    assert!(peak > 500.0, "{peak} (exit {code:?})");
+}
