@@ -91,7 +91,7 @@ fn main() {
         .x_label("case (see the legend order)")
         .y_label("change [%]")
         // room on the right for the legend, which lists every case
-        .x_range(0.5, 1.7 * labels.len() as f64 + 0.5)
+        .x_range(0.5, 2.0 * labels.len() as f64 + 0.5)
         .legend(LegendPosition::UpperRight)
         .series(Series::bars(
             "F@P",
