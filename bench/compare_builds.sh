@@ -6,7 +6,7 @@
 # prints a Markdown table of the medians and new/old. Inputs are made once with the new
 # build: a 3D field (128³), a 2D field (1024², power a = 3), the seed cube (150 mm, d0 = 4,
 # IRPP seed 1), its tessellation, 300 steps of the seed cube compression, the demo's runs
-# (target/golden-demo, else out/demo).
+# (the campaign of target/golden-demo, else of out/demo).
 # Nothing else should run meanwhile (stop background work with SIGSTOP).
 # BENCH_SMOKE=1: 32³ and 128² fields, the cube at d0 = 8, 120 steps (bench/lib.sh).
 set -euo pipefail
@@ -24,11 +24,12 @@ if smoke; then N3=32 N2=128 STEPS=120 D0=(--d0 8) RUN_EXTRA="--set gauge.0.radiu
 "$NEW/rfgen" random --dim 2 --n "$N2" --a 3 --convention power -q -o "$tmp/f2.field" >&2
 "$NEW/place" --config $M/specimens/cube150.toml --config $M/mix/seed.toml "${D0[@]}" --seed 1 -q -o "$tmp/c.particles" >&2
 "$NEW/tessellate" "$tmp/c.particles" -o "$tmp/c.tess" -q > /dev/null
-# the demo's runs as the golden test last wrote them (make test), else make demo's
-# (neither may exist: on a fresh checkout find fails, which must not end the script)
-runs_in() { [ -d "$1" ] && find "$1" -name summary.json -printf '%h\n' | sort | tr '\n' ' ' || true; }
-RUNS=$(runs_in target/golden-demo)
-[ -n "$RUNS" ] || RUNS=$(runs_in out/demo)
+# the demo campaign's runs as the golden test last wrote them (make test), else make demo's;
+# neither exists on a fresh checkout
+RUNS=""
+for d in target/golden-demo/runs out/demo/runs; do
+  if [ -d "$d" ]; then RUNS=$d; break; fi
+done
 
 cases=(
   "rfgen random ${N3}³|rfgen random --n $N3 -q --threads 1 -o $tmp/o.field"

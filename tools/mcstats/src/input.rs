@@ -467,8 +467,10 @@ pub fn read_run_measure(
 }
 
 /// Expands the inputs into run directories: a directory holding `summary.json` is a run;
-/// any other directory is searched recursively (in sorted order) for runs. Returns the runs
-/// sorted by path, without duplicates.
+/// any other directory is searched recursively (in sorted order) for runs, leaving out the
+/// pilots' elastic passes found there (`ldpm-run --pilot`: a `pilot.json` beside the
+/// summary; they are no realizations of a campaign, and a pilot given by name is read).
+/// Returns the runs sorted by path, without duplicates.
 ///
 /// # Errors
 /// An input that does not exist, is not a directory, or holds no run at all.
@@ -483,6 +485,12 @@ pub fn discover(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, McError> {
         }
         let before = out.len();
         walk(p, "summary.json", &mut out, 0)?;
+        let pilot = ldpm_formats::report::pilot::REPORT;
+        let mut k = before;
+        out.retain(|d| {
+            k += 1;
+            k <= before || d == p || !d.join(pilot).is_file()
+        });
         if out.len() == before {
             return Err(McError::Input(format!(
                 "{}: no summary.json in it or below it; is the campaign finished? (ldpm-run writes summary.json when a run ends)",
@@ -547,6 +555,26 @@ mod tests {
               "analysis": {{"beam_crack": {{"found": true, "x_mm": 210.0, "distance_from_midspan_mm": 10.0, "max_bottom_opening_mm": 0.1}}}}
             }}"#
         )
+    }
+
+    #[test]
+    fn a_folder_of_runs_leaves_out_the_pilots_in_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = summary(
+            r#"{"geometry":"beam"}"#,
+            r#"{"Prism":{"lx":400.0,"ly":100.0,"lz":100.0}}"#,
+            1.0,
+        );
+        for name in ["run", "pilot"] {
+            std::fs::create_dir(dir.path().join(name)).unwrap();
+            std::fs::write(dir.path().join(name).join("summary.json"), &text).unwrap();
+        }
+        std::fs::write(dir.path().join("pilot").join("pilot.json"), "{}").unwrap();
+        let found = discover(&[dir.path().to_path_buf()]).unwrap();
+        assert_eq!(found, vec![dir.path().join("run")]);
+        // named, a pilot is read
+        let named = discover(&[dir.path().join("pilot")]).unwrap();
+        assert_eq!(named, vec![dir.path().join("pilot")]);
     }
 
     #[test]
