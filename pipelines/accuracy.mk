@@ -45,6 +45,7 @@ PLACE_SPEC := $(CONFIGS)/specimens/cube150.toml
 # 7. zoning: fine half-widths about mid-span (the largest: the whole beam fine), the d0
 # outside the zones, the support boxes (x0 x1 z1 of each), the yoke's radius
 ZONE_W := 25 50 75 200
+ZONE_RUN := $(BEAM_RUN)
 ZONE_MID := 200
 ZONE_COARSE := 12
 ZONE_SUPPORTS := 35 65 20 335 365 20
@@ -61,6 +62,9 @@ REALIZATIONS := 1 2 3
 FIELD_N := 64 128 256 512 1024
 PLACE_SPEC := $(CONFIGS)/specimens/demo_cube50.toml
 ZONE_W := 10 20 30 80
+# on strips: on the demo beam's rollers the fine beam itself fails at its pinned support in
+# two of five realizations (docs/ACCURACY.md, study 7)
+ZONE_RUN := $(CONFIGS)/runs/demo_beam_bending_strips.toml
 ZONE_MID := 80
 ZONE_COARSE := 8
 ZONE_SUPPORTS := 14 26 8 134 146 8
@@ -188,7 +192,7 @@ $(OUT)/cases/zoning/w%/case.json:
 	  set -- $(ZONE_SUPPORTS); \
 	  printf '[grading]\nd0 = %s\n\n[[zone]]\nname = "fine"\nd0 = %s\nx = [%s, %s]\n\n[[zone]]\nname = "support-left"\nd0 = %s\nx = [%s, %s]\nz = [0.0, %s]\n\n[[zone]]\nname = "support-right"\nd0 = %s\nx = [%s, %s]\nz = [0.0, %s]\n' \
 	    $(ZONE_COARSE) 4.0 $$(($(ZONE_MID) - w)) $$(($(ZONE_MID) + w)) 4.0 $$1 $$2 $$3 4.0 $$4 $$5 $$6 > $(@D)/zones.toml; fi; \
-	$(CASE) $(@D) $$w $$series $$r sh -c "$(PLACE) -c $(BEAM_SPEC) $$zones --seed $$r -q -o $(@D)/s.particles --report $(@D)/place.json > /dev/null && $(TESS) $(@D)/s.particles -o $(@D)/s.tess -q > /dev/null && $(RUN) $(@D)/s.tess -c $(BEAM_RUN) $(COMMON) --set gauge.0.radius=$(ZONE_GAUGE) --set end.post_peak_fraction=0.7 -o $(@D) && rm -f $(@D)/s.tess $(@D)/s.particles"
+	$(CASE) $(@D) $$w $$series $$r sh -c "$(PLACE) -c $(BEAM_SPEC) $$zones --seed $$r -q -o $(@D)/s.particles --report $(@D)/place.json > /dev/null && $(TESS) $(@D)/s.particles -o $(@D)/s.tess -q > /dev/null && $(RUN) $(@D)/s.tess -c $(ZONE_RUN) $(COMMON) --set gauge.0.radius=$(ZONE_GAUGE) --set end.post_peak_fraction=0.7 -o $(@D) && rm -f $(@D)/s.tess $(@D)/s.particles"
 
 # ---- report ------------------------------------------------------------------------------------
 report: $(TS_CASES) $(MS_CASES) $(RATE_CASES) $(RES_CUBE) $(RES_BEAM) $(PL_CASES) $(FIELD_CASES) $(ZONE_CASES)
