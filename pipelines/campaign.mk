@@ -63,9 +63,10 @@ MATERIAL   ?= $(CONFIGS)/materials/seed.toml
 # fine zones of its specimen config (the zones' d0 become D0, their bounds scale with SCALE)
 # and ADAPTIVE_D0 elsewhere, and runs the coarse region elastic (ldpm-run's [zones] default)
 # under its strength check. Cylinders and cubes stay fine everywhere: ldpm-run --pilot
-# proposes the whole specimen for them (docs/ldpm-run.md "Pilot").
+# proposes the whole specimen for them (docs/ldpm-run.md "Pilot"). ADAPTIVE_D0: three times
+# D0, at most two thirds of DA (so that the coarse region keeps a grading).
 ADAPTIVE    ?= 0
-ADAPTIVE_D0 ?= $(shell awk 'BEGIN{print 3*$(D0)}')
+ADAPTIVE_D0 ?= $(shell awk 'BEGIN{a = 3*$(D0); b = 2*$(DA)/3; print (a < b) ? a : b}')
 SPEC_beam     ?= $(CONFIGS)/specimens/$(if $(filter 1,$(ADAPTIVE)),beam100x100x400_adaptive.toml,beam100x100x400.toml)
 SPEC_cylinder ?= $(CONFIGS)/specimens/cylinder150x300.toml
 SPEC_cube     ?= $(CONFIGS)/specimens/cube150.toml
