@@ -80,8 +80,9 @@ fn moduli(tess: &ldpm_formats::tessellation::Tessellation) -> [f64; 3] {
 /// (2 + 3α)/(4 + α), [P1]), so each region of a zoned prism should have the modulus of the
 /// fine prism at the same place, within 2 %. **Not met** (docs/VALIDATION.md, "Zoned
 /// models"): on this 40 × 40 mm section the coarse region (d_0 = 8, d_a = 10: about five
-/// cells across) reads 8 % softer and the fine zone 4 % softer. Ignored until the cause is
-/// found; run it with `--ignored`.
+/// cells across) reads 8 % softer and the fine zone 4 % softer. On larger sections the coarse
+/// deficit shrinks (five placements: −3.1 % at 80 mm, −1.5 % at 100 mm, the whole prism −2.5 %
+/// there). Ignored until the cause is found; run it with `--ignored`.
 #[test]
 #[ignore = "issue 18: the coarse region reads 8 % softer (docs/VALIDATION.md, Zoned models)"]
 fn a_zoned_elastic_prism_has_the_elastic_constants_of_an_unzoned_one() {
