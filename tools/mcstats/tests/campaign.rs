@@ -165,6 +165,81 @@ fn tiny_make(out: &Path, extra: &[&str]) -> std::process::Output {
     make(&args)
 }
 
+/// `ADAPTIVE=1` (issue 18): beams are placed from the zoned specimen config with its zones'
+/// d0 set to D0 and their bounds scaled, ADAPTIVE_D0 = min(3 D0, 2 DA/3) elsewhere; their runs
+/// read the yoke with a wider radius and are tagged; cubes stay as they are (D0 = 5, DA = 18:
+/// ADAPTIVE_D0 = 12).
+#[test]
+fn adaptive_beams_get_scaled_zones_and_the_coarse_d0() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("adaptive");
+    let args = |extra: &[&str]| {
+        let mut a = vec![
+            format!("OUT={}", out.display()),
+            "ADAPTIVE=1".into(),
+            "SCALE=0.5".into(),
+            "D0=5".into(),
+            "REPS=2".into(),
+            "GEOMETRIES=beam cube".into(),
+            "SCHEMES=irpp".into(),
+            "SS_REPS=0".into(),
+        ];
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let spec = out.join("configs/beam.specimen.toml");
+    let a = args(&[spec.to_str().unwrap()]);
+    let o = make(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = fs::read_to_string(&spec).unwrap();
+    // the seed's fine zone x in [125, 275] and support box z in [0, 20], halved; zone d0 = D0
+    for want in [
+        "lx = 200",
+        "x = [62.5, 137.5]",
+        "x = [17.5, 32.5]",
+        "z = [0, 10]",
+        "d0 = 5\n",
+    ] {
+        assert!(text.contains(want), "{want} in:\n{text}");
+    }
+    assert!(!text.contains("d0 = 4.0"), "{text}");
+    let a = args(&["-n"]);
+    let o = make(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan = String::from_utf8(o.stdout).unwrap();
+    let lines = |pat: &str| -> Vec<&str> { plan.lines().filter(|l| l.contains(pat)).collect() };
+    let beam_place = lines("/place --config");
+    assert!(
+        beam_place
+            .iter()
+            .any(|l| l.contains("beam.specimen.toml") && l.contains("--d0 12 ")),
+        "{plan}"
+    );
+    assert!(
+        beam_place
+            .iter()
+            .any(|l| l.contains("cube.specimen.toml") && l.contains("--d0 5 ")),
+        "{plan}"
+    );
+    let runs = lines("/ldpm-run ");
+    let beams: Vec<&&str> = runs
+        .iter()
+        .filter(|l| l.contains("--tag geometry=beam "))
+        .collect();
+    assert_eq!(beams.len(), 2);
+    assert!(
+        beams
+            .iter()
+            .all(|l| l.contains("--tag model=adaptive") && l.contains("--set gauge.0.radius=18")),
+        "{plan}"
+    );
+    assert!(
+        runs.iter()
+            .filter(|l| l.contains("--tag geometry=cube "))
+            .all(|l| !l.contains("model=adaptive"))
+    );
+}
+
 #[test]
 fn tiny_campaign_end_to_end_and_restart() {
     let tmp = tempfile::tempdir().unwrap();
