@@ -24,9 +24,9 @@ use ldpm_formats::report::pilot::{PilotReport, PilotZone};
 /// less than the goal of 2.5× and little against the risk of a too-small zone.
 pub const MAX_SHARE: f64 = 0.5;
 
-/// A facet at or above the threshold: its centroid (mm) and ratio.
+/// A facet's stress-to-strength ratio and centroid at the end of the pass.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Marked {
+pub struct FacetRatio {
     /// Centroid in specimen coordinates, mm.
     pub position: [f64; 3],
     /// Stress over strength.
@@ -40,7 +40,12 @@ pub struct Marked {
 /// merged (until none does), and the bounds are rounded outward to whole mm. An axis a zone spans whole is `None`. Zones are
 /// named `pilot1`, … in order of their lower corner (x, then y, then z). Returns the zones
 /// and their share of the bounding box's volume.
-pub fn propose(marked: &[Marked], extent: [f64; 3], cell: f64, pad: f64) -> (Vec<PilotZone>, f64) {
+pub fn propose(
+    marked: &[FacetRatio],
+    extent: [f64; 3],
+    cell: f64,
+    pad: f64,
+) -> (Vec<PilotZone>, f64) {
     if marked.is_empty() {
         return (Vec::new(), 0.0);
     }
@@ -166,7 +171,7 @@ impl Draft {
         }
     }
 
-    fn add(&mut self, m: &Marked) {
+    fn add(&mut self, m: &FacetRatio) {
         for a in 0..3 {
             self.lo[a] = self.lo[a].min(m.position[a]);
             self.hi[a] = self.hi[a].max(m.position[a]);
@@ -216,7 +221,7 @@ pub fn verdict(
             Vec::new(),
             format!(
                 "the facets at or above {threshold} of their strength ask for {:.0} % of the specimen: model the whole specimen fine (a zoning saves little above {:.0} %)",
-                100.0 * share.min(1.0),
+                100.0 * share,
                 100.0 * MAX_SHARE
             ),
         );
@@ -232,57 +237,74 @@ pub fn verdict(
     )
 }
 
+/// The elastic pass a proposal is made from.
+#[derive(Debug, Clone)]
+pub struct Pass<'a> {
+    /// The tessellation (as given).
+    pub tessellation: String,
+    /// The expected peak load, N.
+    pub expected_peak_n: f64,
+    /// See [`PilotReport::expected_peak_from`].
+    pub expected_peak_from: Option<String>,
+    /// The load at the end of the pass, N.
+    pub load_reached_n: f64,
+    /// Steps of the pass.
+    pub steps: u64,
+    /// d_0 of the model, mm.
+    pub model_d0_mm: f64,
+    /// d_0 of the proposed zones, mm.
+    pub fine_d0_mm: f64,
+    /// Largest particle of the model, mm (the cell of [`propose`]).
+    pub da_mm: f64,
+    /// Ratio marking a facet.
+    pub threshold: f64,
+    /// Margin of fine particles around the marked facets, mm.
+    pub pad_mm: f64,
+    /// Every facet at the end of the pass.
+    pub facets: &'a [FacetRatio],
+    /// The specimen's bounding box `[0, extent]`, mm.
+    pub extent: [f64; 3],
+}
+
 /// Assembles the report of a pass (see [`PilotReport`]'s fields).
-#[allow(clippy::too_many_arguments)]
-pub fn report(
-    tessellation: String,
-    expected_peak_n: f64,
-    load_reached_n: f64,
-    steps: u64,
-    model_d0_mm: f64,
-    fine_d0_mm: f64,
-    da_mm: f64,
-    threshold: f64,
-    pad_mm: f64,
-    ratios: &[(f64, [f64; 3])],
-    extent: [f64; 3],
-) -> PilotReport {
-    let marked: Vec<Marked> = ratios
+pub fn report(p: Pass<'_>) -> PilotReport {
+    let marked: Vec<FacetRatio> = p
+        .facets
         .iter()
-        .filter(|r| r.0 >= threshold)
-        .map(|&(ratio, position)| Marked { position, ratio })
-        .collect();
-    let (max_ratio, max_position) = ratios
-        .iter()
+        .filter(|f| f.ratio >= p.threshold)
         .copied()
-        .fold((0.0, [f64::NAN; 3]), |a, b| if b.0 > a.0 { b } else { a });
-    let (zones, share) = propose(&marked, extent, da_mm, pad_mm);
-    let (zones, verdict) = verdict(zones, share, marked.len(), threshold, expected_peak_n);
+        .collect();
+    let (max_ratio, max_position) = p.facets.iter().fold((0.0, [f64::NAN; 3]), |a, f| {
+        if f.ratio > a.0 {
+            (f.ratio, f.position)
+        } else {
+            a
+        }
+    });
+    let (zones, share) = propose(&marked, p.extent, p.da_mm, p.pad_mm);
+    let (zones, verdict) = verdict(zones, share, marked.len(), p.threshold, p.expected_peak_n);
     PilotReport {
-        tessellation,
-        expected_peak_n,
-        expected_peak_from: None,
-        load_reached_n,
-        steps,
-        facets: ratios.len(),
-        model_d0_mm,
-        fine_d0_mm,
-        da_mm,
-        threshold,
-        pad_mm,
+        tessellation: p.tessellation,
+        expected_peak_n: p.expected_peak_n,
+        expected_peak_from: p.expected_peak_from,
+        load_reached_n: p.load_reached_n,
+        steps: p.steps,
+        facets: p.facets.len(),
+        model_d0_mm: p.model_d0_mm,
+        fine_d0_mm: p.fine_d0_mm,
+        da_mm: p.da_mm,
+        threshold: p.threshold,
+        pad_mm: p.pad_mm,
         facets_above: marked.len(),
         max_ratio,
         max_position,
         first_facet_at_strength_n: if max_ratio > 0.0 {
-            load_reached_n / max_ratio
+            p.load_reached_n / max_ratio
         } else {
             f64::INFINITY
         },
-        fine_share: if zones.is_empty() {
-            share.min(1.0)
-        } else {
-            share
-        },
+        // the boxes are clipped to the specimen and do not overlap: at most 1
+        fine_share: share,
         max_share: MAX_SHARE,
         zones,
         verdict,
@@ -293,8 +315,8 @@ pub fn report(
 mod tests {
     use super::*;
 
-    fn m(x: f64, y: f64, z: f64) -> Marked {
-        Marked {
+    fn m(x: f64, y: f64, z: f64) -> FacetRatio {
+        FacetRatio {
             position: [x, y, z],
             ratio: 1.0,
         }
@@ -303,7 +325,7 @@ mod tests {
     #[test]
     fn touching_cells_make_one_zone_and_distant_ones_two() {
         // a beam 400 × 100 × 100: a band at mid-span bottom and a spot at one support
-        let mut marked: Vec<Marked> = (0..20)
+        let mut marked: Vec<FacetRatio> = (0..20)
             .map(|i| m(180.0 + 2.0 * i as f64, 50.0, 5.0))
             .collect();
         marked.push(m(50.0, 30.0, 2.0));
@@ -346,7 +368,7 @@ mod tests {
     #[test]
     fn the_verdict_refuses_zones_that_cover_most_of_the_specimen() {
         // spans x and y, z from 4 to 146 mm: 95 % of a 150 mm cube
-        let marked: Vec<Marked> = (0..72)
+        let marked: Vec<FacetRatio> = (0..72)
             .map(|k| {
                 m(
                     10.0 + 25.0 * (k % 6) as f64,

@@ -552,6 +552,17 @@ impl<H: Serialize + serde::de::DeserializeOwned> Artifact for Checkpoint<H> {
     const VERSION: u32 = 5;
 }
 
+/// Facet `k`'s stress over the strength the full law would give it, if `law` holds it elastic
+/// ([`FacetLaw::elastic_strength_ratio`] with the facet's length).
+pub fn strength_ratio<L: FacetLaw>(
+    model: &Model,
+    law: &L,
+    sigma: &[[f64; 3]],
+    k: usize,
+) -> Option<f64> {
+    law.elastic_strength_ratio(k, sigma[k], model.facet_geom[k].length)
+}
+
 /// The largest stress-to-strength ratio over the facets `law` holds elastic, and the facet
 /// (internal order; ties go to the lowest index, so the answer does not depend on threads).
 fn elastic_strength<L: FacetLaw>(
@@ -562,10 +573,7 @@ fn elastic_strength<L: FacetLaw>(
     use rayon::prelude::*;
     (0..sigma.len())
         .into_par_iter()
-        .filter_map(|k| {
-            law.elastic_strength_ratio(k, sigma[k], model.facet_geom[k].length)
-                .map(|r| (r, k))
-        })
+        .filter_map(|k| strength_ratio(model, law, sigma, k).map(|r| (r, k)))
         .reduce_with(|a, b| {
             if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
                 b
@@ -788,16 +796,16 @@ pub fn run<L: FacetLaw>(
         // 1 % of the peak load; none before the loads have done work; a run that stays
         // dynamic fails the kinetic check instead).
         let frac = cfg.end.post_peak_fraction;
-        let quasi_static_peak = cfg.end.kinetic_error <= 0.0
-            || mon
-                .rising
-                .last()
-                .is_some_and(|p| p.kinetic_ratio <= cfg.end.kinetic_error);
+        let ke_limit = cfg.end.kinetic_error;
         let post_peak = frac > 0.0
             && peak.reaction > 0.0
             && s.step > peak.step
             && row.reaction < frac * peak.reaction
-            && quasi_static_peak;
+            && (ke_limit <= 0.0
+                || mon
+                    .rising
+                    .last()
+                    .is_some_and(|p| p.kinetic_ratio <= ke_limit));
         if post_peak {
             mon.post_peak_reached = true;
         }

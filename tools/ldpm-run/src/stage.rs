@@ -536,15 +536,16 @@ pub struct PilotOutcome {
     pub report: ldpm_formats::report::pilot::PilotReport,
 }
 
-/// What the law's post-processing hands back to a pilot: the ratio and centroid of every
-/// facet at the end of the pass, and d_a.
+/// A pilot's part in [`execute`]: the fine d_0 to check against the model's before any work,
+/// and what the pass hands back (the ratio and centroid of every facet at its end, the
+/// model's extent, d_0 and d_a, the config's `zones.strength_error`).
 #[derive(Default)]
 struct PilotCapture {
-    ratios: std::sync::Mutex<Vec<(f64, [f64; 3])>>,
+    fine_d0: f64,
+    facets: std::sync::Mutex<Vec<crate::pilot::FacetRatio>>,
     extent: [f64; 3],
     d0: f64,
     da: f64,
-    /// The config's `zones.strength_error` (the default threshold).
     strength_error: f64,
 }
 
@@ -598,7 +599,10 @@ pub fn pilot(job: &PilotJob, observer: &mut dyn Observer) -> Result<PilotOutcome
         start: Start::Fresh(fresh),
         options: job.options.clone(),
     };
-    let mut capture = PilotCapture::default();
+    let mut capture = PilotCapture {
+        fine_d0: job.fine_d0,
+        ..Default::default()
+    };
     let run = execute(&pass, Some(&mut capture), observer)?;
     let report = &run.report;
     if report.stop_reason != "max_load" {
@@ -609,28 +613,21 @@ pub fn pilot(job: &PilotJob, observer: &mut dyn Observer) -> Result<PilotOutcome
             expected: expected_peak,
         });
     }
-    if job.fine_d0 >= capture.d0 {
-        return Err(StageError::Pilot(format!(
-            "the fine zones' d0 {} mm must be below the model's d0 = {} mm (the pilot runs a coarse model and proposes where it must be finer)",
-            job.fine_d0, capture.d0
-        )));
-    }
-    let threshold = job.threshold.unwrap_or(capture.strength_error);
-    let ratios = std::mem::take(&mut *capture.ratios.lock().expect("pilot capture"));
-    let mut proposal = crate::pilot::report(
-        run_tess(&pass),
-        expected_peak,
-        report.peak.reaction,
-        report.steps,
-        capture.d0,
-        job.fine_d0,
-        capture.da,
-        threshold,
-        job.pad.unwrap_or(0.0),
-        &ratios,
-        capture.extent,
-    );
-    proposal.expected_peak_from = source;
+    let facets = std::mem::take(&mut *capture.facets.lock().expect("pilot capture"));
+    let proposal = crate::pilot::report(crate::pilot::Pass {
+        tessellation: job.fresh.tess.to_string_lossy().into_owned(),
+        expected_peak_n: expected_peak,
+        expected_peak_from: source,
+        load_reached_n: report.peak.reaction,
+        steps: report.steps,
+        model_d0_mm: capture.d0,
+        fine_d0_mm: job.fine_d0,
+        da_mm: capture.da,
+        threshold: job.threshold.unwrap_or(capture.strength_error),
+        pad_mm: job.pad.unwrap_or(0.0),
+        facets: &facets,
+        extent: capture.extent,
+    });
     let io = |e: ldpm_formats::Error| StageError::Run(e.into());
     ldpm_formats::report::write_json(&run.dir.join(REPORT), &proposal).map_err(io)?;
     let text = proposal.zones_toml();
@@ -642,14 +639,6 @@ pub fn pilot(job: &PilotJob, observer: &mut dyn Observer) -> Result<PilotOutcome
         run,
         report: proposal,
     })
-}
-
-/// The tessellation of a fresh job as given.
-fn run_tess(job: &Job) -> String {
-    match &job.start {
-        Start::Fresh(f) => f.tess.to_string_lossy().into_owned(),
-        Start::Restart { dir, .. } => dir.display().to_string(),
-    }
 }
 
 fn execute(
@@ -665,6 +654,12 @@ fn execute(
             problem,
         },
     })?;
+    if pilot.is_some() && config.material.law == LawKind::Elastic {
+        return Err(StageError::Pilot(format!(
+            "{}: material.law = \"elastic\": the pilot compares each facet's elastic stress with the strength of the Cusatis law; give law = \"cusatis\" with its strength parameters (the pass holds every facet elastic itself)",
+            r.name
+        )));
+    }
     let (mut tess, checksum) = run::load_tessellation(&r.tess).map_err(|e| match e {
         RunError::Input(m) => StageError::Tessellation(m),
         other => StageError::Run(other),
@@ -680,15 +675,17 @@ fn execute(
         problem,
     })?;
     if let Some(p) = pilot.as_deref_mut() {
+        if p.fine_d0 >= tess.d0 {
+            return Err(StageError::Pilot(format!(
+                "the fine zones' d0 {} mm must be below the model's d0 = {} mm (the pilot runs a coarse model and proposes where it must be finer)",
+                p.fine_d0, tess.d0
+            )));
+        }
         p.extent = tess.specimen.bbox();
         p.d0 = tess.d0;
         p.strength_error = config.zones.strength_error();
     }
     match config.material.law {
-        LawKind::Elastic if pilot.is_some() => Err(StageError::Pilot(format!(
-            "{}: material.law = \"elastic\": the pilot compares each facet's elastic stress with the strength of the Cusatis law; give law = \"cusatis\" with its strength parameters (the pass holds every facet elastic itself)",
-            r.name
-        ))),
         LawKind::Elastic => {
             let law = Elastic::new(config.material.e0, config.material.alpha);
             let (setup, law) = build(&ctx, tess, config, |_| law)?;
@@ -727,26 +724,26 @@ fn execute(
                 p.da = setup.largest_particle;
             }
             let pilot = pilot.as_deref();
-            let ratios = |s: &State<CusatisHistory>| -> Vec<(f64, [f64; 3])> {
-                (0..model.facet_count())
-                    .map(|k| {
-                        let r =
-                            law.elastic_strength_ratio(k, s.sigma[k], model.facet_geom[k].length);
-                        (r.unwrap_or(0.0), model.facet_centroid(k))
-                    })
-                    .collect()
+            // every facet is watched in a pilot
+            let ratio = |s: &State<CusatisHistory>, k| {
+                run::strength_ratio(model, &law, &s.sigma, k).unwrap_or(0.0)
             };
             let arrays = |s: &State<CusatisHistory>| {
                 let mut a = crate::analysis::cusatis_arrays(model, &law, s);
                 if pilot.is_some() {
-                    let r = ratios(s).iter().map(|r| r.0 as f32).collect();
-                    a.push(("strength_ratio".into(), 1, r));
+                    let r = (0..model.facet_count()).map(|k| ratio(s, k) as f32);
+                    a.push(("strength_ratio".into(), 1, r.collect()));
                 }
                 a
             };
             let post = |s: &State<CusatisHistory>| {
                 if let Some(p) = pilot {
-                    *p.ratios.lock().expect("pilot capture") = ratios(s);
+                    *p.facets.lock().expect("pilot capture") = (0..model.facet_count())
+                        .map(|k| crate::pilot::FacetRatio {
+                            position: model.facet_centroid(k),
+                            ratio: ratio(s, k),
+                        })
+                        .collect();
                 }
                 let w = crate::analysis::crack_openings(model, &law, s);
                 let wmax = w.iter().copied().fold(0.0, f64::max);

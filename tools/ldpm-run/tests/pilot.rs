@@ -15,18 +15,15 @@ fn material() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pipelines/configs/materials/seed.toml")
 }
 
+/// The pass's time and output settings, shared by both specimens.
+const PASS: &str =
+    "[time]\nt_end = 0.02\nmass_scaling = 16.0\n\n[output]\ncurve_every = 50\nno_vtk = true\n\n";
+
 /// A 240 × 40 × 40 mm beam on Ø10 mm rollers at x = 20 and 220 mm, loaded through a 10 mm
 /// head plate at mid-span: the seed beam's set-up, more slender.
-const BEAM_RUN: &str = r#"
-[time]
-t_end = 0.02
-mass_scaling = 16.0
-
-[output]
-curve_every = 50
-no_vtk = true
-
-[loading]
+fn beam_run() -> String {
+    PASS.to_string()
+        + r#"[loading]
 plate = "head"
 
 [[roller]]
@@ -48,32 +45,13 @@ axis = "z"
 mode = "contact"
 velocity = -2.0
 ramp = 1e-3
-"#;
+"#
+}
 
 /// A 60 mm cube between frictionless platens.
-const CUBE_RUN: &str = r#"
-[time]
-t_end = 0.02
-mass_scaling = 16.0
-
-[output]
-curve_every = 50
-no_vtk = true
-
-[[plate]]
-name = "bottom"
-set = "z-"
-axis = "z"
-mode = "frictionless"
-
-[[plate]]
-name = "top"
-set = "z+"
-axis = "z"
-mode = "frictionless"
-velocity = -4.0
-ramp = 1e-3
-"#;
+fn cube_run() -> String {
+    PASS.to_string() + &common::frictionless_platens(4.0, 1e-3)
+}
 
 fn write_tess(dir: &Path, name: &str, size: [f64; 3], d0: f64, da: f64) -> PathBuf {
     let tess = common::placed_prism(size, d0, da, 3);
@@ -115,7 +93,7 @@ fn a_beam_gets_a_zone_at_mid_span_and_a_cube_the_whole_specimen() {
     // the beam: bottom fibre at 1.5 σ_t by beam theory (σ = 3 F S / (2 b h²))
     let beam = write_tess(dir, "beam.tess", [240.0, 40.0, 40.0], 6.0, 8.0);
     let load = 1.5 * 2.54 * 2.0 * 40.0 * 40.0 * 40.0 / (3.0 * 200.0);
-    let out = stage::pilot(&job(dir, &beam, BEAM_RUN, load, 3.0, "beam"), &mut ()).unwrap();
+    let out = stage::pilot(&job(dir, &beam, &beam_run(), load, 3.0, "beam"), &mut ()).unwrap();
     let p = &out.report;
     assert_eq!(out.run.report.stop_reason, "max_load");
     assert!(p.load_reached_n >= load, "{p:?}");
@@ -163,7 +141,7 @@ fn a_beam_gets_a_zone_at_mid_span_and_a_cube_the_whole_specimen() {
     let cube = write_tess(dir, "cube.tess", [60.0; 3], 8.0, 12.0);
     // about the seed cube's strength over σ_t (28 / 2.54 MPa)
     let load = 10.0 * 2.54 * 60.0 * 60.0;
-    let out = stage::pilot(&job(dir, &cube, CUBE_RUN, load, 4.0, "cube"), &mut ()).unwrap();
+    let out = stage::pilot(&job(dir, &cube, &cube_run(), load, 4.0, "cube"), &mut ()).unwrap();
     let p = &out.report;
     assert!(p.zones.is_empty(), "{p:?}");
     assert!(
@@ -181,7 +159,7 @@ fn a_pilot_refuses_what_cannot_make_one() {
     let dir = tmp.path();
     let beam = write_tess(dir, "beam.tess", [240.0, 40.0, 40.0], 6.0, 8.0);
     // a load the pass does not reach: it stops at a quarter of the beam's deflection
-    let mut j = job(dir, &beam, BEAM_RUN, 812.8, 3.0, "short");
+    let mut j = job(dir, &beam, &beam_run(), 812.8, 3.0, "short");
     j.fresh.overrides.push("end.max_displacement=0.005".into());
     match stage::pilot(&j, &mut ()) {
         Err(e @ StageError::PilotShort { .. }) => {
@@ -194,7 +172,7 @@ fn a_pilot_refuses_what_cannot_make_one() {
         other => panic!("{other:?}"),
     }
     // a fine d0 that is not finer than the model's
-    match stage::pilot(&job(dir, &beam, BEAM_RUN, 100.0, 6.0, "d0"), &mut ()) {
+    match stage::pilot(&job(dir, &beam, &beam_run(), 100.0, 6.0, "d0"), &mut ()) {
         Err(e @ StageError::Pilot(_)) => {
             assert!(e.is_input());
             assert!(e.to_string().contains("below the model's d0 = 6"), "{e}");
@@ -202,7 +180,7 @@ fn a_pilot_refuses_what_cannot_make_one() {
         other => panic!("{other:?}"),
     }
     // the elastic law has no strength to compare with
-    let mut j = job(dir, &beam, BEAM_RUN, 100.0, 3.0, "elastic");
+    let mut j = job(dir, &beam, &beam_run(), 100.0, 3.0, "elastic");
     j.fresh.overrides.push("material.law=\"elastic\"".into());
     match stage::pilot(&j, &mut ()) {
         Err(e @ StageError::Pilot(_)) => {
@@ -211,7 +189,7 @@ fn a_pilot_refuses_what_cannot_make_one() {
         other => panic!("{other:?}"),
     }
     // a run directory without a summary to read the peak from
-    let mut j = job(dir, &beam, BEAM_RUN, 100.0, 3.0, "from");
+    let mut j = job(dir, &beam, &beam_run(), 100.0, 3.0, "from");
     j.expected_peak = ExpectedPeak::FromRun(dir.join("nowhere"));
     match stage::pilot(&j, &mut ()) {
         Err(e @ StageError::Pilot(_)) => {
@@ -221,7 +199,7 @@ fn a_pilot_refuses_what_cannot_make_one() {
     }
     // nonsense numbers
     for (load, d0) in [(0.0, 3.0), (f64::NAN, 3.0), (100.0, -1.0)] {
-        let r = stage::pilot(&job(dir, &beam, BEAM_RUN, load, d0, "bad"), &mut ());
+        let r = stage::pilot(&job(dir, &beam, &beam_run(), load, d0, "bad"), &mut ());
         assert!(matches!(r, Err(StageError::Pilot(_))), "{load} {d0}: {r:?}");
     }
 }

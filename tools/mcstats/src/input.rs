@@ -483,20 +483,16 @@ pub fn discover(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, McError> {
                 p.display()
             )));
         }
-        let before = out.len();
-        walk(p, "summary.json", &mut out, 0)?;
-        let pilot = ldpm_formats::report::pilot::REPORT;
-        let mut k = before;
-        out.retain(|d| {
-            k += 1;
-            k <= before || d == p || !d.join(pilot).is_file()
-        });
-        if out.len() == before {
+        let mut found = Vec::new();
+        walk(p, "summary.json", &mut found, 0)?;
+        found.retain(|d| d == p || !d.join(ldpm_formats::report::pilot::REPORT).is_file());
+        if found.is_empty() {
             return Err(McError::Input(format!(
                 "{}: no summary.json in it or below it; is the campaign finished? (ldpm-run writes summary.json when a run ends)",
                 p.display()
             )));
         }
+        out.append(&mut found);
     }
     out.sort();
     out.dedup();

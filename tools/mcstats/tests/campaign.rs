@@ -173,24 +173,26 @@ fn tiny_make(out: &Path, extra: &[&str]) -> std::process::Output {
 fn adaptive_beams_get_scaled_zones_and_the_coarse_d0() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("adaptive");
-    let args = |extra: &[&str]| {
+    // make with the adaptive campaign's knobs and `extra`, which must succeed
+    let run = |extra: &[&str]| {
+        let out = format!("OUT={}", out.display());
         let mut a = vec![
-            format!("OUT={}", out.display()),
-            "ADAPTIVE=1".into(),
-            "SCALE=0.5".into(),
-            "D0=5".into(),
-            "REPS=2".into(),
-            "GEOMETRIES=beam cube".into(),
-            "SCHEMES=irpp".into(),
-            "SS_REPS=0".into(),
+            out.as_str(),
+            "ADAPTIVE=1",
+            "SCALE=0.5",
+            "D0=5",
+            "REPS=2",
+            "GEOMETRIES=beam cube",
+            "SCHEMES=irpp",
+            "SS_REPS=0",
         ];
-        a.extend(extra.iter().map(|s| s.to_string()));
-        a
+        a.extend_from_slice(extra);
+        let o = make(&a);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        o
     };
     let spec = out.join("configs/beam.specimen.toml");
-    let a = args(&[spec.to_str().unwrap()]);
-    let o = make(&a.iter().map(String::as_str).collect::<Vec<_>>());
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run(&[spec.to_str().unwrap()]);
     let text = fs::read_to_string(&spec).unwrap();
     // the seed's fine zone x in [125, 275] and support box z in [0, 20], halved; zone d0 = D0
     for want in [
@@ -203,10 +205,7 @@ fn adaptive_beams_get_scaled_zones_and_the_coarse_d0() {
         assert!(text.contains(want), "{want} in:\n{text}");
     }
     assert!(!text.contains("d0 = 4.0"), "{text}");
-    let a = args(&["-n"]);
-    let o = make(&a.iter().map(String::as_str).collect::<Vec<_>>());
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let plan = String::from_utf8(o.stdout).unwrap();
+    let plan = String::from_utf8(run(&["-n"]).stdout).unwrap();
     let lines = |pat: &str| -> Vec<&str> { plan.lines().filter(|l| l.contains(pat)).collect() };
     let beam_place = lines("/place --config");
     assert!(

@@ -56,6 +56,15 @@ pub fn steel_platens(velocity: f64, ramp: f64) -> String {
         )
 }
 
+/// Rigid frictionless platens as `[[plate]]` tables: the bottom one fixed, the top one moving
+/// down at `velocity` mm/s after a ramp of `ramp` s.
+pub fn frictionless_platens(velocity: f64, ramp: f64) -> String {
+    format!(
+        "[[plate]]\nname = \"bottom\"\nset = \"z-\"\naxis = \"z\"\nmode = \"frictionless\"\n\n[[plate]]\nname = \"top\"\nset = \"z+\"\naxis = \"z\"\nmode = \"frictionless\"\nvelocity = {:?}\nramp = {ramp:e}\n",
+        -velocity.abs()
+    )
+}
+
 /// A prism `[lx, ly, lz]` (mm) placed by `place` (IRPP, the seed's mix and Fuller grading
 /// with d0 and da, surface nodes at spacing d0) and tessellated: the meshes the pipeline runs.
 pub fn placed_prism(size: [f64; 3], d0: f64, da: f64, seed: u64) -> Tessellation {
