@@ -585,24 +585,42 @@ fn sigma_of_lobe(l: f64) -> f64 {
     0.4 * l
 }
 
-/// One octave's responses on its sample grid.
+/// One octave's responses on its sample grid, stored for the samples the search reads only.
 struct Octave {
     step: i64,
     gw: usize,
     gh: usize,
     /// Lobe of each layer.
     lobes: Vec<i64>,
-    /// Samples where a foreground blob can be (see [`Octave::build`]).
-    candidate: Vec<bool>,
-    /// `det[(gx + gw·gy)·layers + layer]` (f32: half the memory traffic; the maxima and the
-    /// interpolation only compare and difference neighbours).
+    /// Samples where a foreground blob can be (see [`Octave::build`]), row-major grid indices.
+    cands: Vec<usize>,
+    /// Per grid sample, its slot in `det` ([`NO_SLOT`]: none read yet). Slot `i < cands.len()`
+    /// is `cands[i]`; the neighbours the search reads get theirs as it reads them.
+    slot: Vec<u32>,
+    /// `det[slot·layers + layer]` (f32: half the memory traffic; the maxima and the
+    /// interpolation only compare and difference neighbours). A dense grid of the first
+    /// octave would be 16 bytes per sample of which a few per cent are read: its fresh pages
+    /// cost more than the responses.
     det: Vec<f32>,
+    /// The candidate flags' buffer, kept for the next octave.
+    spare: Vec<bool>,
+}
+
+/// [`Octave::slot`] of a sample with no responses stored.
+const NO_SLOT: u32 = u32::MAX;
+
+/// The octave buffers reused from octave to octave (fresh pages cost more than the
+/// responses on a sparse mask).
+#[derive(Default)]
+struct Buffers {
+    slot: Vec<u32>,
+    det: Vec<f32>,
+    candidate: Vec<bool>,
 }
 
 impl Octave {
-    /// The octave's responses, in `buffers` (reused from octave to octave: fresh pages cost
-    /// more than the responses on a sparse mask).
-    fn build(plane: &Plane, o: usize, r: &ResolvedSurf, threshold: f64, buffers: Vec<f32>) -> Self {
+    /// The octave's responses at its candidates.
+    fn build(plane: &Plane, o: usize, r: &ResolvedSurf, threshold: f64, buffers: Buffers) -> Self {
         let step = (r.sample << o) as i64;
         let gw = (plane.w as usize).div_ceil(step as usize);
         let gh = (plane.h as usize).div_ceil(step as usize);
@@ -629,7 +647,13 @@ impl Octave {
                 )
             })
             .collect();
-        let mut candidate = vec![false; gw * gh];
+        let Buffers {
+            mut slot,
+            mut det,
+            mut candidate,
+        } = buffers;
+        candidate.clear();
+        candidate.resize(gw * gh, false);
         candidate
             .par_chunks_mut(gw)
             .enumerate()
@@ -643,39 +667,48 @@ impl Octave {
                     }
                 }
             });
+        let cands: Vec<usize> = (0..gw * gh).filter(|&k| candidate[k]).collect();
+        slot.clear();
+        slot.resize(gw * gh, NO_SLOT);
+        for (i, &k) in cands.iter().enumerate() {
+            slot[k] = i as u32;
+        }
         // The inner layers at the candidates, in parallel; every other response is computed
         // when the search first reads it (`Octave::ensure`): most candidates are below the
         // threshold and never need their neighbours.
         let nl = lobes.len();
-        let mut det = buffers;
         det.clear();
-        det.resize(gw * gh * nl, f32::NAN);
-        det.par_chunks_mut(gw * nl)
-            .enumerate()
-            .for_each(|(gy, row)| {
-                let cy = gy as i64 * step;
-                let cand = &candidate[gy * gw..][..gw];
-                for (gx, v) in row.chunks_exact_mut(nl).enumerate() {
-                    if cand[gx] {
-                        for (d, &l) in v.iter_mut().zip(&lobes).take(nl - 1).skip(1) {
-                            *d = plane.det_unless_below(gx as i64 * step, cy, l, threshold);
-                        }
-                    }
-                }
-            });
+        det.resize(cands.len() * nl, f32::NAN);
+        det.par_chunks_mut(nl).zip(&cands).for_each(|(v, &k)| {
+            let (cx, cy) = ((k % gw) as i64 * step, (k / gw) as i64 * step);
+            for (d, &l) in v.iter_mut().zip(&lobes).take(nl - 1).skip(1) {
+                *d = plane.det_unless_below(cx, cy, l, threshold);
+            }
+        });
         Self {
             step,
             gw,
             gh,
             lobes,
+            cands,
+            slot,
             det,
-            candidate,
+            spare: candidate,
         }
     }
 
-    /// Index of grid `(gx, gy)` of `layer`; off-grid samples wrap (periodic) or are `None`.
+    /// The buffers for the next octave.
+    fn into_buffers(self) -> Buffers {
+        Buffers {
+            slot: self.slot,
+            det: self.det,
+            candidate: self.spare,
+        }
+    }
+
+    /// Grid index of `(gx, gy)`; off-grid samples wrap (periodic) or are `None`.
     #[inline]
-    fn index(&self, layer: usize, gx: i64, gy: i64, periodic: bool) -> Option<usize> {
+    fn sample(&self, gx: i64, gy: i64, periodic: bool) -> Option<usize> {
         let (gw, gh) = (self.gw as i64, self.gh as i64);
         let (x, y) = if periodic {
             (gx.rem_euclid(gw), gy.rem_euclid(gh))
@@ -684,33 +717,44 @@ impl Octave {
         } else {
             return None;
         };
-        Some((x + gw * y) as usize * self.lobes.len() + layer)
+        Some((x + gw * y) as usize)
     }
 
     /// Response at grid `(gx, gy)` of `layer` (computed by [`Octave::ensure`] first; with
     /// a threshold there, possibly [`BELOW`]).
     #[inline]
     fn get(&self, layer: usize, gx: i64, gy: i64, periodic: bool) -> Option<f64> {
-        self.index(layer, gx, gy, periodic)
-            .map(|k| self.det[k] as f64)
+        self.sample(gx, gy, periodic).map(|k| {
+            let s = self.slot[k];
+            debug_assert!(s != NO_SLOT, "read before `ensure`");
+            self.det[s as usize * self.lobes.len() + layer] as f64
+        })
     }
 
     /// Computes the responses of the 3 × 3 × 3 block around `(layer, gx, gy)` not yet known:
     /// with `Some(threshold)` those at most the threshold may stay [`BELOW`] (enough for the
     /// maxima test), with `None` every one exactly (the interpolation reads them).
     fn ensure(&mut self, plane: &Plane, layer: usize, gx: i64, gy: i64, bound: Option<f64>) {
-        for ds in -1..=1i64 {
-            let l = (layer as i64 + ds) as usize;
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if let Some(k) = self.index(l, gx + dx, gy + dy, plane.periodic)
-                        && (self.det[k].is_nan() || (bound.is_none() && self.det[k] == BELOW))
-                    {
-                        let (x, y) = (
-                            (gx + dx).rem_euclid(self.gw as i64) * self.step,
-                            (gy + dy).rem_euclid(self.gh as i64) * self.step,
-                        );
-                        self.det[k] = match bound {
+        let nl = self.lobes.len();
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let Some(k) = self.sample(gx + dx, gy + dy, plane.periodic) else {
+                    continue;
+                };
+                if self.slot[k] == NO_SLOT {
+                    self.slot[k] = (self.det.len() / nl) as u32;
+                    self.det.resize(self.det.len() + nl, f32::NAN);
+                }
+                let base = self.slot[k] as usize * nl;
+                let (x, y) = (
+                    (k % self.gw) as i64 * self.step,
+                    (k / self.gw) as i64 * self.step,
+                );
+                for ds in -1..=1i64 {
+                    let l = (layer as i64 + ds) as usize;
+                    let d = &mut self.det[base + l];
+                    if d.is_nan() || (bound.is_none() && *d == BELOW) {
+                        *d = match bound {
                             Some(t) => plane.det_unless_below(x, y, self.lobes[l], t),
                             None => plane.hessian(x, y, self.lobes[l]).0 as f32,
                         };
@@ -793,15 +837,15 @@ pub fn detect(
     let uf = u as f64;
     let mut counts = SurfCounts::default();
     let mut found: Vec<SurfBlob> = Vec::new();
-    let mut buffers = Vec::new();
+    let mut buffers = Buffers::default();
     for o in 0..r.octaves {
         let mut oct = Octave::build(&plane, o, &r, p.threshold, std::mem::take(&mut buffers));
         // maxima of the inner layers (rows in parallel, collected in grid order)
-        let cands: Vec<usize> = (0..oct.gw * oct.gh).filter(|&k| oct.candidate[k]).collect();
+        let cands = std::mem::take(&mut oct.cands);
         let mut maxima: Vec<(usize, i64, i64)> = Vec::new();
         for layer in 1..r.scales - 1 {
-            'sample: for &k in &cands {
-                let v = oct.det[k * oct.lobes.len() + layer] as f64;
+            'sample: for (i, &k) in cands.iter().enumerate() {
+                let v = oct.det[i * oct.lobes.len() + layer] as f64;
                 if v <= p.threshold {
                     continue;
                 }
@@ -918,7 +962,7 @@ pub fn detect(
                 octave: o,
             });
         }
-        buffers = oct.det;
+        buffers = oct.into_buffers();
     }
     // duplicates across octaves: strongest first, deterministic ties
     let mut order: Vec<usize> = (0..found.len()).collect();
