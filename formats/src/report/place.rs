@@ -170,8 +170,40 @@ pub struct PlaceReport {
     /// A zoned specimen: each zone, then the transition and the rest (absent otherwise).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub zones: Vec<ZoneReport>,
+    /// A set derived from a fully fine one by `place coarsen` (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coarsened: Option<CoarsenReport>,
     /// Stage timings, s (not part of the artifact; they vary between runs).
     pub timings: PlaceTimings,
+}
+
+/// What `place coarsen` kept of the fully fine set it was given.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CoarsenReport {
+    /// The fine set's path.
+    pub fine: String,
+    /// Its interior particles.
+    pub fine_particles: usize,
+    /// Of them, kept.
+    pub kept: usize,
+    /// Dropped: smaller than `d_min` at their centres.
+    pub below_d_min: usize,
+    /// Closer to a kept (coarser) surface node than the gap rule allows.
+    pub crowded: usize,
+    /// Of them, seated again away from the surface (the rest dropped).
+    pub moved: usize,
+    /// Of them, dropped (no free position found).
+    pub dropped: usize,
+    /// Of the crowded, those in the finest region (where `d_min` is the finest d0: a
+    /// surface node of the transition next to a zone crowds them); pushed inward within it,
+    /// or dropped. The only particles of the fine zones that are not the fine set's own.
+    pub in_finest_region: usize,
+    /// Volume of the dropped particles, mm³.
+    pub dropped_volume: f64,
+    /// The fine set's surface nodes.
+    pub fine_surface_nodes: usize,
+    /// Of them, kept.
+    pub surface_nodes: usize,
 }
 
 /// One region of a zoned specimen: a zone, the transition around the zones, or the rest.
@@ -302,6 +334,22 @@ impl PlaceReport {
                 a.rejected_surface_node,
                 a.rejected_dead_voxel,
                 a.max_for_one_particle
+            );
+        }
+        if let Some(c) = &self.coarsened {
+            s += &format!(
+                "  coarsened from {}: {} of {} particles kept ({} below d_min dropped; {} crowded by coarser surface nodes, {} of them in the finest region: {} moved, {} dropped, {:.4e} mm³), {} of {} surface nodes\n",
+                c.fine,
+                c.kept,
+                c.fine_particles,
+                c.below_d_min,
+                c.crowded,
+                c.in_finest_region,
+                c.moved,
+                c.dropped,
+                c.dropped_volume,
+                c.surface_nodes,
+                c.fine_surface_nodes
             );
         }
         if let Some(f) = &self.field {

@@ -31,6 +31,10 @@ pub struct Cli {
 pub(crate) enum Cmd {
     /// Build a .particles file from another generator's particle list (CSV: x, y, z, d[, kind]).
     Import(Box<ImportArgs>),
+    /// Derive a zoned (multi-resolution) set from a fully fine one: the config's [[zone]]
+    /// tables, the fine set's own particles (those below the local d0 dropped, the surface
+    /// thinned), so the fine zone of the result is the fine set's and the two models pair.
+    Coarsen(Box<CoarsenArgs>),
     /// Print a summary of a .particles file.
     Info {
         /// The .particles file.
@@ -72,6 +76,15 @@ pub(crate) struct ImportArgs {
     /// Fail (exit 2) when the list breaks the gap rule, instead of reporting it.
     #[arg(long)]
     pub(crate) strict: bool,
+    #[command(flatten)]
+    pub(crate) common: CommonArgs,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct CoarsenArgs {
+    /// The fully fine .particles (placed at the zones' finest d0, same specimen, grading and
+    /// gap factor as the config).
+    pub(crate) fine: PathBuf,
     #[command(flatten)]
     pub(crate) common: CommonArgs,
 }

@@ -8,7 +8,9 @@ use place::placement::{Sampler, Scheme};
 use place::run;
 use place::stage::{self, Job, Outputs, Source};
 
-use crate::args::{Cli, Cmd, CommonArgs, GenerateArgs, ImportArgs, SamplerArg, SchemeArg};
+use crate::args::{
+    Cli, Cmd, CoarsenArgs, CommonArgs, GenerateArgs, ImportArgs, SamplerArg, SchemeArg,
+};
 
 fn lib_err(e: PlaceError) -> CliError {
     match e {
@@ -125,6 +127,15 @@ fn import(a: ImportArgs) -> Result<(), CliError> {
     run_job(c, &job(c, source, place::config::ConfigLayer::default()))
 }
 
+fn coarsen(a: CoarsenArgs) -> Result<(), CliError> {
+    let c = &a.common;
+    c.shared.start_threads()?;
+    let source = Source::Coarsen {
+        fine: a.fine.clone(),
+    };
+    run_job(c, &job(c, source, place::config::ConfigLayer::default()))
+}
+
 /// Parses the command line and runs the tool.
 pub fn run() -> Result<(), CliError> {
     let cli = match Cli::try_parse() {
@@ -148,6 +159,7 @@ pub fn run() -> Result<(), CliError> {
     };
     match cli.cmd {
         Some(Cmd::Import(a)) => import(*a),
+        Some(Cmd::Coarsen(a)) => coarsen(*a),
         Some(Cmd::Info { file, json }) => {
             let i = stage::info(&file).map_err(lib_err)?;
             if json {

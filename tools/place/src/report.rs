@@ -3,6 +3,6 @@
 //! where every reader finds them.
 
 pub use ldpm_formats::report::place::{
-    Counts, FaceSummary, FieldReport, GradingReport, PlaceReport as Report,
+    CoarsenReport, Counts, FaceSummary, FieldReport, GradingReport, PlaceReport as Report,
     PlaceTimings as Timings, SurfaceReport, VolumeReport,
 };

@@ -1,6 +1,7 @@
-//! The two runs of the tool: [`generate`] (sizes → surface nodes → placement) and
-//! [`import_particles`] (a list from elsewhere, validated), both ending in
-//! [`Outcome`]: the `Particles` artifact, its provenance and the report.
+//! The three runs of the tool: [`generate`] (sizes → surface nodes → placement),
+//! [`import_particles`] (a list from elsewhere, validated) and [`coarsen`] (a zoned set
+//! derived from a fully fine one), all ending in [`Outcome`]: the `Particles` artifact, its
+//! provenance and the report.
 
 use std::time::Instant;
 
@@ -19,7 +20,8 @@ use crate::import::CsvData;
 use crate::mix::MixReport;
 use crate::placement::{self, AttemptStats, FieldMap, Rules, Scheme, Zoned};
 use crate::report::{
-    Counts, FaceSummary, FieldReport, GradingReport, Report, SurfaceReport, Timings, VolumeReport,
+    CoarsenReport, Counts, FaceSummary, FieldReport, GradingReport, Report, SurfaceReport, Timings,
+    VolumeReport,
 };
 use crate::surface::{self, Surface};
 use crate::verify;
@@ -280,6 +282,7 @@ pub fn generate(
         },
         t0,
         extra_params: None,
+        surface_intensity: None,
         table,
     })
 }
@@ -461,7 +464,8 @@ pub fn import_particles(
             total: 0.0,
         },
         t0,
-        extra_params: Some((csv_path.to_string(), data.checksum)),
+        extra_params: Some((csv_path.to_string(), "csv", data.checksum)),
+        surface_intensity: None,
         table: None,
     })?;
     let g = &out.report.gaps;
@@ -482,6 +486,230 @@ pub fn import_particles(
 }
 
 /// Everything [`assemble`] needs.
+/// Derives a zoned set from a fully fine one (`place coarsen`): the interior particles
+/// smaller than `d_min` at their centres are dropped, the surface is thinned as a zoned
+/// placement thins its own (zones::thin_surface), and everything else is kept as it was,
+/// so the fine zone holds the fine set's own particles and the two models differ only
+/// where the zones coarsen them (a paired comparison). A zoned placement draws the finest
+/// grading thinned by where each size may go and places it largest first; the fine set's
+/// particles that pass the `d_min` rule are a sample of the same distribution.
+///
+/// The particles a kept surface node would crowd (placed against the fine surface, whose
+/// nodes count with the fine d_0's fictitious diameter) are dropped too and reported.
+/// Refused (input errors): a config without zones, a fine set that is zoned already, or one
+/// of another specimen, grading or gap factor, or whose d_0 is not the zones' finest.
+pub fn coarsen(
+    cfg: &Resolved,
+    fine: &Particles,
+    fine_path: &str,
+    fine_checksum: u64,
+) -> Result<Outcome, PlaceError> {
+    let t0 = Instant::now();
+    let Some(zoning) = &cfg.zoning else {
+        return Err(input(
+            "place coarsen needs [[zone]] tables in the config (the regions that stay fine), e.g. \
+             pipelines/configs/specimens/beam100x100x400_adaptive.toml",
+        ));
+    };
+    if fine.zoning.is_some() {
+        return Err(input(format!(
+            "{fine_path}: the set is zoned already; coarsen a set placed at one d0 (without [[zone]] tables)"
+        )));
+    }
+    let geom = geometry::from_specimen(&cfg.specimen).map_err(input)?;
+    if fine.specimen != geom.specimen() {
+        return Err(input(format!(
+            "{fine_path}: the set is of another specimen than the config's {}; give the specimen config it was placed with",
+            geom.describe()
+        )));
+    }
+    let d0 = zoning.finest_d0();
+    let g = &cfg.grading;
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+    if !same(fine.grading.d0, d0) {
+        return Err(input(format!(
+            "{fine_path}: grading.d0 = {} mm, but the zones' finest d0 is {d0} mm; place the fine set at d0 = {d0} (or set the zone's d0 to {})",
+            fine.grading.d0, fine.grading.d0
+        )));
+    }
+    if !same(fine.grading.da, g.da) || !same(fine.grading.fuller_n, g.n) {
+        return Err(input(format!(
+            "{fine_path}: grading (da = {} mm, fuller_n = {}) differs from the config's (grading.da = {}, grading.fuller_n = {}); use the grading the set was placed with",
+            fine.grading.da, fine.grading.fuller_n, g.da, g.n
+        )));
+    }
+    if !same(fine.gap_factor, cfg.placement.gap_factor) {
+        return Err(input(format!(
+            "{fine_path}: gap factor {} differs from the config's placement.gap_factor = {}; use the one the set was placed with",
+            fine.gap_factor, cfg.placement.gap_factor
+        )));
+    }
+    let mix = cfg.mix.evaluate().map_err(input)?;
+    let ns = fine.surface_count();
+    let fine_surface = Surface {
+        positions: fine.positions[..ns].to_vec(),
+        kinds: fine.kinds[..ns].to_vec(),
+        faces: fine.faces.clone(),
+    };
+    // the thinned surface keeps node order, so each kept node's intensity is found by position
+    let intensity_at: std::collections::HashMap<[u64; 3], f32> = fine.positions[..ns]
+        .iter()
+        .zip(&fine.intensity[..ns])
+        .map(|(p, &v)| (p.map(f64::to_bits), v))
+        .collect();
+    let surf = zones::thin_surface(
+        fine_surface,
+        geom.as_ref(),
+        zoning,
+        cfg.placement.surface_spacing,
+    );
+    let surface_intensity: Vec<f32> = surf
+        .positions
+        .iter()
+        .map(|p| intensity_at[&p.map(f64::to_bits)])
+        .collect();
+    let t_surface = t0.elapsed().as_secs_f64();
+    // the d_min rule, then the gap rule to the kept surface
+    let interior = ns..fine.len();
+    let passes: Vec<usize> = interior
+        .clone()
+        .filter(|&i| fine.diameters[i] >= zoning.d_min(fine.positions[i]) * (1.0 - 1e-12))
+        .collect();
+    let crowded = verify::crowded_by_surface(
+        geom.as_ref(),
+        &surf.positions,
+        &cfg.surface_node_radii(&surf.positions),
+        &passes
+            .iter()
+            .map(|&i| fine.positions[i])
+            .collect::<Vec<_>>(),
+        &passes
+            .iter()
+            .map(|&i| fine.diameters[i])
+            .collect::<Vec<_>>(),
+        cfg.placement.gap_factor,
+    );
+    // fine indices of the particles that stay, and of those a surface node crowds
+    let (mut seated, mut moving) = (Vec::new(), Vec::new());
+    for (&i, &c) in passes.iter().zip(&crowded) {
+        if c { moving.push(i) } else { seated.push(i) }
+    }
+    let crowded = moving;
+    // the crowded ones seated again, away from the surface (interior ids are largest first)
+    let radii = cfg.surface_node_radii(&surf.positions);
+    let at = |v: &[usize]| -> Vec<([f64; 3], f64)> {
+        v.iter()
+            .map(|&i| (fine.positions[i], fine.diameters[i]))
+            .collect()
+    };
+    let rules = Rules {
+        gap_factor: cfg.placement.gap_factor,
+        surface_node_radius: cfg.surface_node_radius_mm(),
+        max_attempts: cfg.placement.max_attempts,
+        sampler: cfg.placement.sampler,
+        dead_voxels: true,
+    };
+    let moved = placement::reseat(
+        geom.as_ref(),
+        &surf.positions,
+        &at(&seated),
+        &at(&crowded),
+        &rules,
+        Zoned {
+            zoning,
+            surface_radii: &radii,
+        },
+        g.da,
+        cfg.placement.seed,
+    );
+    // (fine index, position): the seated ones as they were, the moved ones where they went
+    let mut kept: Vec<(usize, [f64; 3])> = seated
+        .iter()
+        .map(|&i| (i, fine.positions[i]))
+        .chain(
+            crowded
+                .iter()
+                .zip(&moved)
+                .filter_map(|(&i, m)| m.map(|y| (i, y))),
+        )
+        .collect();
+    // largest first, as every placement writes them (stable: fine order among equals)
+    kept.sort_by(|a, b| {
+        fine.diameters[b.0]
+            .total_cmp(&fine.diameters[a.0])
+            .then(a.0.cmp(&b.0))
+    });
+    let dropped_volume: f64 = crowded
+        .iter()
+        .zip(&moved)
+        .filter(|(_, m)| m.is_none())
+        .map(|(&i, _)| sphere_volume(fine.diameters[i]))
+        .sum();
+    let moved_count = moved.iter().filter(|m| m.is_some()).count();
+    let summary = CoarsenReport {
+        fine: fine_path.to_string(),
+        fine_particles: interior.len(),
+        kept: kept.len(),
+        below_d_min: interior.len() - passes.len(),
+        crowded: crowded.len(),
+        moved: moved_count,
+        dropped: crowded.len() - moved_count,
+        in_finest_region: crowded
+            .iter()
+            .filter(|&&i| zoning.d_min(fine.positions[i]) <= d0 * (1.0 + 1e-9))
+            .count(),
+        dropped_volume,
+        fine_surface_nodes: ns,
+        surface_nodes: surf.len(),
+    };
+    let table = zones::DMinTable::new(geom.as_ref(), zoning);
+    let target = geom.volume() * mix.aggregate_fraction * table.target_share(g);
+    let mut warnings = Vec::new();
+    if summary.dropped > 0 {
+        warnings.push(format!(
+            "{} particles ({:.4e} mm³) dropped: a coarser surface node crowds them and no free position was found for them",
+            summary.dropped, dropped_volume
+        ));
+    }
+    let scheme = match fine.scheme.as_str() {
+        "irpp" => "irpp",
+        "pggf" => "pggf",
+        _ => "import",
+    };
+    let mut out = assemble(Assembly {
+        cfg,
+        geometry: geom.as_ref(),
+        mix,
+        surface: surf,
+        surface_source: "coarsened",
+        positions: kept.iter().map(|k| k.1).collect(),
+        diameters: kept.iter().map(|k| fine.diameters[k.0]).collect(),
+        particle_intensity: kept.iter().map(|k| fine.intensity[k.0]).collect(),
+        field: None,
+        fmap: None,
+        scheme,
+        command: "coarsen",
+        attempts: AttemptStats::default(),
+        planned: summary.kept,
+        target,
+        jam: None,
+        warnings,
+        timings: Timings {
+            sizes: 0.0,
+            surface: t_surface,
+            placement: 0.0,
+            verify: 0.0,
+            total: 0.0,
+        },
+        t0,
+        extra_params: Some((fine_path.to_string(), "fine", fine_checksum)),
+        surface_intensity: Some(surface_intensity),
+        table: Some(table),
+    })?;
+    out.report.coarsened = Some(summary);
+    Ok(out)
+}
+
 struct Assembly<'a> {
     cfg: &'a Resolved,
     geometry: &'a dyn Geometry,
@@ -502,7 +730,10 @@ struct Assembly<'a> {
     warnings: Vec<String>,
     timings: Timings,
     t0: Instant,
-    extra_params: Option<(String, u64)>,
+    /// The input file besides the config: (path, role, checksum), role `csv` or `fine`.
+    extra_params: Option<(String, &'static str, u64)>,
+    /// Surface-node intensities to keep (a coarsened set's own); `None`: from the field.
+    surface_intensity: Option<Vec<f32>>,
     /// The `d_min` quadrature of a zoned specimen (built once, for the sizes and the report).
     table: Option<zones::DMinTable>,
 }
@@ -595,14 +826,15 @@ fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
             ));
         }
     }
-    let surface_intensity: Vec<f32> = match a.fmap {
-        Some(f) => a
+    let surface_intensity: Vec<f32> = match (a.surface_intensity, a.fmap) {
+        (Some(kept), _) => kept,
+        (None, Some(f)) => a
             .surface
             .positions
             .iter()
             .map(|&x| f.at(x) as f32)
             .collect(),
-        None => vec![0.0; ns],
+        (None, None) => vec![0.0; ns],
     };
     let field_report = match (a.field, a.fmap) {
         (Some(fi), Some(fm)) => {
@@ -698,6 +930,7 @@ fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
         jam: a.jam,
         warnings,
         sieve: grading::sieve_curve(fuller, &a.diameters, 25),
+        coarsened: None,
         zones: match (&cfg.zoning, &a.table) {
             (Some(z), Some(t)) => zones::region_reports(
                 z,
@@ -742,10 +975,13 @@ fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
         faces: a.surface.faces,
         zoning: cfg.zoning.clone(),
     };
-    let params = serde_json::json!({
+    let mut params = serde_json::json!({
         "config": cfg,
-        "csv": a.extra_params.as_ref().map(|(p, _)| p),
+        "csv": a.extra_params.as_ref().filter(|e| e.1 == "csv").map(|e| &e.0),
     });
+    if let Some((p, "fine", _)) = &a.extra_params {
+        params["fine"] = serde_json::Value::from(p.as_str());
+    }
     let mut provenance = Provenance::new(
         "place",
         env!("CARGO_PKG_VERSION"),
@@ -755,8 +991,8 @@ fn assemble(a: Assembly<'_>) -> Result<Outcome, PlaceError> {
     if let Some(f) = a.field {
         provenance = provenance.with_input(&f.path, "field", f.checksum);
     }
-    if let Some((p, sum)) = &a.extra_params {
-        provenance = provenance.with_input(p, "csv", *sum);
+    if let Some((p, role, sum)) = &a.extra_params {
+        provenance = provenance.with_input(p, role, *sum);
     }
     Ok(Outcome {
         particles,

@@ -76,6 +76,12 @@ pub enum Source {
         /// Refuse a list that breaks the gap rule.
         strict: bool,
     },
+    /// A zoned set derived from a fully fine one ([`run::coarsen`]): the config's zones,
+    /// the fine set's own particles.
+    Coarsen {
+        /// The fully fine `.particles`.
+        fine: PathBuf,
+    },
 }
 
 /// One placement: the configuration layers (files in order, then the caller's own), the
@@ -196,6 +202,18 @@ pub fn run(job: &Job, observer: &mut dyn Observer) -> Result<Outcome, PlaceError
             let cfg = config::resolve_layers(&layers)?;
             let field = job.load_field()?;
             let o = run::import_particles(&cfg, &data, &csv_name, field.as_ref(), *strict)?;
+            (o, cfg)
+        }
+        Source::Coarsen { fine } => {
+            let cfg = job.resolve()?;
+            if job.field.is_some() {
+                return Err(input(
+                    "place coarsen takes no field: the fine set's recorded intensities are kept",
+                ));
+            }
+            let name = fine.display().to_string();
+            let loaded = ldpm_formats::load::<Particles>(fine).map_err(|e| input(e.to_string()))?;
+            let o = run::coarsen(&cfg, &loaded.value, &name, loaded.checksum)?;
             (o, cfg)
         }
     };
