@@ -178,21 +178,32 @@ $(OUT)/cases/fields/n%/case.json:
 	$(CASE) $(@D) $$n "a = 3 (power)" $$r sh -c "$(RFGEN) random --dim 2 --n $$n --a 3 --convention power --seed $$r -q --threads 1 -o $(@D)/f.field && $(RFGEN) spectrum $(@D)/f.field --json > $(@D)/spectrum.json && $(MMED) measure $(@D)/f.field --size 150 -q -o $(@D)/mmed.json && rm -f $(@D)/f.field"
 
 # ---- 7. zoning: the beam fine only within a half-width of mid-span and over its supports,
-# coarse and elastic elsewhere (issue 18), against the whole beam fine; the same place seeds,
-# but not the same particles in the fine zone (the zoned size list is drawn afresh). The
-# beams' own post-peak stop (70 %): a zoned beam's start-up transient dips by over 10 %
+# coarse and elastic elsewhere (issue 18), against the whole beam fine. Paired: each seed's
+# fully fine set is placed once; its fine case runs it, and the zoned cases `place coarsen`
+# it, so the fine zones hold the same particles in every model of a seed. The beams' own
+# post-peak stop (70 %): a zoned beam's start-up transient dips by over 10 %
 ZONE_CASES := $(foreach w,$(ZONE_W),$(foreach r,$(ZONE_REPS),$(OUT)/cases/zoning/w$(w)_r$(r)/case.json))
 zoning: $(ZONE_CASES)
 
 ZONE_WHOLE := $(lastword $(ZONE_W))
-$(OUT)/cases/zoning/w%/case.json:
+ZONE_FINE = $(OUT)/cases/zoning/fine_r$(1).particles
+$(OUT)/cases/zoning/fine_r%.particles:
 	@mkdir -p $(@D)
-	w=$$(echo $* | sed 's/_r.*//'); r=$$(echo $* | sed 's/.*_r//'); \
-	if [ $$w = $(ZONE_WHOLE) ]; then series=fine; zones=""; else series=zoned; zones="-c $(@D)/zones.toml"; \
+	$(PLACE) -c $(BEAM_SPEC) --seed $* -q -o $@ --report $(@:.particles=.json) > /dev/null
+
+.SECONDEXPANSION:
+$(OUT)/cases/zoning/w%/case.json: $$(call ZONE_FINE,$$(lastword $$(subst _r, ,$$*)))
+	@mkdir -p $(@D)
+	w=$$(echo $* | sed 's/_r.*//'); r=$$(echo $* | sed 's/.*_r//'); fine=$<; \
+	if [ $$w = $(ZONE_WHOLE) ]; then series=fine; \
+	  cp $${fine%.particles}.json $(@D)/place.json; \
+	  make_set="ln -sf $(abspath $<) $(@D)/s.particles"; \
+	else series=zoned; \
 	  set -- $(ZONE_SUPPORTS); \
 	  printf '[grading]\nd0 = %s\n\n[[zone]]\nname = "fine"\nd0 = %s\nx = [%s, %s]\n\n[[zone]]\nname = "support-left"\nd0 = %s\nx = [%s, %s]\nz = [0.0, %s]\n\n[[zone]]\nname = "support-right"\nd0 = %s\nx = [%s, %s]\nz = [0.0, %s]\n' \
-	    $(ZONE_COARSE) 4.0 $$(($(ZONE_MID) - w)) $$(($(ZONE_MID) + w)) 4.0 $$1 $$2 $$3 4.0 $$4 $$5 $$6 > $(@D)/zones.toml; fi; \
-	$(CASE) $(@D) $$w $$series $$r sh -c "$(PLACE) -c $(BEAM_SPEC) $$zones --seed $$r -q -o $(@D)/s.particles --report $(@D)/place.json > /dev/null && $(TESS) $(@D)/s.particles -o $(@D)/s.tess -q > /dev/null && $(RUN) $(@D)/s.tess -c $(ZONE_RUN) $(COMMON) --set gauge.0.radius=$(ZONE_GAUGE) --set end.post_peak_fraction=0.7 -o $(@D) && rm -f $(@D)/s.tess $(@D)/s.particles"
+	    $(ZONE_COARSE) 4.0 $$(($(ZONE_MID) - w)) $$(($(ZONE_MID) + w)) 4.0 $$1 $$2 $$3 4.0 $$4 $$5 $$6 > $(@D)/zones.toml; \
+	  make_set="$(PLACE) coarsen $< -c $(BEAM_SPEC) -c $(@D)/zones.toml -q -o $(@D)/s.particles --report $(@D)/place.json"; fi; \
+	$(CASE) $(@D) $$w $$series $$r sh -c "$$make_set > /dev/null && $(TESS) $(@D)/s.particles -o $(@D)/s.tess -q > /dev/null && $(RUN) $(@D)/s.tess -c $(ZONE_RUN) $(COMMON) --set gauge.0.radius=$(ZONE_GAUGE) --set end.post_peak_fraction=0.7 -o $(@D) && rm -f $(@D)/s.tess $(@D)/s.particles"
 
 # ---- report ------------------------------------------------------------------------------------
 report: $(TS_CASES) $(MS_CASES) $(RATE_CASES) $(RES_CUBE) $(RES_BEAM) $(PL_CASES) $(FIELD_CASES) $(ZONE_CASES)

@@ -644,7 +644,8 @@ pub fn coarsen(
         .zip(&moved)
         .filter(|(_, m)| m.is_none())
         .map(|(&i, _)| sphere_volume(fine.diameters[i]))
-        .sum();
+        .sum::<f64>()
+        + 0.0; // an empty sum is −0
     let moved_count = moved.iter().filter(|m| m.is_some()).count();
     let summary = CoarsenReport {
         fine: fine_path.to_string(),
