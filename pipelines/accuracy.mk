@@ -50,6 +50,10 @@ ZONE_MID := 200
 ZONE_COARSE := 12
 ZONE_SUPPORTS := 35 65 20 335 365 20
 ZONE_GAUGE := 16
+# the seed rate with mass ×16 (docs/VALIDATION.md's seed-size beam runs): at rate ×10 the seed
+# beam's start-up is dynamic (a zoned beam: kinetic energy 32 % of the external work before a
+# 3 kN transient peak, failed by the KE check)
+ZONE_SETTINGS := --set loading.rate_scale=1 --set time.mass_scaling=16
 else
 CUBE_SPEC := $(CONFIGS)/specimens/demo_cube50.toml
 BEAM_SPEC := $(CONFIGS)/specimens/demo_beam40x40x160.toml
@@ -71,6 +75,7 @@ ZONE_SUPPORTS := 14 26 8 134 146 8
 ZONE_GAUGE := 12
 endif
 ZONE_REPS := 1 2 3 4 5
+ZONE_SETTINGS ?=
 
 # the common run settings: quick-look rate, the power-iteration step, stop at 90 % past the
 # peak (the costs are wall time to the peak), no VTK
@@ -203,7 +208,7 @@ $(OUT)/cases/zoning/w%/case.json: $$(call ZONE_FINE,$$(lastword $$(subst _r, ,$$
 	  printf '[grading]\nd0 = %s\n\n[[zone]]\nname = "fine"\nd0 = %s\nx = [%s, %s]\n\n[[zone]]\nname = "support-left"\nd0 = %s\nx = [%s, %s]\nz = [0.0, %s]\n\n[[zone]]\nname = "support-right"\nd0 = %s\nx = [%s, %s]\nz = [0.0, %s]\n' \
 	    $(ZONE_COARSE) 4.0 $$(($(ZONE_MID) - w)) $$(($(ZONE_MID) + w)) 4.0 $$1 $$2 $$3 4.0 $$4 $$5 $$6 > $(@D)/zones.toml; \
 	  make_set="$(PLACE) coarsen $< -c $(BEAM_SPEC) -c $(@D)/zones.toml -q -o $(@D)/s.particles --report $(@D)/place.json"; fi; \
-	$(CASE) $(@D) $$w $$series $$r sh -c "$$make_set > /dev/null && $(TESS) $(@D)/s.particles -o $(@D)/s.tess -q > /dev/null && $(RUN) $(@D)/s.tess -c $(ZONE_RUN) $(COMMON) --set gauge.0.radius=$(ZONE_GAUGE) --set end.post_peak_fraction=0.7 -o $(@D) && rm -f $(@D)/s.tess $(@D)/s.particles"
+	$(CASE) $(@D) $$w $$series $$r sh -c "$$make_set > /dev/null && $(TESS) $(@D)/s.particles -o $(@D)/s.tess -q > /dev/null && $(RUN) $(@D)/s.tess -c $(ZONE_RUN) $(COMMON) --set gauge.0.radius=$(ZONE_GAUGE) --set end.post_peak_fraction=0.7 $(ZONE_SETTINGS) -o $(@D) && rm -f $(@D)/s.tess $(@D)/s.particles"
 
 # ---- report ------------------------------------------------------------------------------------
 report: $(TS_CASES) $(MS_CASES) $(RATE_CASES) $(RES_CUBE) $(RES_BEAM) $(PL_CASES) $(FIELD_CASES) $(ZONE_CASES)
