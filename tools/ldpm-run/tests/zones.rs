@@ -16,15 +16,18 @@ const SIZE: [f64; 3] = [200.0, 40.0, 40.0];
 /// The prism at d0 = 4 everywhere, or at d0 = 8 outside a fine slab x ∈ [80, 120] (d0 = 4,
 /// transition 16 mm); d_a = 10, same seed.
 fn prism(zoned: bool) -> ldpm_formats::tessellation::Tessellation {
+    prism_at(zoned, if zoned { 8.0 } else { 4.0 }, 2)
+}
+
+fn prism_at(zoned: bool, d0: f64, seed: u64) -> ldpm_formats::tessellation::Tessellation {
     let [lx, ly, lz] = SIZE;
     let zone = if zoned {
         "zone_transition = 16.0\n\n[[zone]]\nname = \"fine\"\nd0 = 4.0\nx = [80.0, 120.0]\n"
     } else {
         ""
     };
-    let d0 = if zoned { 8.0 } else { 4.0 };
     common::placed(&format!(
-        "[specimen]\nshape = \"prism\"\nlx = {lx}\nly = {ly}\nlz = {lz}\n\n[grading]\nd0 = {d0}\nda = 10.0\n\n[placement]\nseed = 2\n{zone}"
+        "[specimen]\nshape = \"prism\"\nlx = {lx}\nly = {ly}\nlz = {lz}\n\n[grading]\nd0 = {d0}\nda = 10.0\n\n[placement]\nseed = {seed}\n{zone}"
     ))
 }
 
@@ -78,13 +81,16 @@ fn moduli(tess: &ldpm_formats::tessellation::Tessellation) -> [f64; 3] {
 
 /// Issue 18's criterion: the lattice's elastic modulus should not depend on d_0 (E = E_0
 /// (2 + 3α)/(4 + α), [P1]), so each region of a zoned prism should have the modulus of the
-/// fine prism at the same place, within 2 %. **Not met** (docs/VALIDATION.md, "Zoned
-/// models"): on this 40 × 40 mm section the coarse region (d_0 = 8, d_a = 10: about five
-/// cells across) reads 8 % softer and the fine zone 4 % softer. On larger sections the coarse
-/// deficit shrinks (five placements: −3.1 % at 80 mm, −1.5 % at 100 mm, the whole prism −2.5 %
-/// there). Ignored until the cause is found; run it with `--ignored`.
+/// fine prism at the same place, within 2 %. **Not met** on this 40 × 40 mm section, and the
+/// cause is measured (`a_zoned_prism_has_each_regions_own_lattice_modulus`, docs/VALIDATION.md
+/// "Zoned models"): a prism at d0 = 8 everywhere is itself 4.7 % softer than one at d0 = 4
+/// (five cells across; the zoned deficit shrinks on larger sections, as a surface layer's share
+/// would), and the zoned prism's coarse region has
+/// the d0 = 8 prism's modulus; its fine slab, paired, has the fine prism's. This test keeps
+/// the issue's criterion as written (an independently placed zoned prism); run it with
+/// `--ignored`.
 #[test]
-#[ignore = "issue 18: the coarse region reads 8 % softer (docs/VALIDATION.md, Zoned models)"]
+#[ignore = "issue 18: the d0 = 8 lattice is 4.7 % softer than the d0 = 4 one on a 40 mm section (docs/VALIDATION.md, Zoned models)"]
 fn a_zoned_elastic_prism_has_the_elastic_constants_of_an_unzoned_one() {
     let fine = prism(false);
     let zoned = prism(true);
@@ -334,4 +340,68 @@ fn a_dynamic_start_up_peak_does_not_arm_the_post_peak_stop() {
     // with it (the default 0.25) the run goes on past the transient
     let (code, _, peak) = run("0.25", "default");
     assert!(peak > 500.0, "{peak} (exit {code:?})");
+}
+
+/// The prism at d0 = 4 of `seed`, and the zoned prism `place coarsen` derives from it (the
+/// fine slab holds the fine prism's own particles).
+fn fine_and_paired(seed: u64) -> [ldpm_formats::tessellation::Tessellation; 2] {
+    let [lx, ly, lz] = SIZE;
+    let base = place::config::parse_layer(
+        &format!(
+            "[specimen]\nshape = \"prism\"\nlx = {lx}\nly = {ly}\nlz = {lz}\n\n[grading]\nd0 = 4.0\nda = 10.0\n\n[placement]\nseed = {seed}\n"
+        ),
+        "fine",
+    )
+    .unwrap();
+    let zones = place::config::parse_layer(
+        "[placement]\nzone_transition = 16.0\n[grading]\nd0 = 8.0\n[[zone]]\nname = \"fine\"\nd0 = 4.0\nx = [80.0, 120.0]\n",
+        "zones",
+    )
+    .unwrap();
+    let fine_cfg = place::config::resolve_layers(std::slice::from_ref(&base)).unwrap();
+    let fine = place::run::generate(&fine_cfg, None, false, &mut |_, _| {}).unwrap();
+    let zoned_cfg = place::config::resolve_layers(&[base, zones]).unwrap();
+    let paired = place::run::coarsen(&zoned_cfg, &fine.particles, "fine", 0).unwrap();
+    let tess = |p: &ldpm_formats::particles::Particles| {
+        tessellate::tessellate(p, &tessellate::Params::default(), &[])
+            .unwrap()
+            .tess
+    };
+    [tess(&fine.particles), tess(&paired.particles)]
+}
+
+/// Where the zoned prism's softness comes from (docs/VALIDATION.md, "Zoned models"). Over
+/// five seeds: (a) the zoned prism derived from the fine one (`place coarsen`, the same
+/// fine-slab particles) has the fine prism's modulus in the fine slab, within 2 % on every
+/// seed; (b) its coarse region has the modulus of a prism at d0 = 8 everywhere (mean within
+/// 2 %); (c) that prism is itself 2–8 % softer than the prism at d0 = 4 on this 40 mm section
+/// (five d0 = 8 cells across): the lattice's own dependence on d0 on a section a few cells
+/// across, which zoning inherits and does not add to.
+#[test]
+fn a_zoned_prism_has_each_regions_own_lattice_modulus() {
+    let (mut coarse_vs_unzoned, mut coarse_lattice) = (Vec::new(), Vec::new());
+    for seed in [2u64, 3, 4, 5, 6] {
+        let [fine, paired] = fine_and_paired(seed);
+        let f = moduli(&fine);
+        let z = moduli(&paired);
+        let c = moduli(&prism_at(false, 8.0, seed));
+        assert!(
+            (z[2] / f[2] - 1.0).abs() < 0.02,
+            "seed {seed}: fine slab {} against the fine prism's {}",
+            z[2],
+            f[2]
+        );
+        coarse_vs_unzoned.push(z[1] / c[1] - 1.0);
+        coarse_lattice.push(c[0] / f[0] - 1.0);
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (a, b) = (mean(&coarse_vs_unzoned), mean(&coarse_lattice));
+    eprintln!(
+        "coarse region / unzoned d0 = 8 prism − 1: {coarse_vs_unzoned:?} (mean {a:.4}); d0 = 8 prism / d0 = 4 prism − 1: {coarse_lattice:?} (mean {b:.4})"
+    );
+    assert!(
+        a.abs() < 0.02,
+        "coarse region against the d0 = 8 prism: {a}"
+    );
+    assert!((-0.08..-0.02).contains(&b), "d0 = 8 against d0 = 4: {b}");
 }
