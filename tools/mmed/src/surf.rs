@@ -226,12 +226,20 @@ struct Plane {
 const TILE: i64 = 8;
 
 impl Plane {
+    #[cfg(test)]
     fn new(mask: &[u8], w: usize, h: usize, periodic: bool) -> Self {
+        Self::new_in(mask, w, h, periodic, Vec::new())
+    }
+
+    /// [`Plane::new`] with the prefix sums in `storage` (its values are not read).
+    fn new_in(mask: &[u8], w: usize, h: usize, periodic: bool, storage: Vec<u32>) -> Self {
         // the prefix sums by hand rather than imageproc's `integral_image`: no copy into an
         // ImageBuffer, one pass over rows without index arithmetic (equal values:
         // `tests::prefix_sums_equal_imageproc`)
         let s = w + 1;
-        let mut p = vec![0u32; s * (h + 1)];
+        let mut p = storage;
+        p.clear();
+        p.resize(s * (h + 1), 0);
         for (j, mrow) in mask.chunks_exact(w).enumerate() {
             let (prev, cur) = p[j * s..(j + 2) * s].split_at_mut(s);
             let mut row = 0u32;
@@ -609,6 +617,21 @@ struct Octave {
 /// [`Octave::slot`] of a sample with no responses stored.
 const NO_SLOT: u32 = u32::MAX;
 
+/// The allocations a thread keeps from one detection to the next (the slices of a sweep, the
+/// repetitions of a benchmark): first-touch page faults cost more than the work on a sparse
+/// mask (2.6 µs a page on the VM of docs/BENCHMARK-RECORDS.md, "SURF end to end"; the
+/// integral image alone is 4 MB at 1024²). Only the allocations are kept: every value is
+/// computed afresh.
+#[derive(Default)]
+struct Workspace {
+    prefix: Vec<u32>,
+    octave: Buffers,
+}
+
+thread_local! {
+    static WORKSPACE: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::default());
+}
+
 /// The octave buffers reused from octave to octave (fresh pages cost more than the
 /// responses on a sparse mask).
 #[derive(Default)]
@@ -825,19 +848,22 @@ pub fn detect(
 ) -> Result<(Vec<SurfBlob>, SurfCounts, ResolvedSurf), MmedError> {
     let r = p.resolve(width, height)?;
     let u = r.upsample;
+    let Workspace {
+        prefix,
+        octave: mut buffers,
+    } = WORKSPACE.with(|w| std::mem::take(&mut *w.borrow_mut()));
     let plane = if u == 1 {
-        Plane::new(mask, width, height, periodic)
+        Plane::new_in(mask, width, height, periodic, prefix)
     } else {
         let (wu, hu) = (width * u, height * u);
         let big: Vec<u8> = (0..wu * hu)
             .map(|k| mask[(k % wu) / u + width * ((k / wu) / u)])
             .collect();
-        Plane::new(&big, wu, hu, periodic)
+        Plane::new_in(&big, wu, hu, periodic, prefix)
     };
     let uf = u as f64;
     let mut counts = SurfCounts::default();
     let mut found: Vec<SurfBlob> = Vec::new();
-    let mut buffers = Buffers::default();
     for o in 0..r.octaves {
         let mut oct = Octave::build(&plane, o, &r, p.threshold, std::mem::take(&mut buffers));
         // maxima of the inner layers (rows in parallel, collected in grid order)
@@ -964,6 +990,12 @@ pub fn detect(
         }
         buffers = oct.into_buffers();
     }
+    WORKSPACE.with(|w| {
+        *w.borrow_mut() = Workspace {
+            prefix: plane.p,
+            octave: buffers,
+        }
+    });
     // duplicates across octaves: strongest first, deterministic ties
     let mut order: Vec<usize> = (0..found.len()).collect();
     order.sort_by(|&a, &b| {
@@ -1107,6 +1139,49 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// The kept workspace changes nothing: a detection after others of other sizes and
+    /// boundaries on the same thread equals the same detection on a fresh thread.
+    #[test]
+    fn detections_after_others_on_one_thread_equal_fresh_ones() {
+        fn image(w: usize, h: usize, seed: usize) -> Vec<u8> {
+            (0..w * h)
+                .map(|k| {
+                    let (x, y) = ((k % w) as f64, (k / w) as f64);
+                    let c = [(0.3, 0.4, 7.0), (0.7, 0.6, 11.0), (0.5, 0.2, 4.5)];
+                    let blob = c.iter().any(|&(cx, cy, r)| {
+                        (x - cx * w as f64).powi(2) + (y - cy * h as f64).powi(2) < r * r
+                    });
+                    (blob || (k * 2654435761 + seed * 97) % 101 < 3) as u8
+                })
+                .collect()
+        }
+        fn run(
+            &(w, h, seed, periodic): &(usize, usize, usize, bool),
+        ) -> (Vec<SurfBlob>, SurfCounts) {
+            let (b, c, _) =
+                detect(&image(w, h, seed), w, h, periodic, &SurfParams::default()).unwrap();
+            (b, c)
+        }
+        let cases = [
+            (96, 80, 1, false),
+            (160, 120, 2, true),
+            (64, 64, 3, false),
+            (96, 80, 1, true),
+        ];
+        let on_one_thread: Vec<_> = cases.iter().chain(cases.iter()).map(run).collect();
+        for (i, case) in cases.iter().enumerate() {
+            let case = *case;
+            let fresh = std::thread::spawn(move || run(&case)).join().unwrap();
+            assert!(fresh.0.len() > 0, "case {i}: no blobs");
+            assert_eq!(on_one_thread[i], fresh, "case {i}, first pass");
+            assert_eq!(
+                on_one_thread[i + cases.len()],
+                fresh,
+                "case {i}, second pass"
+            );
         }
     }
 }
