@@ -1175,7 +1175,7 @@ mod tests {
         for (i, case) in cases.iter().enumerate() {
             let case = *case;
             let fresh = std::thread::spawn(move || run(&case)).join().unwrap();
-            assert!(fresh.0.len() > 0, "case {i}: no blobs");
+            assert!(!fresh.0.is_empty(), "case {i}: no blobs");
             assert_eq!(on_one_thread[i], fresh, "case {i}, first pass");
             assert_eq!(
                 on_one_thread[i + cases.len()],
