@@ -1121,6 +1121,21 @@ mod tests {
             let full = Plane::hessian_f_with(|x, y| pl.gf(x, y), x, y, l);
             assert_eq!(pl.hessian_f(x, y, l), full);
         }
+        // the inside path's shared corners, bit for bit, over a sweep of centres and lobes
+        let mut inside = 0;
+        for i in 0..400 {
+            let (x, y) = (8.0 + 0.137 * i as f64, 6.0 + 0.0913 * i as f64);
+            for l in [1.0, 2.5, 3.3, 4.0, 5.75] {
+                let full = Plane::hessian_f_with(|x, y| pl.gf(x, y), x, y, l);
+                assert_eq!(pl.hessian_f(x, y, l), full, "({x}, {y}) lobe {l}");
+                let r = 1.5 * l;
+                if x - r >= 0.0 && y - r >= 0.0 && x + r + 1.0 < w as f64 && y + r + 1.0 < h as f64
+                {
+                    inside += 1;
+                }
+            }
+        }
+        assert!(inside > 1000, "only {inside} inside");
         for x in [-2.5, -2.0, -0.3, 0.0, 0.7, 3.0, 1e15 + 0.5, -1e15 - 0.5] {
             assert_eq!(floor(x) as f64, x.floor(), "{x}");
         }
