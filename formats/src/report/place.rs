@@ -124,6 +124,20 @@ pub struct PlaceTimings {
     pub total: f64,
 }
 
+impl PlaceTimings {
+    /// The timings of a run that samples no sizes and places nothing (`import`, `coarsen`):
+    /// the surface so far; verify and total are filled in at the end.
+    pub fn surface_only(surface: f64) -> Self {
+        Self {
+            sizes: 0.0,
+            surface,
+            placement: 0.0,
+            verify: 0.0,
+            total: 0.0,
+        }
+    }
+}
+
 /// The report of a `place` run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlaceReport {

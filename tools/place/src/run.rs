@@ -27,6 +27,17 @@ use crate::surface::{self, Surface};
 use crate::verify;
 use crate::zones;
 
+/// The placement's rules from the config (the dead-voxel map on).
+fn placement_rules(cfg: &Resolved) -> Rules {
+    Rules {
+        gap_factor: cfg.placement.gap_factor,
+        surface_node_radius: cfg.surface_node_radius_mm(),
+        max_attempts: cfg.placement.max_attempts,
+        sampler: cfg.placement.sampler,
+        dead_voxels: true,
+    }
+}
+
 /// Random stream of the particle sizes.
 pub const STREAM_SIZES: u64 = 1;
 /// Random stream of the points used to average the field over the specimen (report only).
@@ -192,13 +203,7 @@ pub fn generate(
         surface_radii: &surface_radii,
     });
     let t_surface = t0.elapsed().as_secs_f64() - t_sizes;
-    let rules = Rules {
-        gap_factor: cfg.placement.gap_factor,
-        surface_node_radius: cfg.surface_node_radius_mm(),
-        max_attempts: cfg.placement.max_attempts,
-        sampler: cfg.placement.sampler,
-        dead_voxels: true,
-    };
+    let rules = placement_rules(cfg);
     let fmap = field.map(|f| FieldMap::new(&f.field, geom.bbox().into_iter().fold(0.0, f64::max)));
     let n = diameters.len();
     let mut prog = |k: usize| progress(k, n);
@@ -456,13 +461,7 @@ pub fn import_particles(
         target,
         jam: None,
         warnings,
-        timings: Timings {
-            sizes: 0.0,
-            surface: t_surface,
-            placement: 0.0,
-            verify: 0.0,
-            total: 0.0,
-        },
+        timings: Timings::surface_only(t_surface),
         t0,
         extra_params: Some((csv_path.to_string(), "csv", data.checksum)),
         surface_intensity: None,
@@ -602,13 +601,7 @@ pub fn coarsen(
             .map(|&i| (fine.positions[i], fine.diameters[i]))
             .collect()
     };
-    let rules = Rules {
-        gap_factor: cfg.placement.gap_factor,
-        surface_node_radius: cfg.surface_node_radius_mm(),
-        max_attempts: cfg.placement.max_attempts,
-        sampler: cfg.placement.sampler,
-        dead_voxels: true,
-    };
+    let rules = placement_rules(cfg);
     let moved = placement::reseat(
         geom.as_ref(),
         &surf.positions,
@@ -695,13 +688,7 @@ pub fn coarsen(
         target,
         jam: None,
         warnings,
-        timings: Timings {
-            sizes: 0.0,
-            surface: t_surface,
-            placement: 0.0,
-            verify: 0.0,
-            total: 0.0,
-        },
+        timings: Timings::surface_only(t_surface),
         t0,
         extra_params: Some((fine_path.to_string(), "fine", fine_checksum)),
         surface_intensity: Some(surface_intensity),

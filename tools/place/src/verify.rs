@@ -62,7 +62,7 @@ fn breaks_rule(ratio: f64, gap_factor: f64) -> bool {
 
 /// Which particles break the gap rule to a surface node (node `k` counted with radius
 /// `surface_radii[k]`), by the same rule as [`check_gaps`]: the particles that `place
-/// coarsen` drops, placed against a finer surface than the one it keeps.
+/// coarsen` seats again, placed against a finer surface than the one it keeps.
 pub fn crowded_by_surface(
     geometry: &dyn Geometry,
     surface: &[[f64; 3]],

@@ -2,6 +2,8 @@
 //! set's own, every rule of a zoned placement holds (brute force), the coarse region fills
 //! its share, and sets that do not fit the zones are refused.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -128,28 +130,7 @@ fn the_fine_zone_is_the_fine_sets_own_and_every_rule_holds() {
     );
     assert!(own > 2 * other, "{other} moved against {own} kept in place");
     // brute force over every pair, surface nodes with the radius of their local d0
-    let ns = p.surface_count();
-    let r_of = |i: usize| {
-        if i < ns {
-            0.5 * 1.1 * z.d_min(p.positions[i])
-        } else {
-            0.5 * p.diameters[i]
-        }
-    };
-    for i in ns..p.len() {
-        for j in 0..i {
-            let (a, b) = (p.positions[i], p.positions[j]);
-            let dist =
-                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
-            let (ri, rj) = (r_of(i), r_of(j));
-            assert!(
-                dist - ri - rj >= p.gap_factor * (ri + rj) * (1.0 - 1e-9),
-                "nodes {j} and {i}: clear gap {} below {} × ({ri} + {rj})",
-                dist - ri - rj,
-                p.gap_factor
-            );
-        }
-    }
+    common::assert_gap_rule_by_brute_force(p);
     let g = &out.report.gaps;
     assert_eq!(
         (
@@ -216,16 +197,7 @@ fn coarsening_is_deterministic_and_thread_independent() {
     let mut bytes = Vec::new();
     for t in ["1", "2"] {
         let out = dir.path().join(format!("c{t}.particles"));
-        let o = bin()
-            .args(["coarsen", "-q", "--threads", t, "--config"])
-            .arg(&base)
-            .arg("--config")
-            .arg(&zones)
-            .arg(&fine_path)
-            .arg("-o")
-            .arg(&out)
-            .output()
-            .unwrap();
+        let o = coarsen_cli(&base, &zones, &fine_path, &out, &["--threads", t]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         bytes.push(std::fs::read(&out).unwrap());
     }
@@ -257,16 +229,13 @@ fn sets_that_do_not_fit_the_zones_are_refused_naming_the_file_and_the_fix() {
     for (i, (base_text, zones_text, want)) in cases.iter().enumerate() {
         let base = write(dir.path(), &format!("base{i}.toml"), base_text);
         let zones = write(dir.path(), &format!("zones{i}.toml"), zones_text);
-        let o = bin()
-            .args(["coarsen", "-q", "--config"])
-            .arg(&base)
-            .arg("--config")
-            .arg(&zones)
-            .arg(&fine_path)
-            .arg("-o")
-            .arg(dir.path().join("out.particles"))
-            .output()
-            .unwrap();
+        let o = coarsen_cli(
+            &base,
+            &zones,
+            &fine_path,
+            &dir.path().join("out.particles"),
+            &[],
+        );
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
         assert!(err.contains(want), "case {i}: {err}");
@@ -279,27 +248,15 @@ fn sets_that_do_not_fit_the_zones_are_refused_naming_the_file_and_the_fix() {
         write(dir.path(), "fine.toml", FINE),
         write(dir.path(), "zones.toml", ZONES),
     );
-    let o = bin()
-        .args(["coarsen", "-q", "--config"])
-        .arg(&base)
-        .arg("--config")
-        .arg(&zones)
-        .arg(&fine_path)
-        .arg("-o")
-        .arg(&zoned)
-        .output()
-        .unwrap();
+    let o = coarsen_cli(&base, &zones, &fine_path, &zoned, &[]);
     assert!(o.status.success());
-    let o = bin()
-        .args(["coarsen", "-q", "--config"])
-        .arg(&base)
-        .arg("--config")
-        .arg(&zones)
-        .arg(&zoned)
-        .arg("-o")
-        .arg(dir.path().join("again.particles"))
-        .output()
-        .unwrap();
+    let o = coarsen_cli(
+        &base,
+        &zones,
+        &zoned,
+        &dir.path().join("again.particles"),
+        &[],
+    );
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("zoned already"), "{err}");
@@ -309,6 +266,28 @@ fn sets_that_do_not_fit_the_zones_are_refused_naming_the_file_and_the_fix() {
             .iter()
             .all(|k| *k != NodeKind::Interior)
     );
+}
+
+/// `place coarsen FINE --config BASE --config ZONES -o OUT [extra…]`.
+fn coarsen_cli(
+    base: &Path,
+    zones: &Path,
+    fine: &Path,
+    out: &Path,
+    extra: &[&str],
+) -> std::process::Output {
+    bin()
+        .args(["coarsen", "-q"])
+        .args(extra)
+        .arg("--config")
+        .arg(base)
+        .arg("--config")
+        .arg(zones)
+        .arg(fine)
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap()
 }
 
 fn save(path: &Path, p: &Particles) {

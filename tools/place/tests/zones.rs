@@ -1,6 +1,8 @@
 //! Multi-resolution placement (`[[zone]]`): sizes per zone, the gap rule across the
 //! transition (brute force), the surface spacing that follows d_min, refused configurations.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -45,7 +47,6 @@ fn every_particle_respects_d_min_and_the_gap_rule_holds_across_the_transition() 
     let z = p.zoning.as_ref().expect("the artifact carries its zoning");
     assert_eq!(z.d0_elsewhere, 8.0);
     let ns = p.surface_count();
-    let gap = p.gap_factor;
     let (mut fine_small, mut in_transition) = (0, 0);
     for i in ns..p.len() {
         let (x, d) = (p.positions[i], p.diameters[i]);
@@ -70,27 +71,7 @@ fn every_particle_respects_d_min_and_the_gap_rule_holds_across_the_transition() 
         "only {in_transition} particles in the transition"
     );
     // brute force over every pair, surface nodes with the radius of their local d0
-    let r_of = |i: usize| {
-        if i < ns {
-            0.5 * 1.1 * z.d_min(p.positions[i])
-        } else {
-            0.5 * p.diameters[i]
-        }
-    };
-    for i in ns..p.len() {
-        for j in 0..i {
-            let (a, b) = (p.positions[i], p.positions[j]);
-            let dist =
-                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
-            let (ri, rj) = (r_of(i), r_of(j));
-            assert!(
-                dist - ri - rj >= gap * (ri + rj) * (1.0 - 1e-9),
-                "nodes {j} and {i}: clear gap {} below {} × ({ri} + {rj})",
-                dist - ri - rj,
-                gap
-            );
-        }
-    }
+    common::assert_gap_rule_by_brute_force(p);
     assert_eq!(out.report.gaps.pair_violations, 0);
     assert_eq!(out.report.gaps.surface_node_violations, 0);
 }
