@@ -14,6 +14,8 @@ STEPS=${STEPS:-300}
 D0_ARGS=()
 if [ -n "${D0:-}" ]; then D0_ARGS=(--d0 "$D0"); fi
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+build -p ldpm-run -p place -p tessellate --bins
+build -p ldpm-run --example bandwidth
 "$BIN/place" -c pipelines/configs/specimens/cube150.toml -c pipelines/configs/mix/seed.toml "${D0_ARGS[@]}" --seed 1 -q -o "$tmp/cube.particles" > /dev/null
 "$BIN/tessellate" "$tmp/cube.particles" -o "$tmp/cube.tess" -q > /dev/null
 sed 's/^vtk_every = 0/vtk_every = 0\nno_vtk = true/' pipelines/configs/runs/cube_compression.toml > "$tmp/run.toml"
@@ -58,6 +60,31 @@ row cusatis 1 pipelines/configs/materials/seed.toml
 row cusatis 2 pipelines/configs/materials/seed.toml
 echo
 echo "Wall time of the step loop only (setup, the stable-step estimate and file I/O excluded); peak RSS of the whole process, no VTK snapshots."
+echo
+# The memory-bandwidth limit beside it (issue 19): a STREAM-like triad and the kinematics-only
+# pass (tools/ldpm-run/examples/bandwidth.rs), 1 and 2 threads, and each law's rows above as
+# a multiple of the time its bytes per facet would take at the triad's bandwidth.
+"$BIN/examples/bandwidth" "$tmp/cube.tess" --steps "$STEPS" --threads 1 > "$tmp/bw_1.json"
+"$BIN/examples/bandwidth" "$tmp/cube.tess" --steps "$STEPS" --threads 2 > "$tmp/bw_2.json"
+echo "### ldpm-run against the memory-bandwidth bound (the same cube and steps)"
+echo
+echo "| law | threads | triad (GB/s) | bytes/facet/step (model) | bound (ns/facet/step) | measured (ns/facet/step) | measured / bound |"
+echo "|---|---|---|---|---|---|---|"
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+for threads in (1, 2):
+    bw = json.load(open(f"{tmp}/bw_{threads}.json"))
+    for law in ("kinematics", "elastic", "cusatis"):
+        l = bw["laws"][law]
+        if law == "kinematics":
+            ns = bw["kinematics_ns_per_facet_step"]
+        else:
+            ns = json.load(open(f"{tmp}/r_{law}_{threads}.json"))["timings"]["ns_per_facet_step"]
+        print(f"| {law} | {threads} | {bw['triad_gb_s']:.1f} | {l['bytes_per_facet_step']:.0f} | {l['bound_ns']:.2f} | {ns:.1f} | {ns / l['bound_ns']:.1f}× |")
+PY
+echo
+echo "Triad: best of 10 over three 64 MiB arrays (24 bytes per element, as STREAM counts them). Kinematics: the solver's step with no constitutive update (strains, forces, assembly, integration). Bytes per facet: each array a step reads or writes counted once (facet records, strains, stresses, history; per-tet volumes and force records; per-node state, masses, forces, tet lists), a lower bound. A multiple near 1 is bound by memory; a large one by the arithmetic."
 echo
 # Wall time to the peak at the seed rates, full law, 2 threads, with the recommended
 # quick-look setting (power step, uniform mass scaling 16, docs/ACCURACY.md):

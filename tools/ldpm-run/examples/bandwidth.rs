@@ -1,0 +1,171 @@
+//! The memory-bandwidth limit beside the solver (issue 19, `bench/ldpm-run.sh`): a STREAM-like
+//! triad on this machine, the kinematics-only pass of the solver (every array a step moves,
+//! no constitutive update), and the bytes per facet per step each law moves, so that a law's
+//! ns/facet/step can be read as a multiple of what memory alone would allow.
+//!
+//! ```sh
+//! cargo run --release -p ldpm-run --example bandwidth -- cube.tess --steps 300 --threads 2
+//! ```
+//!
+//! Prints one JSON object: `triad_gb_s` (best of 10, arrays of 3 × 64 MiB, far above the
+//! caches; 24 bytes per element as STREAM counts them), `kinematics_ns_per_facet_step`, and
+//! per law (`kinematics`, `elastic`, `cusatis`) the bytes a step moves per facet and the
+//! bound `bytes / triad bandwidth` in ns.
+//!
+//! The byte count is a model, a lower bound: each array the step reads or writes is counted
+//! once per step (facet records, strains, stresses, history; the per-tet volume and force
+//! records; the per-node state, masses, forces and tet lists), the gathers of node DOFs
+//! through the tets are taken to hit the cache.
+
+use std::time::Instant;
+
+use ldpm_formats::tessellation::{FACETS_PER_TET, Tessellation};
+use ldpm_run::config::RunConfig;
+use ldpm_run::law::cusatis::CusatisHistory;
+use ldpm_run::law::{FacetInput, FacetLaw};
+use ldpm_run::model::FacetGeom;
+use ldpm_run::run::Setup;
+use ldpm_run::solver::{Solver, State};
+use rayon::prelude::*;
+
+/// No constitutive update: the stress stays at zero, so a step is its kinematics (strains,
+/// forces, assembly, integration) and the memory it moves.
+struct Kinematics;
+
+impl FacetLaw for Kinematics {
+    type History = ();
+    const USES_VOLUMETRIC_STRAIN: bool = false;
+    fn name(&self) -> &'static str {
+        "kinematics"
+    }
+    #[inline]
+    fn stress(&self, input: &FacetInput, _h: &mut ()) -> [f64; 3] {
+        input.sigma_old
+    }
+    fn max_stiffness(&self, _facet: usize) -> (f64, f64) {
+        (60_000.0, 15_000.0)
+    }
+}
+
+/// Bytes a step moves per facet for a law with `history` bytes of history per facet and
+/// (`volumetric`) the tet volumes read.
+fn bytes_per_facet(m: &ldpm_run::model::Model, history: usize, volumetric: bool) -> f64 {
+    let f = m.facet_count() as f64;
+    let t = m.tets.len() as f64;
+    let n = m.node_count() as f64;
+    let facet = std::mem::size_of::<FacetGeom>() + 1 // geometry and node slots, read
+        + 2 * (24 + 24 + history); // strains, stresses, history: read and written
+    let tet = 16 // node ids
+        + if volumetric { 8 } else { 0 }
+        + 2 * 4 * 48; // the per-tet force record, written, then read by the assembly
+    // u, v read and written; the node forces written and read; the masses read
+    let node = 4 * 48 + 2 * 48 + 48 + 4; // and the CSR offset
+    (facet as f64 * f + tet as f64 * t + node as f64 * n + 4.0 * m.node_tets.len() as f64) / f
+}
+
+fn triad_gb_s(threads: usize) -> f64 {
+    let len = 8 << 20; // 8 Mi f64 = 64 MiB per array
+    let b = vec![1.0f64; len];
+    let c = vec![2.0f64; len];
+    let mut a = vec![0.0f64; len];
+    let s = 3.0;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let mut best = f64::INFINITY;
+    pool.install(|| {
+        for _ in 0..10 {
+            let t0 = Instant::now();
+            a.par_chunks_mut(1 << 16)
+                .zip(b.par_chunks(1 << 16))
+                .zip(c.par_chunks(1 << 16))
+                .for_each(|((a, b), c)| {
+                    for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
+                        *a = b + s * c;
+                    }
+                });
+            best = best.min(t0.elapsed().as_secs_f64());
+        }
+    });
+    std::hint::black_box(&a);
+    24.0 * len as f64 / best / 1e9
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let value = |flag: &str, default: usize| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+            .map_or(default, |v| v.parse().expect("a whole number"))
+    };
+    let Some(path) = args.first().filter(|a| !a.starts_with("--")) else {
+        eprintln!("usage: bandwidth CUBE.tess [--steps 300] [--threads N]");
+        std::process::exit(2);
+    };
+    let steps = value("--steps", 300) as u64;
+    let threads = value("--threads", 1);
+    let tess = ldpm_formats::load::<Tessellation>(path)
+        .unwrap_or_else(|e| {
+            eprintln!("bandwidth: {e}");
+            std::process::exit(2)
+        })
+        .value;
+    // a cube between fixed and moving faces, as the throughput rows of bench/ldpm-run.sh
+    let cfg = RunConfig::from_toml(
+        "[material]\nlaw = \"elastic\"\nE0 = 60000.0\nalpha = 0.25\n\n[time]\nt_end = 1.0\n\n\
+         [[constraint]]\nset = \"z-\"\ndofs = [\"uz\"]\ntype = \"displacement\"\nvalue = 0.0\n\n\
+         [[constraint]]\nset = \"z+\"\ndofs = [\"uz\"]\ntype = \"velocity\"\nvalue = -5.0\nramp = 1e-3\n",
+    )
+    .expect("the built-in config");
+    let law = Kinematics;
+    let su = Setup::new(&tess, None, cfg, &law, true).expect("setup");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let ns = pool.install(|| {
+        let mut solver = Solver::new(&su.model, &su.constraints, su.dt, su.config.damping.mass);
+        let mut s: State<()> = State::for_constraints(&su.model, &su.constraints);
+        solver.start(&mut s, &su.model);
+        for _ in 0..10 {
+            solver
+                .step(&su.model, &law, &su.constraints, &mut s)
+                .unwrap();
+        }
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            solver
+                .step(&su.model, &law, &su.constraints, &mut s)
+                .unwrap();
+        }
+        t0.elapsed().as_secs_f64() * 1e9 / (steps as f64 * su.model.facet_count() as f64)
+    });
+    let gb = triad_gb_s(threads);
+    let m = &su.model;
+    let laws = [
+        ("kinematics", bytes_per_facet(m, 0, false)),
+        ("elastic", bytes_per_facet(m, 0, false)),
+        (
+            "cusatis",
+            bytes_per_facet(m, std::mem::size_of::<CusatisHistory>(), true),
+        ),
+    ];
+    let per_law: Vec<String> = laws
+        .iter()
+        .map(|(name, b)| {
+            format!(
+                "\"{name}\": {{\"bytes_per_facet_step\": {b:.1}, \"bound_ns\": {:.2}}}",
+                b / gb
+            )
+        })
+        .collect();
+    println!(
+        "{{\"threads\": {threads}, \"facets\": {}, \"tets\": {}, \"nodes\": {}, \"facets_per_tet\": {FACETS_PER_TET}, \"triad_gb_s\": {gb:.2}, \"kinematics_ns_per_facet_step\": {ns:.2}, \"laws\": {{{}}}}}",
+        m.facet_count(),
+        m.tets.len(),
+        m.node_count(),
+        per_law.join(", ")
+    );
+}
