@@ -59,15 +59,21 @@ VTK        ?= yes
 CURVE_EVERY ?=
 MIX        ?= $(CONFIGS)/mix/seed.toml
 MATERIAL   ?= $(CONFIGS)/materials/seed.toml
-# Multi-resolution beams (issue 18, docs/pipelines.md): ADAPTIVE=1 places each beam with the
-# fine zones of its specimen config (the zones' d0 become D0, their bounds scale with SCALE)
-# and ADAPTIVE_D0 elsewhere, and runs the coarse region elastic (ldpm-run's [zones] default)
-# under its strength check. Cylinders and cubes stay fine everywhere: ldpm-run --pilot
+# Multi-resolution beams (issue 18, docs/pipelines.md): ADAPTIVE=1 derives each beam from the
+# fully fine beam of the same seed (`place coarsen`: the fine campaign's particles in the fine
+# zones, so adaptive and fine campaigns pair realization by realization) with the zones of its
+# specimen config (the zones' d0 become D0, their bounds scale with SCALE) and ADAPTIVE_D0
+# elsewhere, and runs the coarse region elastic (ldpm-run's [zones] default) under its
+# strength check. Cylinders and cubes stay fine everywhere: ldpm-run --pilot
 # proposes the whole specimen for them (docs/ldpm-run.md "Pilot"). ADAPTIVE_D0: three times
 # D0, at most two thirds of DA (so that the coarse region keeps a grading).
 ADAPTIVE    ?= 0
 ADAPTIVE_D0 ?= $(shell awk 'BEGIN{a = 3*$(D0); b = 2*$(DA)/3; print (a < b) ? a : b}')
 SPEC_beam     ?= $(CONFIGS)/specimens/$(if $(filter 1,$(ADAPTIVE)),beam100x100x400_adaptive.toml,beam100x100x400.toml)
+# the fully fine specimen a zoned one is coarsened from (used for zoned geometries only)
+FINESPEC_beam ?= $(CONFIGS)/specimens/beam100x100x400.toml
+FINESPEC_cylinder ?= $(SPEC_cylinder)
+FINESPEC_cube ?= $(SPEC_cube)
 SPEC_cylinder ?= $(CONFIGS)/specimens/cylinder150x300.toml
 SPEC_cube     ?= $(CONFIGS)/specimens/cube150.toml
 # Beams: rollers at full size; bearing strips below it, where a scaled roller bears on one or
@@ -87,7 +93,7 @@ CHECKPOINT ?=
 THREADS ?= $(if $(filter -j -j%,$(MAKEFLAGS)),1,0)
 
 STAMP_KNOBS := SCALE SPEED D0 DA ADAPTIVE ADAPTIVE_D0 FIELD_N CONVENTION SEED VTK CURVE_EVERY MIX MATERIAL \
-  SPEC_beam SPEC_cylinder SPEC_cube RUNCFG_beam RUNCFG_cylinder RUNCFG_cube \
+  SPEC_beam FINESPEC_beam FINESPEC_cylinder FINESPEC_cube SPEC_cylinder SPEC_cube RUNCFG_beam RUNCFG_cylinder RUNCFG_cube \
   PLACE_ARGS TESS_ARGS RUN_ARGS MCSTATS_ARGS
 
 # Per geometry: the d0 given to place (a zoned beam's is the one outside its zones), extra run
@@ -246,6 +252,9 @@ define GEOMETRY
 $(OUT)/configs/$(1).specimen.toml: $(SPEC_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
 	awk -v s=$(SCALE) -v zd0=$(D0) "$$$$SPECIMEN_AWK" $$< > $$@.$$$$$$$$.tmp && mv $$@.$$$$$$$$.tmp $$@
+$(OUT)/configs/$(1).fine.toml: $(FINESPEC_$(1)) $(STAMP)
+	@mkdir -p $$(@D)
+	awk -v s=$(SCALE) -v zd0=$(D0) "$$$$SPECIMEN_AWK" $$< > $$@.$$$$$$$$.tmp && mv $$@.$$$$$$$$.tmp $$@
 $(OUT)/configs/$(1).run.toml: $(RUNCFG_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
 	awk -v s=$(SCALE) -v sp=$(SPEED) -v wmin=$$$$(awk 'BEGIN{print 1.5*$(D0)}') -v vtk=$(VTK) -v every=$(CURVE_EVERY) "$$$$RUN_AWK" $$< > $$@.$$$$$$$$.tmp && mv $$@.$$$$$$$$.tmp $$@
@@ -261,9 +270,16 @@ endef
 # ---- one realization: $(1) geometry, $(2) variant, $(3) realization (001), $(4) scheme tag,
 # $(5) governing field (empty for IRPP), $(6) extra tags
 define REALIZATION
+ifeq ($(ZONED_$(1)),1)
+# a zoned geometry: the fully fine set of the seed, then `place coarsen` with the zones
+$(OUT)/particles/$(1)/$(2)/r$(3).particles: $(OUT)/configs/$(1).specimen.toml $(OUT)/configs/$(1).fine.toml $(MIX) $(5) $(STAMP)
+	@mkdir -p $$(@D)
+	$(PLACE) --config $(OUT)/configs/$(1).fine.toml --config $(MIX) --d0 $(D0) --da $(DA) --scheme $(if $(5),pggf --field $(5),irpp) --seed $$(call seed_of,place/$(1)/$(2)/$(3)) -q --threads $$(THREADS) $(PLACE_ARGS) -o $$@.fine > $$@.log && $(PLACE) coarsen $$@.fine --config $(OUT)/configs/$(1).fine.toml --config $(MIX) --config $(OUT)/configs/$(1).specimen.toml --d0 $(call PLACE_D0,$(1)) --da $(DA) -q --threads $$(THREADS) -o $$@ >> $$@.log && rm -f $$@.fine
+else
 $(OUT)/particles/$(1)/$(2)/r$(3).particles: $(OUT)/configs/$(1).specimen.toml $(MIX) $(5) $(STAMP)
 	@mkdir -p $$(@D)
 	$(PLACE) --config $(OUT)/configs/$(1).specimen.toml --config $(MIX) --d0 $(call PLACE_D0,$(1)) --da $(DA) --scheme $(if $(5),pggf --field $(5),irpp) --seed $$(call seed_of,place/$(1)/$(2)/$(3)) -q --threads $$(THREADS) $(PLACE_ARGS) -o $$@ > $$@.log
+endif
 $(OUT)/tess/$(1)/$(2)/r$(3).tess: $(OUT)/particles/$(1)/$(2)/r$(3).particles
 	@mkdir -p $$(@D)
 	$(TESSELLATE) $$< -o $$@ -q --threads $$(THREADS) $(TESS_ARGS) > $$@.log

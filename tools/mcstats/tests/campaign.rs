@@ -165,8 +165,9 @@ fn tiny_make(out: &Path, extra: &[&str]) -> std::process::Output {
     make(&args)
 }
 
-/// `ADAPTIVE=1` (issue 18): beams are placed from the zoned specimen config with its zones'
-/// d0 set to D0 and their bounds scaled, ADAPTIVE_D0 = min(3 D0, 2 DA/3) elsewhere; their runs
+/// `ADAPTIVE=1` (issue 18): beams are coarsened (`place coarsen`) from the fully fine beam of
+/// the same seed with the zoned specimen config, its zones' d0 set to D0 and their bounds
+/// scaled, ADAPTIVE_D0 = min(3 D0, 2 DA/3) elsewhere; their runs
 /// read the yoke with a wider radius and are tagged; cubes stay as they are (D0 = 5, DA = 18:
 /// ADAPTIVE_D0 = 12).
 #[test]
@@ -209,10 +210,48 @@ fn adaptive_beams_get_scaled_zones_and_the_coarse_d0() {
     let lines = |pat: &str| -> Vec<&str> { plan.lines().filter(|l| l.contains(pat)).collect() };
     let beam_place = lines("/place --config");
     assert!(
-        beam_place
-            .iter()
-            .any(|l| l.contains("beam.specimen.toml") && l.contains("--d0 12 ")),
+        beam_place.iter().any(|l| l.contains("beam.fine.toml")
+            && l.contains("--d0 5 ")
+            && l.contains("place coarsen")
+            && l.contains("beam.specimen.toml")
+            && l.contains("--d0 12 ")),
         "{plan}"
+    );
+    // the fine set it is coarsened from is the fine campaign's: the same seed
+    let fine_seed = |l: &str| {
+        l.split("--seed ")
+            .nth(1)
+            .map(|t| t.split(' ').next().unwrap().to_string())
+    };
+    let plain = String::from_utf8(
+        make(&[
+            &format!("OUT={}", tmp.path().join("fine").display()),
+            "SCALE=0.5",
+            "D0=5",
+            "REPS=2",
+            "GEOMETRIES=beam",
+            "SCHEMES=irpp",
+            "SS_REPS=0",
+            "-n",
+        ])
+        .stdout,
+    )
+    .unwrap();
+    let seeds = |text: &str| -> Vec<Option<String>> {
+        text.lines()
+            .filter(|l| l.contains("/place --config"))
+            .map(fine_seed)
+            .collect()
+    };
+    assert_eq!(
+        seeds(&plain),
+        seeds(
+            &plan
+                .lines()
+                .filter(|l| l.contains("beam.fine.toml"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        )
     );
     assert!(
         beam_place
