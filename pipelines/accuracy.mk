@@ -192,6 +192,9 @@ zoning: $(ZONE_CASES)
 
 ZONE_WHOLE := $(lastword $(ZONE_W))
 ZONE_FINE = $(OUT)/cases/zoning/fine_r$(1).particles
+# kept: make would delete them as intermediates of the case rules, and a later run with more
+# half-widths would place them again
+.PRECIOUS: $(OUT)/cases/zoning/fine_r%.particles
 $(OUT)/cases/zoning/fine_r%.particles:
 	@mkdir -p $(@D)
 	$(PLACE) -c $(BEAM_SPEC) --seed $* -q -o $@ --report $(@:.particles=.json) > /dev/null
