@@ -306,38 +306,55 @@ pub const RESEAT_TRIES: usize = 4000;
 /// Tries of [`reseat`] anywhere in the specimen, after those near the particle.
 pub const RESEAT_ANYWHERE: usize = 200_000;
 
-/// Seats again the particles of a coarsened set that a coarser surface node crowds
-/// (`place coarsen`): `kept` stay where they are; each of `crowded` (largest first) is pushed
-/// away from the surface along the gradient of the signed distance, by the gap it lacks and
-/// then by steps of a quarter of its radius up to its diameter; failing that, it takes the
-/// first free position of [`RESEAT_TRIES`] drawn uniformly within d_a of where it was, then of
-/// [`RESEAT_ANYWHERE`] drawn in the whole specimen (as a placement would seat it); failing
-/// that, it is dropped (`None`). Every rule of the placement holds for the new positions
-/// (zones, surface nodes, particles, boundary). A particle from outside the finest region
-/// (where `d_min` is the finest d0) never moves into it, and one from inside it (a surface
-/// node of the transition next to the zone can crowd it) is only pushed, staying inside it:
-/// the fine zones keep the fine set's particles but those few. The result depends on `seed`
-/// only.
+/// Where [`reseat`] put a particle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Seat {
+    /// Where it was.
+    Kept,
+    /// Moved here: a kept surface node crowded it where it was.
+    Moved([f64; 3]),
+    /// Crowded, and no free position was found.
+    Dropped,
+}
+
+/// Seats the particles of a coarsened set (`place coarsen`; centres and diameters, largest
+/// first) against the kept `surface`, by the placement's own rules. A first pass keeps every
+/// particle its position still allows (the set obeyed the rules against the finer surface it
+/// was placed on, so only a coarser surface node can refuse one). A second pass, largest
+/// first, moves each refused one: pushed away from the surface along the gradient of the
+/// signed distance by steps of a quarter of its radius up to its diameter; failing that, to
+/// the first free position of [`RESEAT_TRIES`] drawn uniformly within d_a of where it was,
+/// then of [`RESEAT_ANYWHERE`] drawn in the whole specimen (as a placement would seat it);
+/// failing that, it is dropped. A particle from outside the finest region (where `d_min` is
+/// the finest d0) never moves into it, and one from inside it (a surface node of the
+/// transition next to the zone can crowd it) is only pushed, staying inside it: the fine zones
+/// keep the fine set's particles but those few. The result depends on `seed` only.
 #[allow(clippy::too_many_arguments)]
 pub fn reseat(
     geometry: &dyn Geometry,
     surface: &[[f64; 3]],
-    kept: &[([f64; 3], f64)],
-    crowded: &[([f64; 3], f64)],
+    particles: &[([f64; 3], f64)],
     rules: &Rules,
     zoned: Zoned<'_>,
     da: f64,
     seed: u64,
-) -> Vec<Option<[f64; 3]>> {
-    let diameters: Vec<f64> = kept.iter().chain(crowded).map(|p| p.1).collect();
+) -> Vec<Seat> {
+    let diameters: Vec<f64> = particles.iter().map(|p| p.1).collect();
     let mut placer = Placer::new(geometry, surface, &diameters, rules, Some(zoned));
-    for &(x, d) in kept {
-        placer.commit(x, 0.5 * d);
-    }
+    let mut seats: Vec<Seat> = particles
+        .iter()
+        .map(|&(x, d)| {
+            if placer.test(x, 0.5 * d, false) {
+                placer.commit(x, 0.5 * d);
+                Seat::Kept
+            } else {
+                Seat::Dropped
+            }
+        })
+        .collect();
     let mut rng = Pcg64Mcg::seed_from_u64(ldpm_formats::seed::derive(seed, STREAM_RESEAT));
     let finest = zoned.zoning.finest_d0() * (1.0 + 1e-9);
     let coarse_here = |y: [f64; 3]| zoned.zoning.d_min(y) > finest;
-    let same_region = |x: [f64; 3], y: [f64; 3]| coarse_here(x) == coarse_here(y);
     let inward = |x: [f64; 3]| {
         // the gradient of the signed distance (positive inside) by central differences
         let h = 1e-3;
@@ -350,45 +367,47 @@ pub fn reseat(
         let n = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
         if n > 0.0 { g.map(|v| v / n) } else { [0.0; 3] }
     };
-    crowded
-        .iter()
-        .map(|&(x, d)| {
-            let r = 0.5 * d;
-            let dir = inward(x);
-            let pushes = (1..=8).map(|k| 0.25 * r * k as f64);
-            for t in pushes {
-                let y = [0, 1, 2].map(|a| x[a] + t * dir[a]);
-                if same_region(x, y) && placer.test(y, r, false) {
-                    placer.commit(y, r);
-                    return Some(y);
-                }
+    let (lo, hi) = geometry.sampling_box(0.0);
+    for (seat, &(x, d)) in seats.iter_mut().zip(particles) {
+        if *seat == Seat::Kept {
+            continue;
+        }
+        let r = 0.5 * d;
+        let mut try_at = |y: [f64; 3]| {
+            let ok = placer.test(y, r, false);
+            if ok {
+                placer.commit(y, r);
             }
-            if !coarse_here(x) {
-                return None;
+            ok
+        };
+        let dir = inward(x);
+        let coarse = coarse_here(x);
+        let pushed = (1..=8)
+            .map(|k| [0, 1, 2].map(|a| x[a] + 0.25 * r * k as f64 * dir[a]))
+            .find(|&y| coarse_here(y) == coarse && try_at(y));
+        *seat = match pushed {
+            Some(y) => Seat::Moved(y),
+            None if !coarse => Seat::Dropped,
+            None => {
+                // within d_a of where it was, then anywhere: one stream, drawn in this order
+                let found = (0..RESEAT_TRIES + RESEAT_ANYWHERE)
+                    .map(|k| {
+                        if k >= RESEAT_TRIES {
+                            return uniform_in(lo, hi, &mut rng);
+                        }
+                        loop {
+                            let u = [0, 1, 2].map(|_| 2.0 * rng.random::<f64>() - 1.0);
+                            if u[0] * u[0] + u[1] * u[1] + u[2] * u[2] <= 1.0 {
+                                break [0, 1, 2].map(|a| x[a] + da * u[a]);
+                            }
+                        }
+                    })
+                    .find(|&y| coarse_here(y) && try_at(y));
+                found.map_or(Seat::Dropped, Seat::Moved)
             }
-            for _ in 0..RESEAT_TRIES {
-                let y = loop {
-                    let u = [0, 1, 2].map(|_| 2.0 * rng.random::<f64>() - 1.0);
-                    if u[0] * u[0] + u[1] * u[1] + u[2] * u[2] <= 1.0 {
-                        break [0, 1, 2].map(|a| x[a] + da * u[a]);
-                    }
-                };
-                if coarse_here(y) && placer.test(y, r, false) {
-                    placer.commit(y, r);
-                    return Some(y);
-                }
-            }
-            let (lo, hi) = geometry.sampling_box(0.0);
-            for _ in 0..RESEAT_ANYWHERE {
-                let y = uniform_in(lo, hi, &mut rng);
-                if coarse_here(y) && placer.test(y, r, false) {
-                    placer.commit(y, r);
-                    return Some(y);
-                }
-            }
-            None
-        })
-        .collect()
+        };
+    }
+    seats
 }
 
 fn uniform_in(lo: [f64; 3], hi: [f64; 3], rng: &mut Pcg64Mcg) -> [f64; 3] {

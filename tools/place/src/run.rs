@@ -18,7 +18,7 @@ use crate::geometry::{self, Geometry};
 use crate::grading::{self, Fuller, sphere_volume};
 use crate::import::CsvData;
 use crate::mix::MixReport;
-use crate::placement::{self, AttemptStats, FieldMap, Rules, Scheme, Zoned};
+use crate::placement::{self, AttemptStats, FieldMap, Rules, Scheme, Seat, Zoned};
 use crate::report::{
     CoarsenReport, Counts, FaceSummary, FieldReport, GradingReport, Report, SurfaceReport, Timings,
     VolumeReport,
@@ -131,12 +131,15 @@ fn generated_surface(cfg: &Resolved, geom: &dyn Geometry) -> Surface {
     let seed = cfg.placement.seed;
     match &cfg.zoning {
         None => surface::build_surface(geom, cfg.surface_spacing_mm(), seed),
-        Some(z) => zones::thin_surface(
-            surface::build_surface(geom, cfg.placement.surface_spacing * cfg.finest_d0(), seed),
-            geom,
-            z,
-            cfg.placement.surface_spacing,
-        ),
+        Some(z) => {
+            zones::thin_surface(
+                surface::build_surface(geom, cfg.placement.surface_spacing * cfg.finest_d0(), seed),
+                geom,
+                z,
+                cfg.placement.surface_spacing,
+            )
+            .0
+        }
     }
 }
 
@@ -484,7 +487,6 @@ pub fn import_particles(
     Ok(out)
 }
 
-/// Everything [`assemble`] needs.
 /// Derives a zoned set from a fully fine one (`place coarsen`): the interior particles
 /// smaller than `d_min` at their centres are dropped, the surface is thinned as a zoned
 /// placement thins its own (zones::thin_surface), and everything else is kept as it was,
@@ -493,8 +495,9 @@ pub fn import_particles(
 /// grading thinned by where each size may go and places it largest first; the fine set's
 /// particles that pass the `d_min` rule are a sample of the same distribution.
 ///
-/// The particles a kept surface node would crowd (placed against the fine surface, whose
-/// nodes count with the fine d_0's fictitious diameter) are dropped too and reported.
+/// The particles a kept surface node crowds (placed against the fine surface, whose nodes
+/// count with the fine d_0's fictitious diameter) are seated again or dropped
+/// ([`placement::reseat`]), and counted in the report.
 /// Refused (input errors): a config without zones, a fine set that is zoned already, or one
 /// of another specimen, grading or gap factor, or whose d_0 is not the zones' finest.
 pub fn coarsen(
@@ -550,23 +553,13 @@ pub fn coarsen(
         kinds: fine.kinds[..ns].to_vec(),
         faces: fine.faces.clone(),
     };
-    // the thinned surface keeps node order, so each kept node's intensity is found by position
-    let intensity_at: std::collections::HashMap<[u64; 3], f32> = fine.positions[..ns]
-        .iter()
-        .zip(&fine.intensity[..ns])
-        .map(|(p, &v)| (p.map(f64::to_bits), v))
-        .collect();
-    let surf = zones::thin_surface(
+    let (surf, kept_nodes) = zones::thin_surface(
         fine_surface,
         geom.as_ref(),
         zoning,
         cfg.placement.surface_spacing,
     );
-    let surface_intensity: Vec<f32> = surf
-        .positions
-        .iter()
-        .map(|p| intensity_at[&p.map(f64::to_bits)])
-        .collect();
+    let surface_intensity: Vec<f32> = kept_nodes.iter().map(|&i| fine.intensity[i]).collect();
     let t_surface = t0.elapsed().as_secs_f64();
     // the d_min rule, then the gap rule to the kept surface
     let interior = ns..fine.len();
@@ -574,40 +567,15 @@ pub fn coarsen(
         .clone()
         .filter(|&i| fine.diameters[i] >= zoning.d_min(fine.positions[i]) * (1.0 - 1e-12))
         .collect();
-    let crowded = verify::crowded_by_surface(
-        geom.as_ref(),
-        &surf.positions,
-        &cfg.surface_node_radii(&surf.positions),
-        &passes
-            .iter()
-            .map(|&i| fine.positions[i])
-            .collect::<Vec<_>>(),
-        &passes
-            .iter()
-            .map(|&i| fine.diameters[i])
-            .collect::<Vec<_>>(),
-        cfg.placement.gap_factor,
-    );
-    // fine indices of the particles that stay, and of those a surface node crowds
-    let (mut seated, mut moving) = (Vec::new(), Vec::new());
-    for (&i, &c) in passes.iter().zip(&crowded) {
-        if c { moving.push(i) } else { seated.push(i) }
-    }
-    let crowded = moving;
-    // the crowded ones seated again, away from the surface (interior ids are largest first)
     let radii = cfg.surface_node_radii(&surf.positions);
-    let at = |v: &[usize]| -> Vec<([f64; 3], f64)> {
-        v.iter()
-            .map(|&i| (fine.positions[i], fine.diameters[i]))
-            .collect()
-    };
-    let rules = placement_rules(cfg);
-    let moved = placement::reseat(
+    let seats = placement::reseat(
         geom.as_ref(),
         &surf.positions,
-        &at(&seated),
-        &at(&crowded),
-        &rules,
+        &passes
+            .iter()
+            .map(|&i| (fine.positions[i], fine.diameters[i]))
+            .collect::<Vec<_>>(),
+        &placement_rules(cfg),
         Zoned {
             zoning,
             surface_radii: &radii,
@@ -615,39 +583,39 @@ pub fn coarsen(
         g.da,
         cfg.placement.seed,
     );
-    // (fine index, position): the seated ones as they were, the moved ones where they went
-    let mut kept: Vec<(usize, [f64; 3])> = seated
+    // (fine index, position) of every particle kept; `passes` is largest first, as every
+    // placement writes its particles, and the seats keep its order
+    let kept: Vec<(usize, [f64; 3])> = passes
         .iter()
-        .map(|&i| (i, fine.positions[i]))
-        .chain(
-            crowded
-                .iter()
-                .zip(&moved)
-                .filter_map(|(&i, m)| m.map(|y| (i, y))),
-        )
+        .zip(&seats)
+        .filter_map(|(&i, s)| match *s {
+            Seat::Kept => Some((i, fine.positions[i])),
+            Seat::Moved(y) => Some((i, y)),
+            Seat::Dropped => None,
+        })
         .collect();
-    // largest first, as every placement writes them (stable: fine order among equals)
-    kept.sort_by(|a, b| {
-        fine.diameters[b.0]
-            .total_cmp(&fine.diameters[a.0])
-            .then(a.0.cmp(&b.0))
-    });
-    let dropped_volume: f64 = crowded
+    let count = |f: fn(&Seat) -> bool| seats.iter().filter(|s| f(s)).count();
+    let crowded: Vec<usize> = passes
         .iter()
-        .zip(&moved)
-        .filter(|(_, m)| m.is_none())
+        .zip(&seats)
+        .filter(|(_, s)| !matches!(s, Seat::Kept))
+        .map(|(&i, _)| i)
+        .collect();
+    let dropped_volume: f64 = passes
+        .iter()
+        .zip(&seats)
+        .filter(|(_, s)| matches!(s, Seat::Dropped))
         .map(|(&i, _)| sphere_volume(fine.diameters[i]))
         .sum::<f64>()
         + 0.0; // an empty sum is −0
-    let moved_count = moved.iter().filter(|m| m.is_some()).count();
     let summary = CoarsenReport {
         fine: fine_path.to_string(),
         fine_particles: interior.len(),
         kept: kept.len(),
         below_d_min: interior.len() - passes.len(),
         crowded: crowded.len(),
-        moved: moved_count,
-        dropped: crowded.len() - moved_count,
+        moved: count(|s| matches!(s, Seat::Moved(_))),
+        dropped: count(|s| matches!(s, Seat::Dropped)),
         in_finest_region: crowded
             .iter()
             .filter(|&&i| zoning.d_min(fine.positions[i]) <= d0 * (1.0 + 1e-9))
@@ -698,6 +666,7 @@ pub fn coarsen(
     Ok(out)
 }
 
+/// Everything [`assemble`] needs.
 struct Assembly<'a> {
     cfg: &'a Resolved,
     geometry: &'a dyn Geometry,

@@ -53,53 +53,6 @@ fn finite(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
 }
 
-/// Whether a clear gap of `ratio` (in units of the two radii) breaks the gap rule of
-/// `gap_factor`, up to the rounding of the accepted distances.
-#[inline]
-fn breaks_rule(ratio: f64, gap_factor: f64) -> bool {
-    ratio < gap_factor * (1.0 - TOL) - TOL
-}
-
-/// Which particles break the gap rule to a surface node (node `k` counted with radius
-/// `surface_radii[k]`), by the same rule as [`check_gaps`]: the particles that `place
-/// coarsen` seats again, placed against a finer surface than the one it keeps.
-pub fn crowded_by_surface(
-    geometry: &dyn Geometry,
-    surface: &[[f64; 3]],
-    surface_radii: &[f64],
-    positions: &[[f64; 3]],
-    diameters: &[f64],
-    gap_factor: f64,
-) -> Vec<bool> {
-    let f = 1.0 + (2.5 * gap_factor).max(0.25);
-    let r_s_max = surface_radii.iter().copied().fold(0.0, f64::max);
-    let d_max = diameters.iter().copied().fold(2.0 * r_s_max, f64::max);
-    let mut grid = SphereGrid::new(
-        geometry.bbox(),
-        f * 0.5 * d_max + 1.0,
-        (f * 2.0 * r_s_max).max(1e-3),
-    );
-    for (&p, &r_s) in surface.iter().zip(surface_radii) {
-        grid.insert(p, f * r_s);
-    }
-    positions
-        .par_iter()
-        .zip(diameters)
-        .map(|(&x, &d)| {
-            let ri = 0.5 * d;
-            let mut crowded = false;
-            grid.for_each_near(x, f * ri, |id| {
-                let c = grid.centre(id);
-                let dist =
-                    ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) + (x[2] - c[2]).powi(2)).sqrt();
-                let r_s = surface_radii[id as usize];
-                crowded |= breaks_rule((dist - ri - r_s) / (ri + r_s), gap_factor);
-            });
-            crowded
-        })
-        .collect()
-}
-
 /// Checks the particles (`positions`, `diameters`) against each other, the surface nodes
 /// (`surface`, node `k` counted with radius `surface_radii[k]`) and the boundary of
 /// `geometry`, for gap factor `gap_factor`. The result does not depend on the thread count.
@@ -133,7 +86,7 @@ pub fn check_gaps(
     for (x, d) in positions.iter().zip(diameters) {
         grid.insert(*x, f * 0.5 * d);
     }
-    let limit = |ratio: f64| breaks_rule(ratio, gap_factor);
+    let limit = |ratio: f64| ratio < gap_factor * (1.0 - TOL) - TOL;
     let local = (0..positions.len())
         .into_par_iter()
         .with_min_len(256)

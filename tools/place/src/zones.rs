@@ -176,13 +176,14 @@ pub fn sample_diameters_thinned(
 }
 
 /// Thins a surface built at the finest spacing so that its spacing follows `d_min`:
-/// `spacing` is the surface spacing in units of d0. Face triangulations are rebuilt.
+/// `spacing` is the surface spacing in units of d0. Face triangulations are rebuilt. Returns
+/// the thinned surface and the indices (into `surface`, ascending) of the nodes it kept.
 pub fn thin_surface(
     surface: Surface,
     geometry: &dyn Geometry,
     zoning: &Zoning,
     spacing: f64,
-) -> Surface {
+) -> (Surface, Vec<usize>) {
     let cell = spacing * zoning.d0_elsewhere;
     let b = geometry.bbox();
     let dims = b.map(|l| ((l / cell).ceil() as i64).max(1) + 1);
@@ -238,11 +239,14 @@ pub fn thin_surface(
             }
         })
         .collect();
-    Surface {
-        positions,
-        kinds,
-        faces,
-    }
+    (
+        Surface {
+            positions,
+            kinds,
+            faces,
+        },
+        kept,
+    )
 }
 
 /// The report of each region: zones in order, the transition, the rest.
