@@ -21,7 +21,8 @@ use std::time::Instant;
 
 use ldpm_formats::tessellation::{FACETS_PER_TET, Tessellation};
 use ldpm_run::config::RunConfig;
-use ldpm_run::law::cusatis::CusatisHistory;
+use ldpm_run::law::cusatis::Cusatis;
+use ldpm_run::law::elastic::Elastic;
 use ldpm_run::law::{FacetInput, FacetLaw};
 use ldpm_run::model::FacetGeom;
 use ldpm_run::run::Setup;
@@ -47,16 +48,16 @@ impl FacetLaw for Kinematics {
     }
 }
 
-/// Bytes a step moves per facet for a law with `history` bytes of history per facet and
-/// (`volumetric`) the tet volumes read.
-fn bytes_per_facet(m: &ldpm_run::model::Model, history: usize, volumetric: bool) -> f64 {
+/// Bytes a step moves per facet under law `L`: its history per facet, and the tet volumes
+/// when it reads the volumetric strain.
+fn bytes_per_facet<L: FacetLaw>(m: &ldpm_run::model::Model) -> f64 {
     let f = m.facet_count() as f64;
     let t = m.tets.len() as f64;
     let n = m.node_count() as f64;
     let facet = std::mem::size_of::<FacetGeom>() + 1 // geometry and node slots, read
-        + 2 * (24 + 24 + history); // strains, stresses, history: read and written
+        + 2 * (24 + 24 + std::mem::size_of::<L::History>()); // strains, stresses, history: read and written
     let tet = 16 // node ids
-        + if volumetric { 8 } else { 0 }
+        + if L::USES_VOLUMETRIC_STRAIN { 8 } else { 0 }
         + 2 * 4 * 48; // the per-tet force record, written, then read by the assembly
     // u, v read and written; the node forces written and read; the masses read
     let node = 4 * 48 + 2 * 48 + 48 + 4; // and the CSR offset
@@ -145,12 +146,9 @@ fn main() {
     let gb = triad_gb_s(threads);
     let m = &su.model;
     let laws = [
-        ("kinematics", bytes_per_facet(m, 0, false)),
-        ("elastic", bytes_per_facet(m, 0, false)),
-        (
-            "cusatis",
-            bytes_per_facet(m, std::mem::size_of::<CusatisHistory>(), true),
-        ),
+        ("kinematics", bytes_per_facet::<Kinematics>(m)),
+        ("elastic", bytes_per_facet::<Elastic>(m)),
+        ("cusatis", bytes_per_facet::<Cusatis>(m)),
     ];
     let per_law: Vec<String> = laws
         .iter()

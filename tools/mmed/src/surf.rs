@@ -1121,7 +1121,8 @@ mod tests {
             let full = Plane::hessian_f_with(|x, y| pl.gf(x, y), x, y, l);
             assert_eq!(pl.hessian_f(x, y, l), full);
         }
-        // the inside path's shared corners, bit for bit, over a sweep of centres and lobes
+        // the inside path (no clamps) against the clamped one, bit for bit, over a sweep of
+        // centres and lobes
         let mut inside = 0;
         for i in 0..400 {
             let (x, y) = (8.0 + 0.137 * i as f64, 6.0 + 0.0913 * i as f64);
