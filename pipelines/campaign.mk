@@ -70,10 +70,8 @@ MATERIAL   ?= $(CONFIGS)/materials/seed.toml
 ADAPTIVE    ?= 0
 ADAPTIVE_D0 ?= $(shell awk 'BEGIN{a = 3*$(D0); b = 2*$(DA)/3; print (a < b) ? a : b}')
 SPEC_beam     ?= $(CONFIGS)/specimens/$(if $(filter 1,$(ADAPTIVE)),beam100x100x400_adaptive.toml,beam100x100x400.toml)
-# the fully fine specimen a zoned one is coarsened from (used for zoned geometries only)
+# the fully fine specimen a zoned beam is coarsened from
 FINESPEC_beam ?= $(CONFIGS)/specimens/beam100x100x400.toml
-FINESPEC_cylinder ?= $(SPEC_cylinder)
-FINESPEC_cube ?= $(SPEC_cube)
 SPEC_cylinder ?= $(CONFIGS)/specimens/cylinder150x300.toml
 SPEC_cube     ?= $(CONFIGS)/specimens/cube150.toml
 # Beams: rollers at full size; bearing strips below it, where a scaled roller bears on one or
@@ -93,7 +91,7 @@ CHECKPOINT ?=
 THREADS ?= $(if $(filter -j -j%,$(MAKEFLAGS)),1,0)
 
 STAMP_KNOBS := SCALE SPEED D0 DA ADAPTIVE ADAPTIVE_D0 FIELD_N CONVENTION SEED VTK CURVE_EVERY MIX MATERIAL \
-  SPEC_beam FINESPEC_beam FINESPEC_cylinder FINESPEC_cube SPEC_cylinder SPEC_cube RUNCFG_beam RUNCFG_cylinder RUNCFG_cube \
+  SPEC_beam FINESPEC_beam SPEC_cylinder SPEC_cube RUNCFG_beam RUNCFG_cylinder RUNCFG_cube \
   PLACE_ARGS TESS_ARGS RUN_ARGS MCSTATS_ARGS
 
 # Per geometry: the d0 given to place (a zoned beam's is the one outside its zones), extra run
@@ -252,9 +250,11 @@ define GEOMETRY
 $(OUT)/configs/$(1).specimen.toml: $(SPEC_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
 	awk -v s=$(SCALE) -v zd0=$(D0) "$$$$SPECIMEN_AWK" $$< > $$@.$$$$$$$$.tmp && mv $$@.$$$$$$$$.tmp $$@
+ifeq ($(ZONED_$(1)),1)
 $(OUT)/configs/$(1).fine.toml: $(FINESPEC_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
 	awk -v s=$(SCALE) -v zd0=$(D0) "$$$$SPECIMEN_AWK" $$< > $$@.$$$$$$$$.tmp && mv $$@.$$$$$$$$.tmp $$@
+endif
 $(OUT)/configs/$(1).run.toml: $(RUNCFG_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
 	awk -v s=$(SCALE) -v sp=$(SPEED) -v wmin=$$$$(awk 'BEGIN{print 1.5*$(D0)}') -v vtk=$(VTK) -v every=$(CURVE_EVERY) "$$$$RUN_AWK" $$< > $$@.$$$$$$$$.tmp && mv $$@.$$$$$$$$.tmp $$@
