@@ -22,17 +22,18 @@ sed 's/^vtk_every = 0/vtk_every = 0\nno_vtk = true/' pipelines/configs/runs/cube
 # the extensometer's 6 mm search radius holds surface nodes at d0 = 4; coarser smoke cubes need more
 if smoke; then sed -i 's/^radius = 6.0/radius = 15.0/' "$tmp/run.toml"; fi
 sed 's/^law = "cusatis"/law = "elastic"/' pipelines/configs/materials/seed.toml > "$tmp/elastic.toml"
-row() { # law-file threads
-  local out="$tmp/r_$1_$2"
+row() { # law threads law-file kernel
+  local kernel=${4:-vector}
+  local out="$tmp/r_$1_$2_$kernel"
   local rss=-
   local timer=()
   if [ -x /usr/bin/time ]; then timer=(/usr/bin/time -o "$out.rss" -f '%M'); fi
   # A few hundred steps into the ramp the kinetic energy is still a large share of the
   # external work: the quasi-static end check means nothing for a throughput probe.
   if ! "${timer[@]}" "$BIN/ldpm-run" "$tmp/cube.tess" --material "$3" \
-       --config "$tmp/run.toml" -o "$out" --threads "$2" -q --json \
+       --config "$tmp/run.toml" -o "$out" --threads "$2" --kernel "$kernel" -q --json \
        --set end.kinetic_error=0 --set end.kinetic_warning=1 > "$out.json" 2> "$out.err"; then
-    echo "bench/ldpm-run.sh: ldpm-run ($1, $2 threads) failed:" >&2
+    echo "bench/ldpm-run.sh: ldpm-run ($1, $2 threads, $kernel kernel) failed:" >&2
     cat "$out.err" >&2
     exit 1
   fi
@@ -44,7 +45,7 @@ d = json.load(open(path))
 f = d["model"]["facets"]
 t = d["timings"]
 mem = "– | –" if rss == "-" else f"{float(rss)/1024:.0f} | {float(rss)*1024/f:.0f}"
-print(f"| {law} | {threads} | {f} | {d['steps']} | {t['per_step_s']*1e3:.1f} | {t['ns_per_facet_step']:.1f} | {mem} |")
+print(f"| {law} | {t['kernel']} | {threads} | {f} | {d['steps']} | {t['per_step_s']*1e3:.1f} | {t['ns_per_facet_step']:.1f} | {mem} |")
 PY
 }
 DT=$("$BIN/ldpm-run" "$tmp/cube.tess" --material "$tmp/elastic.toml" --config "$tmp/run.toml" -o "$tmp/probe" --set time.max_steps=1 -q --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["time_step"]["dt_s"])')
@@ -52,14 +53,28 @@ TEND=$(python3 -c "print($DT * $STEPS)")
 sed -i "s/^t_end = .*/t_end = $TEND/" "$tmp/run.toml"
 echo "### ldpm-run facet throughput (seed cube 150 mm, d0 = ${D0:-4}, IRPP; $STEPS steps)"
 echo
-echo "| law | threads | facets | steps | ms/step | ns/facet/step | peak RSS (MiB) | bytes/facet |"
-echo "|---|---|---|---|---|---|---|---|"
-row elastic 1 "$tmp/elastic.toml"
-row elastic 2 "$tmp/elastic.toml"
-row cusatis 1 pipelines/configs/materials/seed.toml
-row cusatis 2 pipelines/configs/materials/seed.toml
+echo "| law | kernel | threads | facets | steps | ms/step | ns/facet/step | peak RSS (MiB) | bytes/facet |"
+echo "|---|---|---|---|---|---|---|---|---|"
+for law in elastic cusatis; do
+  file=pipelines/configs/materials/seed.toml
+  if [ $law = elastic ]; then file=$tmp/elastic.toml; fi
+  for threads in 1 2; do
+    row $law $threads "$file" scalar
+    row $law $threads "$file" vector
+  done
+done
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+def ns(law, threads, kernel):
+    return json.load(open(f"{tmp}/r_{law}_{threads}_{kernel}.json"))["timings"]["ns_per_facet_step"]
+parts = [f"{law} {threads} thread{'s' if threads > 1 else ''} {ns(law, threads, 'scalar') / ns(law, threads, 'vector'):.2f}×"
+         for law in ("elastic", "cusatis") for threads in (1, 2)]
+print()
+print("Vector kernel against scalar (scalar time / vector time, same run): " + ", ".join(parts) + ".")
+PY
 echo
-echo "Wall time of the step loop only (setup, the stable-step estimate and file I/O excluded); peak RSS of the whole process, no VTK snapshots."
+echo "Wall time of the step loop only (setup, the stable-step estimate and file I/O excluded); peak RSS of the whole process, no VTK snapshots. The two kernels give the same numbers bit for bit (tools/ldpm-run/tests/kernels.rs); kernel/ISA as summary.json records it."
 echo
 # The memory-bandwidth limit beside it (issue 19): a STREAM-like triad and the kinematics-only
 # pass (tools/ldpm-run/examples/bandwidth.rs), 1 and 2 threads, and each law's rows above as
@@ -80,11 +95,11 @@ for threads in (1, 2):
         if law == "kinematics":
             ns = bw["kinematics_ns_per_facet_step"]
         else:
-            ns = json.load(open(f"{tmp}/r_{law}_{threads}.json"))["timings"]["ns_per_facet_step"]
+            ns = json.load(open(f"{tmp}/r_{law}_{threads}_vector.json"))["timings"]["ns_per_facet_step"]
         print(f"| {law} | {threads} | {bw['triad_gb_s']:.1f} | {l['bytes_per_facet_step']:.0f} | {l['bound_ns']:.2f} | {ns:.1f} | {ns / l['bound_ns']:.1f}× |")
 PY
 echo
-echo "Triad: best of 10 over three 64 MiB arrays (24 bytes per element, as STREAM counts them). Kinematics: the solver's step with no constitutive update (strains, forces, assembly, integration). Bytes per facet: each array a step reads or writes counted once (facet records, strains, stresses, history; per-tet volumes and force records; per-node state, masses, forces, tet lists), a lower bound. A multiple near 1 is bound by memory; a large one by the arithmetic."
+echo "Triad: best of 10 over three 64 MiB arrays (24 bytes per element, as STREAM counts them). Kinematics: the solver's step with no constitutive update (strains, forces, assembly, integration; the vector kernel). Measured: the vector kernel's rows above. Bytes per facet: each array a step reads or writes counted once (facet records, strains, stresses, history; per-tet volumes and force records; per-node state, masses, forces, tet lists), a lower bound. A multiple near 1 is bound by memory; a large one by the arithmetic."
 echo
 # Wall time to the peak at the seed rates, full law, 2 threads, with the recommended
 # quick-look setting (power step, uniform mass scaling 16, docs/ACCURACY.md):
@@ -144,7 +159,7 @@ if command -v yade >/dev/null 2>&1; then
   line=$(yade -n -x -j1 bench/yade_cpm.py 200 2>/dev/null | grep '^YADE' || true)
   if [ -z "$line" ]; then echo "Yade ran but printed no timing; no peer figure."; exit 0; fi
   read -r _ bodies inter per ns <<<"$line"
-  ours=$(python3 - "$tmp/r_elastic_1.json" "$tmp/r_cusatis_1.json" <<'PY'
+  ours=$(python3 - "$tmp/r_elastic_1_vector.json" "$tmp/r_cusatis_1_vector.json" <<'PY'
 import json, sys
 print(" ".join(f"{json.load(open(p))['timings']['ns_per_facet_step']:.1f}" for p in sys.argv[1:]))
 PY

@@ -676,6 +676,10 @@ pub struct Timings {
     /// Threads.
     #[serde(default)]
     pub threads: u64,
+    /// The facet kernel and the instruction set it ran on (`vector/avx2`, `scalar/baseline`;
+    /// empty in summaries written before there was a choice).
+    #[serde(default)]
+    pub kernel: String,
 }
 
 /// `case.json` of a speed/accuracy case (`pipelines/accuracy/case.sh` writes it last,

@@ -8,6 +8,7 @@ use ldpm_formats::cli::{CliError, Terminal, input};
 
 use crate::args::Cli;
 use ldpm_run::run::{RunError, RunOptions};
+use ldpm_run::solver::Kernel;
 use ldpm_run::stage::{self, Fresh, Job, Outcome, StageError, Start};
 
 fn parse_every(s: &str) -> Result<(Option<u64>, Option<Duration>), CliError> {
@@ -78,6 +79,11 @@ fn job(cli: &Cli) -> Result<Job, CliError> {
         checkpoint_steps,
         checkpoint_wall,
         abort_after: cli.abort_after,
+        kernel: if cli.kernel == "scalar" {
+            Kernel::Scalar
+        } else {
+            Kernel::Vector
+        },
     };
     let start = match &cli.restart {
         Some(dir) => {

@@ -22,7 +22,7 @@ use crate::gauges::GaugeDef;
 use crate::law::FacetLaw;
 use crate::model::Model;
 use crate::output::{CurveRow, CurveWriter, ExtraFacetArrays, Snapshots, curve_header};
-use crate::solver::{Solver, StableStep, State, StepError};
+use crate::solver::{Kernel, Solver, StableStep, State, StepError};
 
 /// Errors of a run: bad input (exit 2) or a run that could not complete (exit 1).
 #[derive(Debug, thiserror::Error)]
@@ -73,6 +73,8 @@ pub struct RunOptions {
     pub checkpoint_wall: Option<Duration>,
     /// Testing aid: exit the process abruptly right after this step (simulates a kill).
     pub abort_after: Option<u64>,
+    /// How the facet pass is evaluated (the same numbers either way).
+    pub kernel: Kernel,
 }
 
 /// Everything fixed for the whole run.
@@ -656,6 +658,7 @@ pub fn run<L: FacetLaw>(
     let dir = inp.dir;
     let mut solver = Solver::new(model, &setup.constraints, setup.dt, cfg.damping.mass);
     solver.dt_stable = setup.stable.gershgorin;
+    solver.kernel = inp.options.kernel;
     // A restart without a cadence of its own keeps the one of the run it continues.
     let own = (
         inp.options.checkpoint_steps,
@@ -1146,6 +1149,10 @@ fn summarize<L: FacetLaw>(
             wall_to_peak_s: r.monitor.peak_wall_s,
             ns_per_facet_step: per_step * 1e9 / m.facet_count().max(1) as f64,
             threads: rayon::current_num_threads() as u64,
+            kernel: {
+                let k = inp.options.kernel;
+                format!("{}/{}", k.name(), k.isa())
+            },
         },
     };
     Ok(summary)

@@ -21,6 +21,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::bc::{Constraints, Owner};
+use crate::law::lanes::{self, F4, LaneFn, Lanes};
 use crate::law::{FacetInput, FacetLaw};
 use crate::model::Model;
 use ldpm_formats::tessellation::FACETS_PER_TET;
@@ -186,6 +187,8 @@ pub struct Solver {
     pub dt: f64,
     /// Stable estimate used in messages.
     pub dt_stable: f64,
+    /// How the facet pass is evaluated.
+    pub kernel: Kernel,
 }
 
 /// Facet strains (ε_N, ε_M, ε_L) from the node DOFs: the rigid-body displacement jump at
@@ -207,6 +210,168 @@ pub fn facet_strain(g: &crate::model::FacetGeom, qi: &[f64; 6], qj: &[f64; 6]) -
     ]
 }
 
+/// How the facet pass is evaluated. Both kernels give the same numbers bit for bit (tested),
+/// so the choice is one of speed, like the thread count, and not part of a run's physics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kernel {
+    /// One facet at a time ([`FacetLaw::stress`]), compiled for the target's baseline.
+    Scalar,
+    /// The law on four facets at a time ([`FacetLaw::stress_block`], `law::lanes`), the
+    /// whole pass compiled for AVX2 where the CPU has it (detected at run time) and for the
+    /// baseline elsewhere.
+    #[default]
+    Vector,
+}
+
+impl Kernel {
+    /// Its name in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Scalar => "scalar",
+            Kernel::Vector => "vector",
+        }
+    }
+
+    /// The instruction set the kernel runs on this CPU: `avx2` or `baseline`.
+    pub fn isa(self) -> &'static str {
+        match self {
+            Kernel::Vector if crate::law::lanes::has_avx2() => "avx2",
+            _ => "baseline",
+        }
+    }
+}
+
+/// One rayon task of the facet pass: [`TET_BLOCK`] tets and their facets.
+struct Block<'a, L: FacetLaw> {
+    model: &'a Model,
+    law: &'a L,
+    u: &'a [[f64; 6]],
+    dt: f64,
+    first_tet: usize,
+    eps: &'a mut [[f64; 3]],
+    sig: &'a mut [[f64; 3]],
+    hist: &'a mut [L::History],
+    tforce: &'a mut [[[f64; 6]; 4]],
+}
+
+impl<L: FacetLaw> Block<'_, L> {
+    /// The scalar kernel.
+    fn scalar(self) -> f64 {
+        self.run::<F4, false>()
+    }
+
+    /// The vector kernel, on AVX2 where present.
+    fn vector(self) -> f64 {
+        lanes::dispatch(self)
+    }
+
+    /// Each tet: its volumetric strain, its 12 facets' strains, their stresses (one facet at
+    /// a time, or the 12 through [`FacetLaw::stress_block`] when `LANES`), then their forces
+    /// and moments summed into the tet's force record and their work increments, in facet
+    /// order either way (so the sums are the same).
+    #[inline(always)]
+    fn run<V: Lanes, const LANES: bool>(self) -> f64 {
+        let Block {
+            model,
+            law,
+            u,
+            dt,
+            first_tet,
+            eps,
+            sig,
+            hist,
+            tforce,
+        } = self;
+        let mut w = 0.0;
+        for (lt, tf) in tforce.iter_mut().enumerate() {
+            let t = first_tet + lt;
+            let q = model.tets[t];
+            // Volumetric strain (V − V₀)/(3V₀) of the tet.
+            let eps_v = if L::USES_VOLUMETRIC_STRAIN {
+                let v0 = model.tet_volume0[t];
+                if v0 > 1e-10 {
+                    (model.tet_volume_displaced(t, u) - v0) / (3.0 * v0)
+                } else {
+                    0.0
+                }
+            } else {
+                0.0
+            };
+            let k0 = lt * FACETS_PER_TET;
+            let input = |kf: usize| {
+                let (k, f) = (k0 + kf, t * FACETS_PER_TET + kf);
+                let g = &model.facet_geom[f];
+                let slots = model.facet_slots[f];
+                let (si, sj) = ((slots & 3) as usize, (slots >> 2 & 3) as usize);
+                FacetInput {
+                    facet: f,
+                    eps: facet_strain(g, &u[q[si] as usize], &u[q[sj] as usize]),
+                    eps_old: eps[k],
+                    sigma_old: sig[k],
+                    eps_v,
+                    length: g.length,
+                    dt,
+                }
+            };
+            let inputs: [FacetInput; FACETS_PER_TET] = std::array::from_fn(input);
+            let mut stresses = [[0.0f64; 3]; FACETS_PER_TET];
+            let h = &mut hist[k0..k0 + FACETS_PER_TET];
+            if LANES {
+                law.stress_block::<V>(&inputs, h, &mut stresses);
+            } else {
+                for ((i, hk), o) in inputs.iter().zip(h).zip(&mut stresses) {
+                    *o = law.stress(i, hk);
+                }
+            }
+            let mut acc = [[0.0f64; 6]; 4];
+            for (kf, (input, sn)) in inputs.iter().zip(stresses).enumerate() {
+                let (k, f) = (k0 + kf, input.facet);
+                let g = &model.facet_geom[f];
+                let slots = model.facet_slots[f];
+                let (si, sj) = ((slots & 3) as usize, (slots >> 2 & 3) as usize);
+                let e = input.eps;
+                let so = sig[k];
+                let eo = eps[k];
+                w += g.area
+                    * g.length
+                    * 0.5
+                    * ((so[0] + sn[0]) * (e[0] - eo[0])
+                        + (so[1] + sn[1]) * (e[1] - eo[1])
+                        + (so[2] + sn[2]) * (e[2] - eo[2]));
+                eps[k] = e;
+                sig[k] = sn;
+                // F = A(σ_N n + σ_M m + σ_L l): force on I, moment c_I × F; −F and
+                // −c_J × F on J.
+                let gl = g.l();
+                let fv = [
+                    g.area * (sn[0] * g.n[0] + sn[1] * g.m[0] + sn[2] * gl[0]),
+                    g.area * (sn[0] * g.n[1] + sn[1] * g.m[1] + sn[2] * gl[1]),
+                    g.area * (sn[0] * g.n[2] + sn[1] * g.m[2] + sn[2] * gl[2]),
+                ];
+                let mi = cross(g.ci, fv);
+                let mj = cross(g.cj(), fv);
+                for d in 0..3 {
+                    acc[si][d] += fv[d];
+                    acc[si][3 + d] += mi[d];
+                    acc[sj][d] -= fv[d];
+                    acc[sj][3 + d] -= mj[d];
+                }
+            }
+            *tf = acc;
+        }
+        w
+    }
+}
+
+impl<L: FacetLaw> LaneFn for Block<'_, L> {
+    type Output = f64;
+    #[inline(always)]
+    fn call<V: Lanes>(self) -> f64 {
+        self.run::<V, true>()
+    }
+}
+
 impl Solver {
     /// Scratch for a model and its constraints.
     pub fn new(model: &Model, constraints: &Constraints, dt: f64, damping: f64) -> Self {
@@ -218,6 +383,7 @@ impl Solver {
             damping,
             dt,
             dt_stable: dt,
+            kernel: Kernel::default(),
         }
     }
 
@@ -237,6 +403,7 @@ impl Solver {
     ) -> f64 {
         let u = &s.u;
         let dt = self.dt;
+        let kernel = self.kernel;
         let work: Vec<f64> = s
             .eps
             .par_chunks_mut(FACET_BLOCK)
@@ -245,69 +412,21 @@ impl Solver {
             .zip(self.tet_force.par_chunks_mut(TET_BLOCK))
             .enumerate()
             .map(|(b, (((eps, sig), hist), tforce))| {
-                let mut w = 0.0;
-                for (lt, tf) in tforce.iter_mut().enumerate() {
-                    let t = b * TET_BLOCK + lt;
-                    let q = model.tets[t];
-                    // Volumetric strain (V − V₀)/(3V₀) of the tet.
-                    let eps_v = if L::USES_VOLUMETRIC_STRAIN {
-                        let v0 = model.tet_volume0[t];
-                        if v0 > 1e-10 {
-                            (model.tet_volume_displaced(t, u) - v0) / (3.0 * v0)
-                        } else {
-                            0.0
-                        }
-                    } else {
-                        0.0
-                    };
-                    let mut acc = [[0.0f64; 6]; 4];
-                    for kf in 0..FACETS_PER_TET {
-                        let k = lt * FACETS_PER_TET + kf;
-                        let f = t * FACETS_PER_TET + kf;
-                        let g = &model.facet_geom[f];
-                        let slots = model.facet_slots[f];
-                        let (si, sj) = ((slots & 3) as usize, (slots >> 2 & 3) as usize);
-                        let e = facet_strain(g, &u[q[si] as usize], &u[q[sj] as usize]);
-                        let input = FacetInput {
-                            facet: f,
-                            eps: e,
-                            eps_old: eps[k],
-                            sigma_old: sig[k],
-                            eps_v,
-                            length: g.length,
-                            dt,
-                        };
-                        let sn = law.stress(&input, &mut hist[k]);
-                        let so = sig[k];
-                        let eo = eps[k];
-                        w += g.area
-                            * g.length
-                            * 0.5
-                            * ((so[0] + sn[0]) * (e[0] - eo[0])
-                                + (so[1] + sn[1]) * (e[1] - eo[1])
-                                + (so[2] + sn[2]) * (e[2] - eo[2]));
-                        eps[k] = e;
-                        sig[k] = sn;
-                        // F = A(σ_N n + σ_M m + σ_L l): force on I, moment c_I × F; −F and
-                        // −c_J × F on J.
-                        let gl = g.l();
-                        let fv = [
-                            g.area * (sn[0] * g.n[0] + sn[1] * g.m[0] + sn[2] * gl[0]),
-                            g.area * (sn[0] * g.n[1] + sn[1] * g.m[1] + sn[2] * gl[1]),
-                            g.area * (sn[0] * g.n[2] + sn[1] * g.m[2] + sn[2] * gl[2]),
-                        ];
-                        let mi = cross(g.ci, fv);
-                        let mj = cross(g.cj(), fv);
-                        for d in 0..3 {
-                            acc[si][d] += fv[d];
-                            acc[si][3 + d] += mi[d];
-                            acc[sj][d] -= fv[d];
-                            acc[sj][3 + d] -= mj[d];
-                        }
-                    }
-                    *tf = acc;
+                let block = Block {
+                    model,
+                    law,
+                    u,
+                    dt,
+                    first_tet: b * TET_BLOCK,
+                    eps,
+                    sig,
+                    hist,
+                    tforce,
+                };
+                match kernel {
+                    Kernel::Scalar => block.scalar(),
+                    Kernel::Vector => block.vector(),
                 }
-                w
             })
             .collect();
         work.iter().sum()

@@ -10,6 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::lanes::{LANES, Lanes};
 use super::{FacetInput, FacetLaw};
 
 /// Whether a parameter of the law must be given, or the value the law takes when it is
@@ -504,6 +505,59 @@ impl Cusatis {
 
     /// Crack opening (w_N, w_M, w_L), mm, of a facet in tension: ℓ(ε − σ/E) per component;
     /// zero for a closed facet (ε_N ≤ 0).
+    /// The softened tensile boundary σ_bt for a facet past its strength: σ_0 (times the rate
+    /// factor) decaying exponentially in the excess of the largest effective strain, with
+    /// the softening modulus of the facet's direction ω (§8.3).
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn softened(
+        &self,
+        l: &Local,
+        length: f64,
+        eps_n: f64,
+        eps_t: f64,
+        excess: f64,
+        s0: f64,
+        fr: f64,
+    ) -> f64 {
+        let p = &self.p;
+        let ht = self.tensile_softening_modulus(l.e0, length);
+        let omega = atan2_first_quadrant(eps_n, self.sqrt_a * eps_t);
+        let hs_a = p.rs * l.e0 * self.inv_a;
+        let x = 2.0 * omega / std::f64::consts::PI;
+        let xn = if p.nt == 1.0 { x } else { x.powf(p.nt) };
+        let h0 = hs_a + (ht - hs_a) * xn;
+        fr * s0 * (-h0 * excess / s0).exp()
+    }
+
+    /// The cohesion σ_s' in compression softened by the largest strains (r_s > 0, §8.5).
+    #[inline]
+    fn shear_softened(&self, l: &Local, ss0: f64, eps_n_max: f64, eps_t_max: f64) -> f64 {
+        let p = &self.p;
+        let a = p.alpha;
+        let eps_max = (eps_n_max * eps_n_max + a * eps_t_max * eps_t_max).sqrt();
+        let x = eps_max / self.sqrt_a - ss0 / l.et;
+        if x > 0.0 {
+            ss0 * (-(p.rs * l.e0) * x / ss0).exp()
+        } else {
+            ss0
+        }
+    }
+
+    /// The shear stresses (σ_M, σ_L) = (t_M, t_L) brought back to the friction boundary
+    /// σ_bs(σ_N) where the trial shear of norm √tn2 lies beyond it (§8.5).
+    #[inline]
+    fn friction(&self, ss: f64, sn: f64, tm: f64, tl: f64, tn2: f64) -> [f64; 3] {
+        let sbs = self.shear_boundary(ss, sn).max(0.0);
+        let tn = tn2.sqrt();
+        if tn > sbs {
+            let k = sbs / tn;
+            [sn, k * tm, k * tl]
+        } else {
+            [sn, tm, tl]
+        }
+    }
+
     pub fn crack_opening(
         &self,
         facet: usize,
@@ -537,12 +591,223 @@ impl Cusatis {
     }
 }
 
+impl Cusatis {
+    /// Four facets at once: [`FacetLaw::stress`] lane by lane, bit for bit. Both branches
+    /// (tension; compression and shear) are computed for the lanes that take them and
+    /// selected without branches; the sub-branches that need a transcendental function
+    /// (softening's exponential and power, the compressive boundary past σ_c0, friction,
+    /// the rate effect, r_s > 0) run per lane, only in the lanes that take them, through
+    /// the same functions as the scalar law (`lanes` says why the rest is exact).
+    #[inline(always)]
+    fn stress4<V: Lanes>(
+        &self,
+        inp: &[FacetInput],
+        h: &mut [CusatisHistory],
+        out: &mut [[f64; 3]],
+    ) {
+        let p = &self.p;
+        let a = p.alpha;
+        // per-facet constants only where multipliers make them differ
+        let locals: Option<[Local; LANES]> =
+            (!self.uniform).then(|| std::array::from_fn(|i| self.local(inp[i].facet)));
+        let local = |i: usize| -> &Local { locals.as_ref().map_or(&self.base, |l| &l[i]) };
+        let lane = |f: fn(&Local) -> f64| -> V {
+            match &locals {
+                None => V::splat(f(&self.base)),
+                Some(l) => V::from_array(l.each_ref().map(f)),
+            }
+        };
+        let get = |f: fn(&FacetInput) -> f64| V::from_array(std::array::from_fn(|i| f(&inp[i])));
+        let (le0, linv_e0, let_) = (lane(|l| l.e0), lane(|l| l.inv_e0), lane(|l| l.et));
+        let e0 = get(|x| x.eps[0]);
+        let e1 = get(|x| x.eps[1]);
+        let e2 = get(|x| x.eps[2]);
+        let eo0 = get(|x| x.eps_old[0]);
+        let eo1 = get(|x| x.eps_old[1]);
+        let eo2 = get(|x| x.eps_old[2]);
+        let so0 = get(|x| x.sigma_old[0]);
+        let so1 = get(|x| x.sigma_old[1]);
+        let so2 = get(|x| x.sigma_old[2]);
+        let elastic = match &self.elastic {
+            Some(mask) => V::mask(std::array::from_fn(|i| mask[inp[i].facet])),
+            None => V::mask([false; LANES]),
+        };
+        let hn_old = V::from_array(std::array::from_fn(|i| h[i].eps_n_max));
+        let ht_old = V::from_array(std::array::from_fn(|i| h[i].eps_t_max));
+        let zero = V::splat(0.0);
+
+        let et2 = e1 * e1 + e2 * e2;
+        let et_now = et2.sqrt();
+        let hn = hn_old.max(e0);
+        let ht = ht_old.max(et_now);
+        let failed = get(|x| x.eps_v).gt(V::splat(EPS_V_FAIL));
+        let live = V::and_not(V::and_not(V::mask([true; LANES]), elastic), failed);
+        let tension = e0.gt(zero);
+        let fr = if p.rate_effect {
+            V::from_array(std::array::from_fn(|i| self.rate_factor(&inp[i])))
+        } else {
+            V::splat(1.0)
+        };
+
+        let mut s_t = [zero; 3];
+        if V::bits(V::and(live, tension)) != 0 {
+            let length = get(|x| x.length);
+            let eff = (e0 * e0 + V::splat(a) * et2).sqrt();
+            let eff_old = (eo0 * eo0 + V::splat(a) * (eo1 * eo1 + eo2 * eo2)).sqrt();
+            // tensile_strength, lane by lane
+            let short = length.lt(V::splat(CHI * p.lt));
+            let lst = lane(|l| l.sigma_t);
+            let st_long = lst * (V::splat(CHI * p.lt) / length).sqrt();
+            let st = V::select(short, lst, st_long);
+            let inv_r = V::select(short, lane(|l| l.inv_r), st_long / lane(|l| l.sigma_s));
+            let s0 = V::splat(2.0) * st * eff
+                / (e0 + (e0 * e0 + V::splat(4.0 * a * a) * inv_r * inv_r * et2).sqrt());
+            let eps0 = s0 * linv_e0;
+            let eps_max = (hn * hn + V::splat(a) * ht * ht).sqrt();
+            let excess = eps_max - fr * eps0;
+            let mut sbt = fr * s0;
+            let soft = V::bits(V::and(V::and(live, tension), excess.gt(zero)));
+            if soft != 0 {
+                let mut b = sbt.to_array();
+                let (e0a, eta, exa, s0a, fra) = (
+                    e0.to_array(),
+                    et_now.to_array(),
+                    excess.to_array(),
+                    s0.to_array(),
+                    fr.to_array(),
+                );
+                for (i, bi) in b.iter_mut().enumerate() {
+                    if soft >> i & 1 == 1 {
+                        *bi = self.softened(
+                            local(i),
+                            inp[i].length,
+                            e0a[i],
+                            eta[i],
+                            exa[i],
+                            s0a[i],
+                            fra[i],
+                        );
+                    }
+                }
+                sbt = V::from_array(b);
+            }
+            if p.kt > 0.0 {
+                sbt = V::select(
+                    eff.le(V::splat(p.kt) * (eps_max - sbt * linv_e0)),
+                    zero,
+                    sbt,
+                );
+            }
+            let sn_old = so0.max(zero);
+            let s_eff_old = (sn_old * sn_old + (so1 * so1 + so2 * so2) * self.inv_a).sqrt();
+            let s_eff = (s_eff_old + le0 * (eff - eff_old)).max(zero).min(sbt);
+            let k = s_eff / eff;
+            s_t = [k * e0, V::splat(a) * k * e1, V::splat(a) * k * e2];
+        }
+
+        let mut s_c = [zero; 3];
+        let compression = V::and_not(live, tension);
+        if V::bits(compression) != 0 {
+            let lsc0 = lane(|l| l.sigma_c0);
+            let enc = V::select((zero - so0).le(lsc0), le0, V::splat(p.ed) * le0);
+            let trial = (so0 + enc * (e0 - eo0)).min(zero);
+            let mut sn = trial;
+            let crushed = V::bits(V::and(compression, trial.lt(zero - lsc0)));
+            if crushed != 0 {
+                let (mut v, e0a) = (trial.to_array(), e0.to_array());
+                for (i, vi) in v.iter_mut().enumerate() {
+                    if crushed >> i & 1 == 1 {
+                        *vi = vi.max(-self.boundary_c(local(i), e0a[i], inp[i].eps_v));
+                    }
+                }
+                sn = V::from_array(v);
+            }
+            let ss0 = fr * lane(|l| l.sigma_s);
+            let mut ss = ss0;
+            if p.rs > 0.0 {
+                let (s0a, hna, hta) = (ss0.to_array(), hn.to_array(), ht.to_array());
+                ss = V::from_array(std::array::from_fn(|i| {
+                    self.shear_softened(local(i), s0a[i], hna[i], hta[i])
+                }));
+            }
+            let tm = so1 + let_ * (e1 - eo1);
+            let tl = so2 + let_ * (e2 - eo2);
+            let tn2 = tm * tm + tl * tl;
+            s_c = [sn, tm, tl];
+            let sliding = V::bits(V::and(compression, tn2.gt(ss * ss)));
+            if sliding != 0 {
+                let (ssa, sna, tma, tla, tna) = (
+                    ss.to_array(),
+                    sn.to_array(),
+                    tm.to_array(),
+                    tl.to_array(),
+                    tn2.to_array(),
+                );
+                let mut c = [sna, tma, tla];
+                for i in 0..LANES {
+                    if sliding >> i & 1 == 1 {
+                        let r = self.friction(ssa[i], sna[i], tma[i], tla[i], tna[i]);
+                        for (cc, v) in c.iter_mut().zip(r) {
+                            cc[i] = v;
+                        }
+                    }
+                }
+                s_c = c.map(V::from_array);
+            }
+        }
+
+        let s_el = [
+            so0 + le0 * (e0 - eo0),
+            so1 + let_ * (e1 - eo1),
+            so2 + let_ * (e2 - eo2),
+        ];
+        let sigma: [V; 3] = std::array::from_fn(|c| {
+            let law = V::select(failed, zero, V::select(tension, s_t[c], s_c[c]));
+            V::select(elastic, s_el[c], law)
+        });
+        let dw = V::splat(0.5)
+            * ((so0 + sigma[0]) * (e0 - eo0)
+                + (so1 + sigma[1]) * (e1 - eo1)
+                + (so2 + sigma[2]) * (e2 - eo2));
+        let hn = V::select(elastic, hn_old, hn).to_array();
+        let ht = V::select(elastic, ht_old, ht).to_array();
+        let dw = dw.to_array();
+        let sigma = sigma.map(V::to_array);
+        for i in 0..LANES {
+            h[i].eps_n_max = hn[i];
+            h[i].eps_t_max = ht[i];
+            h[i].work += dw[i];
+            out[i] = [sigma[0][i], sigma[1][i], sigma[2][i]];
+        }
+    }
+}
+
 impl FacetLaw for Cusatis {
     type History = CusatisHistory;
     const USES_VOLUMETRIC_STRAIN: bool = true;
 
     fn name(&self) -> &'static str {
         "cusatis"
+    }
+
+    #[inline(always)]
+    fn stress_block<V: Lanes>(
+        &self,
+        inputs: &[FacetInput],
+        h: &mut [CusatisHistory],
+        out: &mut [[f64; 3]],
+    ) {
+        let n = inputs.len() / LANES * LANES;
+        for ((i4, h4), o4) in inputs[..n]
+            .chunks_exact(LANES)
+            .zip(h[..n].chunks_exact_mut(LANES))
+            .zip(out[..n].chunks_exact_mut(LANES))
+        {
+            self.stress4::<V>(i4, h4, o4);
+        }
+        for ((i, hk), o) in inputs[n..].iter().zip(&mut h[n..]).zip(&mut out[n..]) {
+            *o = self.stress(i, hk);
+        }
     }
 
     #[inline]
@@ -588,13 +853,7 @@ impl FacetLaw for Cusatis {
             let eps_max = (h.eps_n_max * h.eps_n_max + a * h.eps_t_max * h.eps_t_max).sqrt();
             let excess = eps_max - fr * eps0;
             let mut sbt = if excess > 0.0 {
-                let ht = self.tensile_softening_modulus(l.e0, input.length);
-                let omega = atan2_first_quadrant(e[0], self.sqrt_a * et_now);
-                let hs_a = p.rs * l.e0 * self.inv_a;
-                let x = 2.0 * omega / std::f64::consts::PI;
-                let xn = if p.nt == 1.0 { x } else { x.powf(p.nt) };
-                let h0 = hs_a + (ht - hs_a) * xn;
-                fr * s0 * (-h0 * excess / s0).exp()
+                self.softened(&l, input.length, e[0], et_now, excess, s0, fr)
             } else {
                 fr * s0
             };
@@ -626,13 +885,7 @@ impl FacetLaw for Cusatis {
             let fr = self.rate_factor(input);
             let ss0 = fr * l.sigma_s;
             let ss = if p.rs > 0.0 {
-                let eps_max = (h.eps_n_max * h.eps_n_max + a * h.eps_t_max * h.eps_t_max).sqrt();
-                let x = eps_max / self.sqrt_a - ss0 / l.et;
-                if x > 0.0 {
-                    ss0 * (-(p.rs * l.e0) * x / ss0).exp()
-                } else {
-                    ss0
-                }
+                self.shear_softened(&l, ss0, h.eps_n_max, h.eps_t_max)
             } else {
                 ss0
             };
@@ -642,14 +895,7 @@ impl FacetLaw for Cusatis {
             if tn2 <= ss * ss {
                 [sn, tm, tl]
             } else {
-                let sbs = self.shear_boundary(ss, sn).max(0.0);
-                let tn = tn2.sqrt();
-                if tn > sbs {
-                    let k = sbs / tn;
-                    [sn, k * tm, k * tl]
-                } else {
-                    [sn, tm, tl]
-                }
+                self.friction(ss, sn, tm, tl, tn2)
             }
         };
         h.work += 0.5

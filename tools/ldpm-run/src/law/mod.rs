@@ -6,6 +6,7 @@
 
 pub mod cusatis;
 pub mod elastic;
+pub mod lanes;
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -39,6 +40,22 @@ pub trait FacetLaw: Sync {
     fn name(&self) -> &'static str;
     /// New stresses for the new strains, updating the history.
     fn stress(&self, input: &FacetInput, history: &mut Self::History) -> [f64; 3];
+    /// New stresses of a run of facets, `inputs[i]` → `out[i]`, updating `history[i]`: the
+    /// same numbers as [`FacetLaw::stress`] facet by facet (a law may evaluate several
+    /// facets at once on the lanes `V`, [`lanes`]). The solver's vector kernel calls it once
+    /// per tet.
+    #[inline(always)]
+    fn stress_block<V: lanes::Lanes>(
+        &self,
+        inputs: &[FacetInput],
+        history: &mut [Self::History],
+        out: &mut [[f64; 3]],
+    ) {
+        for ((i, h), o) in inputs.iter().zip(history).zip(out) {
+            *o = self.stress(i, h);
+        }
+    }
+
     /// The largest normal and tangential stiffness the law can show on facet `facet`
     /// (MPa), for the stable time step.
     fn max_stiffness(&self, facet: usize) -> (f64, f64);

@@ -1,0 +1,193 @@
+//! The Cusatis law alone, scalar against vector (issue 19): ns per facet update on facets
+//! held in cache, for three mixes of strain states (all elastic-range tension and
+//! compression; a tenth softening; a fifth crushed or sliding). Scalar (`stress` facet by
+//! facet), the vector path on portable lanes (`F4`), and on the widest lanes of this CPU
+//! (`lanes::dispatch`: AVX2 where present). Best of `--reps` passes of `--facets` facets,
+//! the three interleaved so host drift hits all. JSON on stdout.
+//!
+//!     cargo run --release -p ldpm-run --example law_kernels -- [--facets N] [--reps R]
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use ldpm_run::law::FacetInput;
+use ldpm_run::law::FacetLaw;
+use ldpm_run::law::cusatis::{Cusatis, CusatisHistory, CusatisParams};
+use ldpm_run::law::lanes::{self, F4, LaneFn, Lanes};
+
+fn seed() -> CusatisParams {
+    CusatisParams {
+        e0: 41000.0,
+        alpha: 0.237,
+        sigma_t: 2.54,
+        lt: 200.0,
+        r_st: 1.85,
+        nt: 1.0,
+        sigma_c0: 150.0,
+        hc0: 0.4,
+        hc1: 0.1,
+        kc0: 2.0,
+        kc1: 1.0,
+        kc2: 5.0,
+        kc3: 0.1,
+        mu0: 0.2,
+        muinf: 0.0,
+        sigma_n0: 600.0,
+        ed: 1.0,
+        beta: 0.0,
+        kt: 0.0,
+        rs: 0.0,
+        rate_effect: false,
+        rate_c0: 1.0,
+        rate_c1: 0.0,
+    }
+}
+
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Inputs and histories of `n` facets: `soft` of them past their tensile strength, `crush`
+/// of them crushed or sliding, the rest in the elastic range (half in tension).
+fn facets(n: usize, soft: f64, crush: f64) -> (Vec<FacetInput>, Vec<CusatisHistory>) {
+    let p = seed();
+    let mut r = Rng(0x9e37_79b9_7f4a_7c15);
+    let crack = p.sigma_t / p.e0;
+    let ec0 = p.sigma_c0 / p.e0;
+    let mut inputs = Vec::with_capacity(n);
+    let mut hist = Vec::with_capacity(n);
+    for f in 0..n {
+        let x = r.next();
+        let (e, h) = if x < soft {
+            let e = [
+                3.0 * crack * (1.0 + r.next()),
+                crack * r.next(),
+                crack * r.next(),
+            ];
+            (e, e[0] * 0.99)
+        } else if x < soft + crush {
+            (
+                [
+                    -2.0 * ec0 * (1.0 + r.next()),
+                    ec0 * r.next(),
+                    ec0 * r.next(),
+                ],
+                0.0,
+            )
+        } else {
+            let s = if r.next() < 0.5 { 0.5 } else { -3.0 };
+            (
+                [
+                    s * crack * r.next(),
+                    0.3 * crack * r.next(),
+                    0.3 * crack * r.next(),
+                ],
+                0.0,
+            )
+        };
+        let eo = e.map(|v| v * 0.999);
+        let so = [e[0].min(0.0) * p.e0 * 0.999, 0.0, 0.0];
+        inputs.push(FacetInput {
+            facet: f,
+            eps: e,
+            eps_old: eo,
+            sigma_old: so,
+            eps_v: e[0] * 0.5,
+            length: 2.0 + 10.0 * r.next(),
+            dt: 1e-7,
+        });
+        hist.push(CusatisHistory {
+            eps_n_max: h,
+            eps_t_max: 0.0,
+            work: 0.0,
+        });
+    }
+    (inputs, hist)
+}
+
+fn arg(name: &str, default: usize) -> usize {
+    let a: Vec<String> = std::env::args().collect();
+    a.iter()
+        .position(|x| x == name)
+        .and_then(|i| a.get(i + 1))
+        .map_or(default, |v| v.parse().expect("a number"))
+}
+
+/// The law on lane groups of a tet's 12 facets at a time, on the lanes `V`.
+struct Block<'a> {
+    law: &'a Cusatis,
+    inputs: &'a [FacetInput],
+    h: &'a mut [CusatisHistory],
+    out: &'a mut [[f64; 3]],
+}
+
+impl LaneFn for Block<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call<V: Lanes>(self) {
+        let chunks = self
+            .inputs
+            .chunks(12)
+            .zip(self.h.chunks_mut(12))
+            .zip(self.out.chunks_mut(12));
+        for ((i, hk), o) in chunks {
+            self.law.stress_block::<V>(black_box(i), hk, o);
+        }
+    }
+}
+
+fn main() {
+    let n = arg("--facets", 2304) / 12 * 12;
+    let reps = arg("--reps", 400);
+    let law = Cusatis::new(seed());
+    let mut rows = Vec::new();
+    for (name, soft, crush) in [
+        ("elastic range", 0.0, 0.0),
+        ("10 % softening", 0.1, 0.0),
+        ("20 % crushed or sliding", 0.0, 0.2),
+    ] {
+        let (inputs, hist0) = facets(n, soft, crush);
+        let mut out = vec![[0.0; 3]; n];
+        let mut best = [f64::INFINITY; 3];
+        for _ in 0..reps {
+            for (k, b) in best.iter_mut().enumerate() {
+                let mut h = hist0.clone();
+                let t = Instant::now();
+                if k == 0 {
+                    for ((i, hk), o) in inputs.iter().zip(&mut h).zip(&mut out) {
+                        *o = law.stress(black_box(i), hk);
+                    }
+                } else {
+                    let b = Block {
+                        law: &law,
+                        inputs: &inputs,
+                        h: &mut h,
+                        out: &mut out,
+                    };
+                    if k == 1 {
+                        b.call::<F4>()
+                    } else {
+                        lanes::dispatch(b)
+                    }
+                }
+                black_box(&out);
+                *b = b.min(t.elapsed().as_secs_f64() * 1e9 / n as f64);
+            }
+        }
+        rows.push(format!(
+            "{{\"mix\": \"{name}\", \"scalar_ns\": {:.2}, \"vector_baseline_ns\": {:.2}, \"vector_best_ns\": {:.2}, \"best_isa\": \"{}\"}}",
+            best[0], best[1], best[2], lanes::isa()
+        ));
+    }
+    println!(
+        "{{\"facets\": {n}, \"reps\": {reps}, \"rows\": [{}]}}",
+        rows.join(", ")
+    );
+}

@@ -1,0 +1,436 @@
+//! The vector kernel against the scalar one (issue 19): the Cusatis law on lanes of facets
+//! whose strain paths take different branches in the same lane group, bit for bit; whole
+//! runs (tension past the peak, compression with crushing and friction) state for state;
+//! and the command line's `--kernel` recorded in summary.json.
+
+mod common;
+
+use std::process::Command;
+
+use ldpm_run::config::RunConfig;
+use ldpm_run::law::FacetInput;
+use ldpm_run::law::FacetLaw;
+use ldpm_run::law::cusatis::{Cusatis, CusatisHistory, CusatisParams, Multipliers};
+use ldpm_run::law::lanes::{self, F4, LaneFn, Lanes};
+use ldpm_run::run::Setup;
+use ldpm_run::solver::{Kernel, Solver, State};
+
+/// The seed material (pipelines/configs/materials/seed.toml).
+fn seed() -> CusatisParams {
+    CusatisParams {
+        e0: 41000.0,
+        alpha: 0.237,
+        sigma_t: 2.54,
+        lt: 200.0,
+        r_st: 1.85,
+        nt: 1.0,
+        sigma_c0: 150.0,
+        hc0: 0.4,
+        hc1: 0.1,
+        kc0: 2.0,
+        kc1: 1.0,
+        kc2: 5.0,
+        kc3: 0.1,
+        mu0: 0.2,
+        muinf: 0.0,
+        sigma_n0: 600.0,
+        ed: 1.0,
+        beta: 0.0,
+        kt: 0.0,
+        rs: 0.0,
+        rate_effect: false,
+        rate_c0: 1.0,
+        rate_c1: 0.0,
+    }
+}
+
+/// xorshift64*: a fixed stream, no dependency.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+/// A tet's 12 facets at a time through `stress_block` on the lanes `V`.
+struct Block<'a> {
+    law: &'a Cusatis,
+    inputs: &'a [FacetInput],
+    h: &'a mut [CusatisHistory],
+    out: &'a mut [[f64; 3]],
+}
+
+impl LaneFn for Block<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call<V: Lanes>(self) {
+        let chunks = self
+            .inputs
+            .chunks(12)
+            .zip(self.h.chunks_mut(12))
+            .zip(self.out.chunks_mut(12));
+        for ((i, h), o) in chunks {
+            self.law.stress_block::<V>(i, h, o);
+        }
+    }
+}
+
+/// What the facets went through, so the test knows each branch was exercised.
+#[derive(Debug, Default)]
+struct Seen {
+    softened: usize,
+    crushed: usize,
+    sliding: usize,
+    failed: usize,
+    elastic: usize,
+}
+
+const FACETS: usize = 96;
+const STEPS: usize = 600;
+
+/// Drives `FACETS` facets along random piecewise-linear strain paths (a new target every 40
+/// steps, from deep compression to ten times the cracking strain, with shear), once facet by
+/// facet through `stress` and once 12 at a time through `stress_block` (on the portable
+/// lanes, or on the widest this CPU has), and asserts the two give the same stresses and
+/// histories, bit for bit, at every step.
+fn compare(law: &Cusatis, elastic: &[bool], seed: u64, portable: bool) -> Seen {
+    let p = *law.params();
+    let mut rng = Rng(seed);
+    let lengths: Vec<f64> = (0..FACETS).map(|_| rng.range(2.0, 320.0)).collect();
+    let crack = p.sigma_t / p.e0;
+    let ec0 = p.sigma_c0 / p.e0;
+    let mut eps = vec![[0.0f64; 3]; FACETS];
+    let mut target = eps.clone();
+    let mut start = eps.clone();
+    let mut sig = vec![vec![[0.0f64; 3]; FACETS]; 2];
+    let mut hist = vec![vec![CusatisHistory::default(); FACETS]; 2];
+    let mut seen = Seen::default();
+    let mut flags = vec![[false; 4]; FACETS];
+    for step in 0..STEPS {
+        if step % 40 == 0 {
+            for f in 0..FACETS {
+                start[f] = eps[f];
+                target[f] = [
+                    rng.range(-3.0 * ec0, 10.0 * crack),
+                    rng.range(-2.0, 2.0) * ec0,
+                    rng.range(-2.0, 2.0) * ec0,
+                ];
+            }
+        }
+        let t = (step % 40 + 1) as f64 / 40.0;
+        let inputs: Vec<FacetInput> = (0..FACETS)
+            .map(|f| {
+                let e = [0, 1, 2].map(|c| start[f][c] + t * (target[f][c] - start[f][c]));
+                // a tenth of the facets see a tet past the volumetric failure strain
+                let eps_v = if f % 10 == 3 && step > STEPS / 2 {
+                    0.25
+                } else {
+                    e[0] * 0.8
+                };
+                FacetInput {
+                    facet: f,
+                    eps: e,
+                    eps_old: eps[f],
+                    sigma_old: sig[0][f],
+                    eps_v,
+                    length: lengths[f],
+                    dt: 1e-7,
+                }
+            })
+            .collect();
+        let scalar: Vec<[f64; 3]> = inputs
+            .iter()
+            .zip(hist[0].iter_mut())
+            .map(|(i, h)| law.stress(i, h))
+            .collect();
+        let mut vector = vec![[0.0; 3]; FACETS];
+        let block = Block {
+            law,
+            inputs: &inputs,
+            h: &mut hist[1],
+            out: &mut vector,
+        };
+        if portable {
+            block.call::<F4>();
+        } else {
+            lanes::dispatch(block);
+        }
+        for f in 0..FACETS {
+            for c in 0..3 {
+                assert!(
+                    scalar[f][c].to_bits() == vector[f][c].to_bits(),
+                    "step {step}, facet {f}, component {c}: scalar {:e}, vector {:e}",
+                    scalar[f][c],
+                    vector[f][c]
+                );
+            }
+            let (a, b) = (hist[0][f], hist[1][f]);
+            assert!(
+                a.eps_n_max.to_bits() == b.eps_n_max.to_bits()
+                    && a.eps_t_max.to_bits() == b.eps_t_max.to_bits()
+                    && a.work.to_bits() == b.work.to_bits(),
+                "step {step}, facet {f}: histories {a:?} and {b:?}"
+            );
+            let (s, e) = (scalar[f], inputs[f].eps);
+            if elastic[f] {
+                continue;
+            }
+            let fl = &mut flags[f];
+            fl[0] |=
+                e[0] > 0.0 && a.eps_n_max > 3.0 * crack && s[0] < 0.9 * p.sigma_t && s[0] > 0.0;
+            fl[1] |= s[0] < -p.sigma_c0 * 1.0001;
+            fl[2] |= s[0] < 0.0 && (s[1] * s[1] + s[2] * s[2]).sqrt() > p.r_st * p.sigma_t;
+            fl[3] |= inputs[f].eps_v > 0.2;
+        }
+        eps = inputs.iter().map(|i| i.eps).collect();
+        sig[0] = scalar;
+        sig[1] = vector;
+    }
+    for (f, fl) in flags.iter().enumerate() {
+        seen.softened += fl[0] as usize;
+        seen.crushed += fl[1] as usize;
+        seen.sliding += fl[2] as usize;
+        seen.failed += fl[3] as usize;
+        seen.elastic += elastic[f] as usize;
+    }
+    seen
+}
+
+fn assert_every_branch(seen: &Seen, what: &str) {
+    assert!(
+        seen.softened > 5 && seen.crushed > 5 && seen.sliding > 5 && seen.failed > 3,
+        "{what}: the paths must take every branch in many facets: {seen:?}"
+    );
+}
+
+#[test]
+fn the_vector_law_is_the_scalar_law_bit_for_bit_on_the_seed_material() {
+    for portable in [false, true] {
+        let seen = compare(&Cusatis::new(seed()), &[false; FACETS], 1, portable);
+        assert_every_branch(&seen, "seed");
+    }
+}
+
+#[test]
+fn the_vector_law_is_the_scalar_law_bit_for_bit_with_every_option_of_the_law() {
+    // n_t ≠ 1 (the power), r_s > 0 (softened cohesion in tension and compression), k_t > 0
+    // (the unloading cut), β, E_d ≠ E_0, μ_∞ > 0, the rate effect
+    let mut p = seed();
+    p.nt = 0.6;
+    p.rs = 0.3;
+    p.kt = 0.4;
+    p.beta = 0.2;
+    p.ed = 1.3;
+    p.muinf = 0.05;
+    p.rate_effect = true;
+    p.rate_c0 = 1e-5;
+    p.rate_c1 = 0.02;
+    for portable in [false, true] {
+        let seen = compare(&Cusatis::new(p), &[false; FACETS], 2, portable);
+        assert_every_branch(&seen, "options");
+    }
+}
+
+#[test]
+fn the_vector_law_is_the_scalar_law_bit_for_bit_with_multipliers_and_elastic_facets() {
+    let mut rng = Rng(7);
+    let mut field = || Some((0..FACETS).map(|_| rng.range(0.6, 1.4)).collect::<Vec<_>>());
+    let mult = Multipliers {
+        e0: field(),
+        sigma_t: field(),
+        sigma_s: field(),
+        sigma_c0: field(),
+    };
+    // elastic facets in runs, so lane groups hold both kinds
+    let elastic: Vec<bool> = (0..FACETS).map(|f| f % 7 < 3).collect();
+    let law = Cusatis::with_multipliers(seed(), mult).with_elastic_facets(elastic.clone());
+    for portable in [false, true] {
+        let seen = compare(&law, &elastic, 3, portable);
+        assert!(seen.elastic > 30, "{seen:?}");
+        assert_every_branch(&seen, "multipliers");
+    }
+}
+
+const RUN: &str = r#"
+[material]
+E0 = 41000.0
+alpha = 0.237
+
+[time]
+t_end = 1.0
+
+[output]
+curve_every = 25
+no_vtk = true
+
+[[plate]]
+name = "bottom"
+set = "z-"
+axis = "z"
+mode = "bonded"
+
+[[plate]]
+name = "top"
+set = "z+"
+axis = "z"
+mode = "bonded"
+velocity = VELOCITY
+ramp = 2e-5
+"#;
+
+/// Runs a 24 mm cube of the seed material for `steps` steps with each kernel, comparing the
+/// whole state every 50 steps; returns the final state.
+fn run_both(velocity: f64, steps: u64) -> State<CusatisHistory> {
+    let tess = common::box_tess([24.0, 24.0, 24.0], 4.0, 11);
+    let law = Cusatis::new(seed());
+    let cfg = RunConfig::from_toml(&RUN.replace("VELOCITY", &format!("{velocity:e}"))).unwrap();
+    let su = Setup::new(&tess, None, cfg, &law, false).unwrap();
+    let mut solvers = [Kernel::Scalar, Kernel::Vector].map(|k| {
+        let mut s = Solver::new(&su.model, &su.constraints, su.dt, su.config.damping.mass);
+        s.kernel = k;
+        s
+    });
+    let mut states: [State<CusatisHistory>; 2] =
+        std::array::from_fn(|_| State::for_constraints(&su.model, &su.constraints));
+    for (solver, s) in solvers.iter_mut().zip(states.iter_mut()) {
+        solver.start(s, &su.model);
+    }
+    for step in 1..=steps {
+        for (solver, s) in solvers.iter_mut().zip(states.iter_mut()) {
+            solver.step(&su.model, &law, &su.constraints, s).unwrap();
+        }
+        if step % 50 == 0 || step == steps {
+            let [a, b] = &states;
+            assert!(a == b, "the kernels' states differ at step {step}");
+        }
+    }
+    let [a, _] = states;
+    a
+}
+
+#[test]
+fn a_cube_pulled_past_its_peak_is_the_same_run_with_either_kernel() {
+    let s = run_both(200.0, 2500);
+    // many facets softened: their largest normal strain is past ten times the cracking strain
+    let p = seed();
+    let cracked = s
+        .history
+        .iter()
+        .filter(|h| h.eps_n_max > 10.0 * p.sigma_t / p.e0)
+        .count();
+    assert!(cracked > 100, "{cracked} facets cracked");
+}
+
+#[test]
+fn a_cube_crushed_with_friction_is_the_same_run_with_either_kernel() {
+    let s = run_both(-1000.0, 2500);
+    let p = seed();
+    let crushed = s.sigma.iter().filter(|x| x[0] < -p.sigma_c0).count();
+    let sliding = s
+        .sigma
+        .iter()
+        .filter(|x| x[0] < 0.0 && x[1].hypot(x[2]) > p.r_st * p.sigma_t)
+        .count();
+    let cracked = s
+        .history
+        .iter()
+        .filter(|h| h.eps_n_max > 10.0 * p.sigma_t / p.e0)
+        .count();
+    assert!(
+        crushed > 10 && sliding > 100 && cracked > 100,
+        "crushed {crushed}, sliding {sliding}, cracked {cracked}"
+    );
+}
+
+fn ldpm_run(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
+        .args(args)
+        .output()
+        .expect("ldpm-run runs")
+}
+
+#[test]
+fn the_kernel_flag_gives_the_same_files_and_is_recorded() {
+    let d = tempfile::tempdir().unwrap();
+    let tess = common::box_tess([24.0, 24.0, 24.0], 4.0, 5);
+    let tp = d.path().join("cube.tess");
+    ldpm_formats::save(
+        &tp,
+        &ldpm_formats::Provenance::new("test", "0", "{}", None),
+        &tess,
+    )
+    .unwrap();
+    let cp = d.path().join("run.toml");
+    let text = RUN
+        .replace("VELOCITY", "200.0")
+        .replace("t_end = 1.0", "t_end = 1e-4")
+        .replace("no_vtk = true", "vtk_every = 400")
+        .replace("E0 = 41000.0\nalpha = 0.237\n", "");
+    std::fs::write(&cp, text).unwrap();
+    let material = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../pipelines/configs/materials/seed.toml"
+    );
+    let mut kernels = Vec::new();
+    for (kernel, threads) in [("scalar", "1"), ("vector", "1"), ("vector", "2")] {
+        let out = d.path().join(format!("{kernel}{threads}"));
+        let o = ldpm_run(&[
+            &tp.to_string_lossy(),
+            "-c",
+            &cp.to_string_lossy(),
+            "-m",
+            material,
+            "-o",
+            &out.to_string_lossy(),
+            "-q",
+            "--threads",
+            threads,
+            "--kernel",
+            kernel,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        kernels.push(summary["timings"]["kernel"].as_str().unwrap().to_string());
+        let mut files: Vec<_> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .filter(|n| n == "curve.csv" || n.ends_with(".vtu") || n.ends_with(".vtp"))
+            .collect();
+        files.sort();
+        assert!(files.iter().any(|f| f.ends_with(".vtu")), "{files:?}");
+        if kernel != "scalar" || threads != "1" {
+            for f in &files {
+                assert!(
+                    std::fs::read(out.join(f)).unwrap()
+                        == std::fs::read(d.path().join("scalar1").join(f)).unwrap(),
+                    "{f} differs from the scalar kernel's ({kernel}, {threads} threads)"
+                );
+            }
+        }
+    }
+    assert_eq!(kernels[0], "scalar/baseline");
+    assert!(
+        kernels[1] == "vector/avx2" || kernels[1] == "vector/baseline",
+        "{}",
+        kernels[1]
+    );
+    let o = ldpm_run(&[
+        &tp.to_string_lossy(),
+        "-c",
+        &cp.to_string_lossy(),
+        "--kernel",
+        "simd",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--kernel"));
+}
