@@ -828,7 +828,7 @@ fn default_gauge_radius() -> f64 {
 }
 
 /// Names of the `curve.csv` columns every run writes (a gauge may not take one).
-pub const CURVE_COLUMNS: [&str; 11] = [
+pub const CURVE_COLUMNS: [&str; 13] = [
     "step",
     "time_s",
     "displacement_mm",
@@ -839,6 +839,8 @@ pub const CURVE_COLUMNS: [&str; 11] = [
     "internal_Nmm",
     "external_Nmm",
     "damping_Nmm",
+    "friction_Nmm",
+    "dissipated_Nmm",
     "balance_error",
 ];
 

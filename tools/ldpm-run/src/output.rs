@@ -40,6 +40,9 @@ pub struct CurveRow {
     pub strain: f64,
     /// Gauge readings, in config order (mm, or strains).
     pub gauges: Vec<f64>,
+    /// Energy dissipated by the facets (fracture, crushing, friction within the material),
+    /// N·mm: the part of the internal work that is not stored (0 for the elastic law).
+    pub dissipated: f64,
 }
 
 /// Appends rows to `curve.csv.part` while the run goes; renamed to `curve.csv` at the end.
@@ -59,6 +62,19 @@ impl CurveWriter {
         let done = dir.join("curve.csv");
         let (file, bytes) = match resume_bytes {
             Some(b) => {
+                // a curve begun by a build with other columns cannot be continued
+                let mut first = String::new();
+                io::BufRead::read_line(&mut io::BufReader::new(File::open(&part)?), &mut first)?;
+                if first != header {
+                    return Err(io::Error::new(
+                        io::ErrorKind::InvalidData,
+                        format!(
+                            "curve.csv.part: its columns ({}) are not this ldpm-run's ({}); finish the run with the build that started it, or start it again",
+                            first.trim_end(),
+                            header.trim_end()
+                        ),
+                    ));
+                }
                 let f = OpenOptions::new().write(true).open(&part)?;
                 f.set_len(b)?;
                 let mut f = f;
@@ -84,7 +100,7 @@ impl CurveWriter {
     pub fn row<H>(&mut self, r: &CurveRow, s: &State<H>) -> io::Result<()> {
         let e = &s.energy;
         let mut line = format!(
-            "{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.3e}",
+            "{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.3e}",
             r.step,
             r.t,
             r.displacement,
@@ -95,6 +111,8 @@ impl CurveWriter {
             e.internal,
             e.external,
             e.damping,
+            e.friction,
+            r.dissipated,
             e.balance_error()
         );
         for g in &r.gauges {

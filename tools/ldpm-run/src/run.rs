@@ -415,6 +415,7 @@ impl Setup {
             stress: reaction / self.area,
             strain: disp / self.height,
             gauges: self.gauges.iter().map(|g| g.value(&s.u)).collect(),
+            dissipated: 0.0,
         }
     }
 
@@ -626,7 +627,7 @@ pub struct RunInputs<'a, L: FacetLaw> {
     /// Law- or specimen-specific results added to `summary.json` under `analysis`.
     pub analysis: &'a (dyn Fn(&State<L::History>) -> Option<Analysis> + Sync),
     /// Energy dissipated in every facet so far (N·mm, internal order), for laws that
-    /// dissipate: the pre-peak dissipation split.
+    /// dissipate: the pre-peak dissipation split and `curve.csv`'s `dissipated_Nmm`.
     pub dissipation: Option<FacetEnergies<'a, L::History>>,
     /// Parameters taken from defaults and declared assumptions (`summary.json` `assumptions`).
     pub assumptions: serde_json::Value,
@@ -819,6 +820,10 @@ pub fn run<L: FacetLaw>(
             || (cfg.time.max_steps > 0 && s.step >= cfg.time.max_steps);
         let mut strength_reached = false;
         if s.step % cfg.output.curve_every == 0 || last {
+            let row = CurveRow {
+                dissipated: dissipated_total(inp, &s),
+                ..row.clone()
+            };
             curve.row(&row, &s).map_err(io_fail(dir))?;
             if inp.law.watches_strength()
                 && let Some((ratio, k)) = elastic_strength(model, inp.law, &s.sigma)
@@ -1156,6 +1161,12 @@ fn summarize<L: FacetLaw>(
         },
     };
     Ok(summary)
+}
+
+/// The energy the facets have dissipated, N·mm (summed in facet order: the same for any
+/// thread count); 0 for a law that does not dissipate.
+fn dissipated_total<L: FacetLaw>(inp: &RunInputs<'_, L>, s: &State<L::History>) -> f64 {
+    inp.dissipation.map_or(0.0, |f| f(s).iter().sum())
 }
 
 /// Loads a tessellation for a run, as an input error when it cannot be read.

@@ -413,6 +413,21 @@ fn resolve(start: &Start) -> Result<Resolved, StageError> {
                     });
                 }
             }
+            // a curve begun by a build with other columns cannot be continued
+            let columns = crate::config::CURVE_COLUMNS.join(",");
+            let part = file("curve.csv.part")?;
+            let first = part.lines().next().unwrap_or("");
+            if !(first == columns || first.starts_with(&format!("{columns},"))) {
+                return Err(StageError::Restart {
+                    dir: dir.clone(),
+                    file: "curve.csv.part".into(),
+                    problem: format!(
+                        "its columns begin '{}', not this ldpm-run's '{columns}' (the run was started by another version); finish it with that version, or start it again",
+                        first.chars().take(200).collect::<String>()
+                    ),
+                });
+            }
+            drop(part);
             let text = file("config.toml")?;
             let record: Option<rundir::InputsRecord> = if dir.join(rundir::INPUTS).exists() {
                 let r: rundir::InputsRecord = serde_json::from_str(&file(rundir::INPUTS)?)

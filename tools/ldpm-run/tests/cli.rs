@@ -548,6 +548,24 @@ fn a_new_run_into_an_old_run_directory_clears_the_old_outputs_first() {
 }
 
 #[test]
+fn a_restart_refuses_a_curve_with_other_columns() {
+    // a run started by a build whose curve.csv had other columns (before the friction and
+    // dissipation columns, say)
+    let d = tempfile::tempdir().unwrap();
+    let (_, _, part, p) = killed_fixture(d.path());
+    let path = part.join("curve.csv.part");
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, text.replacen("friction_Nmm,dissipated_Nmm,", "", 1)).unwrap();
+    let o = ldpm_run(&["--restart", &p, "-q"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("curve.csv.part: its columns begin"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
 fn a_restart_names_the_missing_file() {
     let d = tempfile::tempdir().unwrap();
     let (tess, cfg, part, p) = killed_fixture(d.path());
@@ -710,4 +728,91 @@ fn progress_follows_the_nearest_end_and_is_logged_without_a_terminal() {
     // -q: nothing on stderr
     let o = ldpm_run(&[&tess, "--config", &cfg, "-o", &out, "-q"]);
     assert!(o.status.success() && o.stderr.is_empty(), "{}", stderr(&o));
+}
+
+#[test]
+fn the_energy_balance_plots_from_curve_csv() {
+    // a cube of the seed material crushed between steel platens: friction at the plates and
+    // dissipation in the facets
+    let d = tempfile::tempdir().unwrap();
+    let tess = common::box_tess([24.0, 24.0, 24.0], 4.0, 5);
+    let tp = d.path().join("cube.tess");
+    ldpm_formats::save(
+        &tp,
+        &ldpm_formats::Provenance::new("test", "0", "{}", None),
+        &tess,
+    )
+    .unwrap();
+    let cp = d.path().join("run.toml");
+    let text = format!(
+        "[time]\nt_end = 1e-4\n\n[output]\ncurve_every = 20\nno_vtk = true\n\n[end]\nkinetic_error = 0\nkinetic_warning = 1\n\n{}",
+        common::steel_platens(1000.0, 2e-5)
+    );
+    std::fs::write(&cp, text).unwrap();
+    let material = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../pipelines/configs/materials/seed.toml"
+    );
+    let out = d.path().join("run");
+    let o = ldpm_run(&[
+        &tp.to_string_lossy(),
+        "-c",
+        &cp.to_string_lossy(),
+        "-m",
+        material,
+        "-o",
+        &out.to_string_lossy(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("curve.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+    };
+    let [kin, int, ext, damp, fric, diss, bal] = [
+        "kinetic_Nmm",
+        "internal_Nmm",
+        "external_Nmm",
+        "damping_Nmm",
+        "friction_Nmm",
+        "dissipated_Nmm",
+        "balance_error",
+    ]
+    .map(col);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 10);
+    for r in &rows[1..] {
+        // the balance error of the row, recomputed from the row's own energy columns
+        let stored = r[kin] + r[int] + r[damp] + r[fric];
+        let err = (r[ext] - stored).abs() / r[ext].abs().max(stored.abs()).max(1e-30);
+        assert!(
+            (err - r[bal]).abs() <= 1e-3 * r[bal].abs() + 1e-12,
+            "row {r:?}: balance {err:e} from the columns, {:e} written",
+            r[bal]
+        );
+        assert!(r[diss] >= 0.0 && r[diss] <= r[int] * (1.0 + 1e-9), "{r:?}");
+    }
+    let last = rows.last().unwrap();
+    assert!(
+        last[fric] > 0.0,
+        "the platens dissipated nothing by friction: {last:?}"
+    );
+    assert!(last[diss] > 0.0, "the facets dissipated nothing: {last:?}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let total = summary["analysis"]["dissipated_energy_Nmm"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (last[diss] - total).abs() <= 1e-6 * total,
+        "curve {:e}, summary {total:e}",
+        last[diss]
+    );
 }
