@@ -676,7 +676,7 @@ pub struct Timings {
     /// Threads.
     #[serde(default)]
     pub threads: u64,
-    /// The facet kernel and the instruction set it ran on (`vector/avx2`, `scalar/baseline`;
+    /// The facet kernel that ran and its instruction set (`vector/avx2` or `scalar/baseline`;
     /// empty in summaries written before there was a choice).
     #[serde(default)]
     pub kernel: String,

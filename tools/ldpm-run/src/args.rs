@@ -47,8 +47,9 @@ pub struct Cli {
     #[arg(long)]
     pub t_end: Option<f64>,
     /// The facet kernel: `vector` (the law on four facets at a time, the pass compiled for
-    /// AVX2 where the CPU has it) or `scalar` (one facet at a time). Both give the same
-    /// numbers bit for bit; summary.json records which ran (docs/ldpm-run.md "Kernels").
+    /// AVX2 where the CPU has it; the scalar kernel on a CPU without) or `scalar` (one facet
+    /// at a time). Both give the same numbers bit for bit; summary.json records which ran
+    /// (docs/ldpm-run.md "Kernels").
     #[arg(long, value_name = "KERNEL", default_value = "vector", value_parser = ["vector", "scalar"])]
     pub kernel: String,
     /// Testing aid: exit abruptly after this step, as if killed.

@@ -218,26 +218,20 @@ pub enum Kernel {
     /// One facet at a time ([`FacetLaw::stress`]), compiled for the target's baseline.
     Scalar,
     /// The law on four facets at a time ([`FacetLaw::stress_block`], `law::lanes`), the
-    /// whole pass compiled for AVX2 where the CPU has it (detected at run time) and for the
-    /// baseline elsewhere.
+    /// whole pass compiled for AVX2 where the CPU has it (detected at run time); the scalar
+    /// kernel elsewhere (the portable lanes are slower than the scalar law there).
     #[default]
     Vector,
 }
 
 impl Kernel {
-    /// Its name in outputs.
-    pub fn name(self) -> &'static str {
+    /// What runs on this CPU, as `summary.json` records it: `vector/avx2`, or
+    /// `scalar/baseline` (also for `vector` on a CPU without AVX2, where the portable lanes
+    /// are slower than the scalar law and the scalar law runs).
+    pub fn on_this_cpu(self) -> &'static str {
         match self {
-            Kernel::Scalar => "scalar",
-            Kernel::Vector => "vector",
-        }
-    }
-
-    /// The instruction set the kernel runs on this CPU: `avx2` or `baseline`.
-    pub fn isa(self) -> &'static str {
-        match self {
-            Kernel::Vector if crate::law::lanes::has_avx2() => "avx2",
-            _ => "baseline",
+            Kernel::Vector if crate::law::lanes::has_avx2() => "vector/avx2",
+            _ => "scalar/baseline",
         }
     }
 }
@@ -369,6 +363,10 @@ impl<L: FacetLaw> LaneFn for Block<'_, L> {
     #[inline(always)]
     fn call<V: Lanes>(self) -> f64 {
         self.run::<V, true>()
+    }
+
+    fn fallback(self) -> f64 {
+        self.run::<F4, false>()
     }
 }
 

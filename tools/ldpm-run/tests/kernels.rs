@@ -420,7 +420,7 @@ fn the_kernel_flag_gives_the_same_files_and_is_recorded() {
     }
     assert_eq!(kernels[0], "scalar/baseline");
     assert!(
-        kernels[1] == "vector/avx2" || kernels[1] == "vector/baseline",
+        kernels[1] == "vector/avx2" || kernels[1] == "scalar/baseline",
         "{}",
         kernels[1]
     );

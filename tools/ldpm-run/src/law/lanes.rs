@@ -155,11 +155,17 @@ pub(crate) use avx2::Avx2;
 
 /// A computation written once over [`Lanes`], for [`dispatch`]. Implementations mark `call`
 /// `#[inline(always)]`, so that its body is compiled into the AVX2 entry.
-pub trait LaneFn {
+pub trait LaneFn: Sized {
     /// What it returns.
     type Output;
     /// The computation on the lanes `V`.
     fn call<V: Lanes>(self) -> Self::Output;
+    /// What [`dispatch`] runs where the CPU has no AVX2: the computation on [`F4`], unless
+    /// a scalar version is faster there (the solver's pass: the portable lanes take
+    /// 1.1× the scalar law's time on this x86-64 baseline, docs/BENCHMARK-RECORDS.md).
+    fn fallback(self) -> Self::Output {
+        self.call::<F4>()
+    }
 }
 
 /// Whether this CPU has AVX2 and FMA (detected once; the standard library caches it).
@@ -181,7 +187,7 @@ pub fn isa() -> &'static str {
 }
 
 /// Runs `f` on the widest lanes this CPU has: compiled for AVX2 on [`Avx2`] where the CPU
-/// has it, on [`F4`] (the target's baseline) elsewhere. The only way to reach [`Avx2`].
+/// has it, [`LaneFn::fallback`] elsewhere. The only way to reach [`Avx2`].
 #[inline]
 pub fn dispatch<F: LaneFn>(f: F) -> F::Output {
     #[cfg(target_arch = "x86_64")]
@@ -189,7 +195,7 @@ pub fn dispatch<F: LaneFn>(f: F) -> F::Output {
         // SAFETY: the CPU has AVX2 and FMA (checked just above).
         return unsafe { call_avx2(f) };
     }
-    f.call::<F4>()
+    f.fallback()
 }
 
 #[cfg(target_arch = "x86_64")]
