@@ -2,7 +2,8 @@
 # ldpm-run benchmark: facet throughput (elastic and full law) on the tessellated seed cube
 # (150 mm, d0 = 4, IRPP), per-step time and peak memory, beside Yade's CPM model (cost per
 # interaction per step) in the same run. Prints a Markdown section on stdout.
-# Knobs: STEPS (default 300), D0 (the cube's d0, default the mix's 4 mm), PEAK, PEAK_ALL,
+# Knobs: STEPS (default 300), REPS (throughput rows: best of REPS runs, default 3), D0 (the
+# cube's d0, default the mix's 4 mm), PEAK, PEAK_ALL,
 # PEAK_UNSCALED, PEAK_T_END (below). BENCH_SMOKE=1: d0 = 8 mm, 120 steps, the peak rows
 # (all three specimens) cut at 120 steps, nothing installed (bench/lib.sh).
 set -euo pipefail
@@ -11,6 +12,8 @@ cd "$(dirname "$0")/.."
 BIN=${BIN:-target/release}
 if smoke; then STEPS=${STEPS:-120}; D0=${D0:-8}; PEAK_ALL=${PEAK_ALL:-1}; fi
 STEPS=${STEPS:-300}
+if smoke; then REPS=${REPS:-1}; fi
+REPS=${REPS:-3}
 D0_ARGS=()
 if [ -n "${D0:-}" ]; then D0_ARGS=(--d0 "$D0"); fi
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
@@ -30,13 +33,21 @@ row() { # law threads law-file kernel
   if [ -x /usr/bin/time ]; then timer=(/usr/bin/time -o "$out.rss" -f '%M'); fi
   # A few hundred steps into the ramp the kinetic energy is still a large share of the
   # external work: the quasi-static end check means nothing for a throughput probe.
-  if ! "${timer[@]}" "$BIN/ldpm-run" "$tmp/cube.tess" --material "$3" \
-       --config "$tmp/run.toml" -o "$out" --threads "$2" --kernel "$kernel" -q --json \
-       --set end.kinetic_error=0 --set end.kinetic_warning=1 > "$out.json" 2> "$out.err"; then
-    echo "bench/ldpm-run.sh: ldpm-run ($1, $2 threads, $kernel kernel) failed:" >&2
-    cat "$out.err" >&2
-    exit 1
-  fi
+  # Best of REPS runs (a shared VM's speed drifts from one run to the next).
+  local rep best=
+  for rep in $(seq "$REPS"); do
+    if ! "${timer[@]}" "$BIN/ldpm-run" "$tmp/cube.tess" --material "$3" \
+         --config "$tmp/run.toml" -o "$out" --threads "$2" --kernel "$kernel" -q --json \
+         --set end.kinetic_error=0 --set end.kinetic_warning=1 > "$out.try.json" 2> "$out.err"; then
+      echo "bench/ldpm-run.sh: ldpm-run ($1, $2 threads, $kernel kernel) failed:" >&2
+      cat "$out.err" >&2
+      exit 1
+    fi
+    t=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["timings"]["per_step_s"])' "$out.try.json")
+    if [ -z "$best" ] || python3 -c 'import sys; sys.exit(not float(sys.argv[1]) < float(sys.argv[2]))' "$t" "$best"; then
+      best=$t; mv "$out.try.json" "$out.json"
+    fi
+  done
   if [ -f "$out.rss" ]; then rss=$(tail -1 "$out.rss"); fi
   python3 - "$1" "$2" "$rss" "$out.json" <<'PY'
 import json, sys
@@ -74,7 +85,7 @@ print()
 print("Vector kernel against scalar (scalar time / vector time, same run): " + ", ".join(parts) + ".")
 PY
 echo
-echo "Wall time of the step loop only (setup, the stable-step estimate and file I/O excluded); peak RSS of the whole process, no VTK snapshots. The two kernels give the same numbers bit for bit (tools/ldpm-run/tests/kernels.rs); kernel/ISA as summary.json records it."
+echo "Wall time of the step loop only (setup, the stable-step estimate and file I/O excluded), best of $REPS runs each; peak RSS of the whole process, no VTK snapshots. The two kernels give the same numbers bit for bit (tools/ldpm-run/tests/kernels.rs); kernel/ISA as summary.json records it."
 echo
 # The memory-bandwidth limit beside it (issue 19): a STREAM-like triad and the kinematics-only
 # pass (tools/ldpm-run/examples/bandwidth.rs), 1 and 2 threads, and each law's rows above as
