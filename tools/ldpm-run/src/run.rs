@@ -248,7 +248,8 @@ pub fn progress_of(
     f.clamp(0.0, 1.0)
 }
 
-fn largest_particle(tess: &Tessellation) -> f64 {
+/// d_a of a tessellation: its largest node diameter, mm.
+pub fn largest_particle(tess: &Tessellation) -> f64 {
     tess.nodes.diameters.iter().copied().fold(0.0, f64::max)
 }
 

@@ -802,21 +802,28 @@ fn build<L: FacetLaw>(
     make_law: impl FnOnce(&crate::model::Model) -> L,
 ) -> Result<(Setup, L), StageError> {
     let vertices = (!config.output.no_vtk).then(|| crate::model::facet_vertices(&tess));
-    let r = Setup::with_law(
-        &tess,
-        vertices.as_deref(),
+    let model = crate::model::Model::new(&tess, vertices.as_deref());
+    // The tessellation is not needed once the model holds what the run reads: freed before
+    // the stable-step estimate, whose scratch would otherwise stack on it (the process's
+    // peak memory; docs/BENCHMARK-RECORDS.md "Peak memory").
+    let (specimen, largest) = (tess.specimen.clone(), crate::run::largest_particle(&tess));
+    drop(vertices);
+    drop(tess);
+    let law = make_law(&model);
+    let setup = Setup::from_model(
+        model,
+        &specimen,
+        largest,
         config,
-        make_law,
+        &law,
         ctx.job.options.force_dt,
     )
     .map_err(|source| StageError::Setup {
         config: ctx.r.name.clone(),
         tess: ctx.r.tess.clone(),
         source,
-    });
-    drop(vertices);
-    drop(tess);
-    r
+    })?;
+    Ok((setup, law))
 }
 
 type Arrays<'a, H> = &'a (dyn Fn(&State<H>) -> crate::output::ExtraFacetArrays + Sync);
