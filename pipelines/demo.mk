@@ -16,6 +16,9 @@ BEAMCFG  := pipelines/configs/runs/demo_beam_bending.toml
 BEAMZONES := pipelines/configs/specimens/demo_beam40x40x160_adaptive.toml
 
 FIELD_N ?= 64
+# the fields' .vti in mm of the 50 mm demo cube they govern (rfgen --domain), so that they
+# overlay cube_pggf.vtp and the runs in ParaView
+FIELD_DOMAIN := 50
 
 # One line per stage: recipes are not echoed (`make demo V=1` echoes them), and the tools
 # whose reports run to several lines write them to a `.log` beside their output.
@@ -36,11 +39,11 @@ correlation: $(OUT)/mmed.json $(OUT)/mmed_surf.json $(OUT)/mmed_sweep.csv
 
 $(OUT)/random_a3.field:
 	@mkdir -p $(OUT)
-	$(RFGEN) random --dim 3 --n $(FIELD_N) --a 3 --seed 2019 -q -o $@ --vtk $(OUT)/random_a3.vti
+	$(RFGEN) random --dim 3 --n $(FIELD_N) --a 3 --seed 2019 -q -o $@ --vtk $(OUT)/random_a3.vti --domain $(FIELD_DOMAIN)
 
 $(OUT)/gradient_z.field:
 	@mkdir -p $(OUT)
-	$(RFGEN) gradient --dim 3 --n $(FIELD_N) --axis z --sign + -q -o $@ --vtk $(OUT)/gradient_z.vti
+	$(RFGEN) gradient --dim 3 --n $(FIELD_N) --axis z --sign + -q -o $@ --vtk $(OUT)/gradient_z.vti --domain $(FIELD_DOMAIN)
 
 # Correlation length (MMED) of a 2D field, with the overlay of fitted circles and links.
 $(OUT)/random2d_power_a3.field:

@@ -74,6 +74,12 @@ pub(crate) struct Common {
     /// Also write the field as VTK ImageData (`.vti`), same naming rule as --output.
     #[arg(long)]
     pub(crate) vtk: Option<PathBuf>,
+    /// With --vtk: write the `.vti` in mm of the specimen the field will govern, MM being
+    /// its largest dimension (place maps a field onto [0, MM]³), so that it overlays the
+    /// specimen's particles and runs in ParaView; default: the unit box. The `.field` is
+    /// unchanged.
+    #[arg(long, value_name = "MM", requires = "vtk")]
+    pub(crate) domain: Option<f64>,
     #[command(flatten)]
     pub(crate) shared: Shared,
 }

@@ -30,6 +30,7 @@ fn outputs(c: &Common) -> Outputs {
     Outputs {
         field: c.output.clone(),
         vtk: c.vtk.clone(),
+        vtk_domain_mm: c.domain,
     }
 }
 

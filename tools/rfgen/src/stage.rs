@@ -26,6 +26,9 @@ pub struct Outputs {
     pub field: PathBuf,
     /// The `.vti` beside it, same naming rule.
     pub vtk: Option<PathBuf>,
+    /// The `.vti` in mm of the box `[0, d]³` the field governs (d: the largest dimension of
+    /// the specimen it is placed into), instead of the unit box.
+    pub vtk_domain_mm: Option<f64>,
 }
 
 /// Realizations of a Gaussian random field.
@@ -127,6 +130,13 @@ fn check_outputs(out: &Outputs) -> Result<(), StageError> {
     if let Some(v) = &out.vtk {
         check_output_kind(v, "the VTK image of a field", &["vti"]).map_err(StageError::Output)?;
     }
+    if let Some(d) = out.vtk_domain_mm
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(StageError::Output(format!(
+            "the .vti's domain {d} mm: must be a positive number (the largest dimension of the specimen the field governs)"
+        )));
+    }
     for p in std::iter::once(&out.field).chain(&out.vtk) {
         ldpm_formats::container::check_file_output(&realization_path(p, 0, 1))
             .map_err(StageError::Output)?;
@@ -145,11 +155,12 @@ fn write_field(
     let checksum = save(&path, prov, field)?;
     let vtk_path = out.vtk.as_ref().map(|v| realization_path(v, r, count));
     if let Some(v) = &vtk_path {
-        vtk::write_field_vti(v, field, "value")?;
+        vtk::write_field_vti(v, field, "value", out.vtk_domain_mm)?;
     }
     Ok(json!({
         "path": path,
         "vtk": vtk_path,
+        "vtk_domain_mm": out.vtk_domain_mm,
         "checksum": ldpm_formats::container::checksum_hex(checksum),
         "shape": field.shape,
         "stats": { "min": field.stats.min, "max": field.stats.max,

@@ -92,6 +92,60 @@ fn realizations_get_one_file_each_and_vti_has_true_extent() {
 }
 
 #[test]
+fn a_vti_with_a_domain_overlays_its_specimen_in_mm() {
+    let d = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "random", "--n", "32", "--json", "-o", "f.field", "--vtk", "f.vti",
+        ];
+        args.extend_from_slice(extra);
+        Command::new(env!("CARGO_BIN_EXE_rfgen"))
+            .current_dir(d.path())
+            .args(&args)
+            .output()
+            .unwrap()
+    };
+    // the seed cube: 150 mm, 32 samples a side → cells of 150/32 mm, the first centre at half
+    let o = run(&["--domain", "150"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let vti = std::fs::read_to_string(d.path().join("f.vti")).unwrap();
+    assert!(
+        vti.contains(r#"Spacing="4.6875 4.6875 4.6875""#),
+        "{}",
+        &vti[..300]
+    );
+    assert!(
+        vti.contains(r#"Origin="2.34375 2.34375 2.34375""#),
+        "{}",
+        &vti[..300]
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["files"][0]["vtk_domain_mm"].as_f64(), Some(150.0));
+    let field = std::fs::read(d.path().join("f.field")).unwrap();
+    // without it, the unit box; the field itself is the same
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let vti = std::fs::read_to_string(d.path().join("f.vti")).unwrap();
+    assert!(
+        vti.contains(r#"Spacing="0.03125 0.03125 0.03125""#),
+        "{}",
+        &vti[..300]
+    );
+    assert_eq!(std::fs::read(d.path().join("f.field")).unwrap(), field);
+    // refusals: not positive; without --vtk
+    let o = run(&["--domain", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("domain"), "{}", stderr(&o));
+    let o = Command::new(env!("CARGO_BIN_EXE_rfgen"))
+        .current_dir(d.path())
+        .args(["random", "--n", "8", "-o", "g.field", "--domain", "100"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--vtk"), "{}", stderr(&o));
+}
+
+#[test]
 fn gradient_combine_and_info() {
     let d = tempfile::tempdir().unwrap();
     let g = p(d.path(), "g.field");
