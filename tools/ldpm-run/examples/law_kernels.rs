@@ -13,34 +13,20 @@ use std::time::Instant;
 use ldpm_run::law::FacetInput;
 use ldpm_run::law::FacetLaw;
 use ldpm_run::law::cusatis::{Cusatis, CusatisHistory, CusatisParams};
-use ldpm_run::law::lanes::{self, F4, LaneFn, Lanes};
+use ldpm_run::law::lanes;
 
+/// The seed material preset (pipelines/configs/materials/seed.toml).
 fn seed() -> CusatisParams {
-    CusatisParams {
-        e0: 41000.0,
-        alpha: 0.237,
-        sigma_t: 2.54,
-        lt: 200.0,
-        r_st: 1.85,
-        nt: 1.0,
-        sigma_c0: 150.0,
-        hc0: 0.4,
-        hc1: 0.1,
-        kc0: 2.0,
-        kc1: 1.0,
-        kc2: 5.0,
-        kc3: 0.1,
-        mu0: 0.2,
-        muinf: 0.0,
-        sigma_n0: 600.0,
-        ed: 1.0,
-        beta: 0.0,
-        kt: 0.0,
-        rs: 0.0,
-        rate_effect: false,
-        rate_c0: 1.0,
-        rate_c1: 0.0,
-    }
+    let text = ldpm_run::config::merge_material_preset(
+        "[time]\nt_end = 1e-4\n",
+        include_str!("../../../pipelines/configs/materials/seed.toml"),
+    )
+    .expect("the seed preset merges");
+    ldpm_run::config::RunConfig::from_toml(&text)
+        .expect("the seed preset parses")
+        .material
+        .cusatis()
+        .expect("the seed preset is a Cusatis material")
 }
 
 struct Rng(u64);
@@ -120,29 +106,6 @@ fn arg(name: &str, default: usize) -> usize {
         .map_or(default, |v| v.parse().expect("a number"))
 }
 
-/// The law on lane groups of a tet's 12 facets at a time, on the lanes `V`.
-struct Block<'a> {
-    law: &'a Cusatis,
-    inputs: &'a [FacetInput],
-    h: &'a mut [CusatisHistory],
-    out: &'a mut [[f64; 3]],
-}
-
-impl LaneFn for Block<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn call<V: Lanes>(self) {
-        let chunks = self
-            .inputs
-            .chunks(12)
-            .zip(self.h.chunks_mut(12))
-            .zip(self.out.chunks_mut(12));
-        for ((i, hk), o) in chunks {
-            self.law.stress_block::<V>(black_box(i), hk, o);
-        }
-    }
-}
-
 fn main() {
     let n = arg("--facets", 2304) / 12 * 12;
     let reps = arg("--reps", 400);
@@ -165,17 +128,7 @@ fn main() {
                         *o = law.stress(black_box(i), hk);
                     }
                 } else {
-                    let b = Block {
-                        law: &law,
-                        inputs: &inputs,
-                        h: &mut h,
-                        out: &mut out,
-                    };
-                    if k == 1 {
-                        b.call::<F4>()
-                    } else {
-                        lanes::dispatch(b)
-                    }
+                    ldpm_run::law::stress_blocks(&law, &inputs, &mut h, &mut out, k == 1);
                 }
                 black_box(&out);
                 *b = b.min(t.elapsed().as_secs_f64() * 1e9 / n as f64);

@@ -6,16 +6,7 @@ mod common;
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn ldpm_run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::{ldpm_run, stderr};
 
 const RUN: &str = r#"
 [material]
@@ -45,20 +36,14 @@ ramp = 2e-5
 "#;
 
 fn fixture(dir: &Path) -> (String, String) {
-    let tess = common::box_tess([24.0, 24.0, 24.0], 4.0, 5);
-    let tp = dir.join("cube.tess");
-    ldpm_formats::save(
-        &tp,
-        &ldpm_formats::Provenance::new("test", "0", "{}", None),
-        &tess,
-    )
-    .unwrap();
+    let tp = common::save_tess(
+        dir,
+        "cube.tess",
+        &common::box_tess([24.0, 24.0, 24.0], 4.0, 5),
+    );
     let cp = dir.join("run.toml");
     std::fs::write(&cp, RUN).unwrap();
-    (
-        tp.to_string_lossy().into_owned(),
-        cp.to_string_lossy().into_owned(),
-    )
+    (tp, cp.to_string_lossy().into_owned())
 }
 
 #[test]
@@ -735,27 +720,21 @@ fn the_energy_balance_plots_from_curve_csv() {
     // a cube of the seed material crushed between steel platens: friction at the plates and
     // dissipation in the facets
     let d = tempfile::tempdir().unwrap();
-    let tess = common::box_tess([24.0, 24.0, 24.0], 4.0, 5);
-    let tp = d.path().join("cube.tess");
-    ldpm_formats::save(
-        &tp,
-        &ldpm_formats::Provenance::new("test", "0", "{}", None),
-        &tess,
-    )
-    .unwrap();
+    let tp = common::save_tess(
+        d.path(),
+        "cube.tess",
+        &common::box_tess([24.0, 24.0, 24.0], 4.0, 5),
+    );
     let cp = d.path().join("run.toml");
     let text = format!(
         "[time]\nt_end = 1e-4\n\n[output]\ncurve_every = 20\nno_vtk = true\n\n[end]\nkinetic_error = 0\nkinetic_warning = 1\n\n{}",
         common::steel_platens(1000.0, 2e-5)
     );
     std::fs::write(&cp, text).unwrap();
-    let material = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../pipelines/configs/materials/seed.toml"
-    );
+    let material = common::SEED_MATERIAL_PATH;
     let out = d.path().join("run");
     let o = ldpm_run(&[
-        &tp.to_string_lossy(),
+        &tp,
         "-c",
         &cp.to_string_lossy(),
         "-m",

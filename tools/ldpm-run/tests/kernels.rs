@@ -5,43 +5,15 @@
 
 mod common;
 
-use std::process::Command;
-
 use ldpm_run::config::RunConfig;
 use ldpm_run::law::FacetInput;
 use ldpm_run::law::FacetLaw;
 use ldpm_run::law::cusatis::{Cusatis, CusatisHistory, CusatisParams, Multipliers};
-use ldpm_run::law::lanes::{self, F4, LaneFn, Lanes};
 use ldpm_run::run::Setup;
 use ldpm_run::solver::{Kernel, Solver, State};
 
-/// The seed material (pipelines/configs/materials/seed.toml).
 fn seed() -> CusatisParams {
-    CusatisParams {
-        e0: 41000.0,
-        alpha: 0.237,
-        sigma_t: 2.54,
-        lt: 200.0,
-        r_st: 1.85,
-        nt: 1.0,
-        sigma_c0: 150.0,
-        hc0: 0.4,
-        hc1: 0.1,
-        kc0: 2.0,
-        kc1: 1.0,
-        kc2: 5.0,
-        kc3: 0.1,
-        mu0: 0.2,
-        muinf: 0.0,
-        sigma_n0: 600.0,
-        ed: 1.0,
-        beta: 0.0,
-        kt: 0.0,
-        rs: 0.0,
-        rate_effect: false,
-        rate_c0: 1.0,
-        rate_c1: 0.0,
-    }
+    common::seed_params()
 }
 
 /// xorshift64*: a fixed stream, no dependency.
@@ -57,29 +29,6 @@ impl Rng {
 
     fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next()
-    }
-}
-
-/// A tet's 12 facets at a time through `stress_block` on the lanes `V`.
-struct Block<'a> {
-    law: &'a Cusatis,
-    inputs: &'a [FacetInput],
-    h: &'a mut [CusatisHistory],
-    out: &'a mut [[f64; 3]],
-}
-
-impl LaneFn for Block<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn call<V: Lanes>(self) {
-        let chunks = self
-            .inputs
-            .chunks(12)
-            .zip(self.h.chunks_mut(12))
-            .zip(self.out.chunks_mut(12));
-        for ((i, h), o) in chunks {
-            self.law.stress_block::<V>(i, h, o);
-        }
     }
 }
 
@@ -152,17 +101,7 @@ fn compare(law: &Cusatis, elastic: &[bool], seed: u64, portable: bool) -> Seen {
             .map(|(i, h)| law.stress(i, h))
             .collect();
         let mut vector = vec![[0.0; 3]; FACETS];
-        let block = Block {
-            law,
-            inputs: &inputs,
-            h: &mut hist[1],
-            out: &mut vector,
-        };
-        if portable {
-            block.call::<F4>();
-        } else {
-            lanes::dispatch(block);
-        }
+        ldpm_run::law::stress_blocks(law, &inputs, &mut hist[1], &mut vector, portable);
         for f in 0..FACETS {
             for c in 0..3 {
                 assert!(
@@ -350,24 +289,14 @@ fn a_cube_crushed_with_friction_is_the_same_run_with_either_kernel() {
     );
 }
 
-fn ldpm_run(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
-        .args(args)
-        .output()
-        .expect("ldpm-run runs")
-}
-
 #[test]
 fn the_kernel_flag_gives_the_same_files_and_is_recorded() {
     let d = tempfile::tempdir().unwrap();
-    let tess = common::box_tess([24.0, 24.0, 24.0], 4.0, 5);
-    let tp = d.path().join("cube.tess");
-    ldpm_formats::save(
-        &tp,
-        &ldpm_formats::Provenance::new("test", "0", "{}", None),
-        &tess,
-    )
-    .unwrap();
+    let tp = common::save_tess(
+        d.path(),
+        "cube.tess",
+        &common::box_tess([24.0, 24.0, 24.0], 4.0, 5),
+    );
     let cp = d.path().join("run.toml");
     let text = RUN
         .replace("VELOCITY", "200.0")
@@ -375,15 +304,12 @@ fn the_kernel_flag_gives_the_same_files_and_is_recorded() {
         .replace("no_vtk = true", "vtk_every = 400")
         .replace("E0 = 41000.0\nalpha = 0.237\n", "");
     std::fs::write(&cp, text).unwrap();
-    let material = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../pipelines/configs/materials/seed.toml"
-    );
+    let material = common::SEED_MATERIAL_PATH;
     let mut kernels = Vec::new();
     for (kernel, threads) in [("scalar", "1"), ("vector", "1"), ("vector", "2")] {
         let out = d.path().join(format!("{kernel}{threads}"));
-        let o = ldpm_run(&[
-            &tp.to_string_lossy(),
+        let o = common::ldpm_run(&[
+            &tp,
             "-c",
             &cp.to_string_lossy(),
             "-m",
@@ -396,7 +322,7 @@ fn the_kernel_flag_gives_the_same_files_and_is_recorded() {
             "--kernel",
             kernel,
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(o.status.success(), "{}", common::stderr(&o));
         let summary: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
                 .unwrap();
@@ -424,13 +350,7 @@ fn the_kernel_flag_gives_the_same_files_and_is_recorded() {
         "{}",
         kernels[1]
     );
-    let o = ldpm_run(&[
-        &tp.to_string_lossy(),
-        "-c",
-        &cp.to_string_lossy(),
-        "--kernel",
-        "simd",
-    ]);
+    let o = common::ldpm_run(&[&tp, "-c", &cp.to_string_lossy(), "--kernel", "simd"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--kernel"));
+    assert!(common::stderr(&o).contains("--kernel"));
 }

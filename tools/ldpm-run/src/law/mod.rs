@@ -74,3 +74,43 @@ pub trait FacetLaw: Sync {
         None
     }
 }
+
+/// Stresses of many facets through [`FacetLaw::stress_block`], a tet's 12 at a time, on the
+/// widest lanes this CPU has ([`lanes::dispatch`]) or, with `portable`, on [`lanes::F4`]:
+/// the law as the solver's vector kernel runs it, for tests and benchmarks of the law alone.
+pub fn stress_blocks<L: FacetLaw>(
+    law: &L,
+    inputs: &[FacetInput],
+    history: &mut [L::History],
+    out: &mut [[f64; 3]],
+    portable: bool,
+) {
+    struct Blocks<'a, L: FacetLaw> {
+        law: &'a L,
+        inputs: &'a [FacetInput],
+        history: &'a mut [L::History],
+        out: &'a mut [[f64; 3]],
+    }
+    impl<L: FacetLaw> lanes::LaneFn for Blocks<'_, L> {
+        type Output = ();
+        #[inline(always)]
+        fn call<V: lanes::Lanes>(self) {
+            let n = ldpm_formats::tessellation::FACETS_PER_TET;
+            let groups = self.inputs.chunks(n).zip(self.history.chunks_mut(n));
+            for ((i, h), o) in groups.zip(self.out.chunks_mut(n)) {
+                self.law.stress_block::<V>(std::hint::black_box(i), h, o);
+            }
+        }
+    }
+    let b = Blocks {
+        law,
+        inputs,
+        history,
+        out,
+    };
+    if portable {
+        lanes::LaneFn::call::<lanes::F4>(b)
+    } else {
+        lanes::dispatch(b)
+    }
+}

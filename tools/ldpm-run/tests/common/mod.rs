@@ -162,3 +162,45 @@ ramp = 4e-4
     let lateral: f64 = su.gauges.iter().map(|g| g.value(&s.u)).sum::<f64>() / 6.0;
     (sigma / strain, lateral / strain)
 }
+
+/// The seed material preset (pipelines/configs/materials/seed.toml), as a path and as text.
+pub const SEED_MATERIAL_PATH: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../pipelines/configs/materials/seed.toml"
+);
+pub const SEED_MATERIAL: &str = include_str!("../../../../pipelines/configs/materials/seed.toml");
+
+/// The Cusatis parameters of the seed material preset.
+pub fn seed_params() -> ldpm_run::law::cusatis::CusatisParams {
+    let text = ldpm_run::config::merge_material_preset(ELASTIC_CONFIG, SEED_MATERIAL).unwrap();
+    RunConfig::from_toml(&text)
+        .unwrap()
+        .material
+        .cusatis()
+        .unwrap()
+}
+
+/// Writes `tess` as `dir/name` (a test provenance); returns the path as text.
+pub fn save_tess(dir: &std::path::Path, name: &str, tess: &Tessellation) -> String {
+    let p = dir.join(name);
+    ldpm_formats::save(
+        &p,
+        &ldpm_formats::Provenance::new("test", "0", "{}", None),
+        tess,
+    )
+    .unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+/// Runs the `ldpm-run` binary.
+pub fn ldpm_run(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_ldpm-run"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// A process's stderr as text.
+pub fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
