@@ -8,7 +8,8 @@
 //! ```
 //!
 //! Prints one JSON object: `triad_gb_s` (best of 10, arrays of 3 × 64 MiB, far above the
-//! caches; 24 bytes per element as STREAM counts them), `kinematics_ns_per_facet_step`, and
+//! caches; 24 bytes per element as STREAM counts them), `kinematics_ns_per_facet_step` (best
+//! of 3 passes of `--steps` steps), and
 //! per law (`kinematics`, `elastic`, `cusatis`) the bytes a step moves per facet and the
 //! bound `bytes / triad bandwidth` in ns.
 //!
@@ -135,13 +136,18 @@ fn main() {
                 .step(&su.model, &law, &su.constraints, &mut s)
                 .unwrap();
         }
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            solver
-                .step(&su.model, &law, &su.constraints, &mut s)
-                .unwrap();
+        // best of 3 passes of `steps` steps, as the bench's law rows (a shared VM drifts)
+        let mut best = f64::INFINITY;
+        for _ in 0..3 {
+            let t0 = Instant::now();
+            for _ in 0..steps {
+                solver
+                    .step(&su.model, &law, &su.constraints, &mut s)
+                    .unwrap();
+            }
+            best = best.min(t0.elapsed().as_secs_f64());
         }
-        t0.elapsed().as_secs_f64() * 1e9 / (steps as f64 * su.model.facet_count() as f64)
+        best * 1e9 / (steps as f64 * su.model.facet_count() as f64)
     });
     let gb = triad_gb_s(threads);
     let m = &su.model;
