@@ -34,25 +34,24 @@ row() { # law threads law-file kernel
   # A few hundred steps into the ramp the kinetic energy is still a large share of the
   # external work: the quasi-static end check means nothing for a throughput probe.
   # Best of REPS runs (a shared VM's speed drifts from one run to the next).
-  local rep best=
+  local rep
   for rep in $(seq "$REPS"); do
     if ! "${timer[@]}" "$BIN/ldpm-run" "$tmp/cube.tess" --material "$3" \
          --config "$tmp/run.toml" -o "$out" --threads "$2" --kernel "$kernel" -q --json \
-         --set end.kinetic_error=0 --set end.kinetic_warning=1 > "$out.try.json" 2> "$out.err"; then
+         --set end.kinetic_error=0 --set end.kinetic_warning=1 > "$out.$rep.json" 2> "$out.err"; then
       echo "bench/ldpm-run.sh: ldpm-run ($1, $2 threads, $kernel kernel) failed:" >&2
       cat "$out.err" >&2
       exit 1
     fi
-    t=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["timings"]["per_step_s"])' "$out.try.json")
-    if [ -z "$best" ] || python3 -c 'import sys; sys.exit(not float(sys.argv[1]) < float(sys.argv[2]))' "$t" "$best"; then
-      best=$t; mv "$out.try.json" "$out.json"
-    fi
   done
   if [ -f "$out.rss" ]; then rss=$(tail -1 "$out.rss"); fi
-  python3 - "$1" "$2" "$rss" "$out.json" <<'PY'
-import json, sys
-law, threads, rss, path = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
-d = json.load(open(path))
+  # the fastest of the runs is the row (and $out.json, which the bound table reads)
+  python3 - "$1" "$2" "$rss" "$out" "$REPS" <<'PY'
+import json, shutil, sys
+law, threads, rss, out, reps = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], int(sys.argv[5])
+runs = [(json.load(open(f"{out}.{r}.json")), f"{out}.{r}.json") for r in range(1, reps + 1)]
+d, best = min(runs, key=lambda x: x[0]["timings"]["per_step_s"])
+shutil.copy(best, f"{out}.json")
 f = d["model"]["facets"]
 t = d["timings"]
 mem = "– | –" if rss == "-" else f"{float(rss)/1024:.0f} | {float(rss)*1024/f:.0f}"

@@ -62,19 +62,6 @@ impl CurveWriter {
         let done = dir.join("curve.csv");
         let (file, bytes) = match resume_bytes {
             Some(b) => {
-                // a curve begun by a build with other columns cannot be continued
-                let mut first = String::new();
-                io::BufRead::read_line(&mut io::BufReader::new(File::open(&part)?), &mut first)?;
-                if first != header {
-                    return Err(io::Error::new(
-                        io::ErrorKind::InvalidData,
-                        format!(
-                            "curve.csv.part: its columns ({}) are not this ldpm-run's ({}); finish the run with the build that started it, or start it again",
-                            first.trim_end(),
-                            header.trim_end()
-                        ),
-                    ));
-                }
                 let f = OpenOptions::new().write(true).open(&part)?;
                 f.set_len(b)?;
                 let mut f = f;

@@ -248,8 +248,7 @@ pub fn progress_of(
     f.clamp(0.0, 1.0)
 }
 
-/// d_a of a tessellation: its largest node diameter, mm.
-pub fn largest_particle(tess: &Tessellation) -> f64 {
+fn largest_particle(tess: &Tessellation) -> f64 {
     tess.nodes.diameters.iter().copied().fold(0.0, f64::max)
 }
 
@@ -286,24 +285,24 @@ impl Setup {
     }
 
     /// As [`new`](Self::new), with a law made from the model (for laws whose per-facet data
-    /// follow the model's internal facet order, e.g. material multipliers).
+    /// follow the model's internal facet order, e.g. material multipliers), taking the
+    /// tessellation and freeing it as soon as the model holds what the run reads: before the
+    /// stable-step estimate, whose scratch would otherwise stack on it (the process's peak
+    /// memory, docs/BENCHMARK-RECORDS.md "Peak memory"). The facet triangles for VTK output
+    /// are recomputed from it unless `output.no_vtk`.
     pub fn with_law<L: FacetLaw>(
-        tess: &Tessellation,
-        facet_vertices: Option<&[[[f64; 3]; 3]]>,
+        tess: Tessellation,
         config: RunConfig,
         make_law: impl FnOnce(&Model) -> L,
         force_dt: bool,
     ) -> Result<(Self, L), RunError> {
-        let model = Model::new(tess, facet_vertices);
+        let vertices = (!config.output.no_vtk).then(|| crate::model::facet_vertices(&tess));
+        let model = Model::new(&tess, vertices.as_deref());
+        let (specimen, largest) = (tess.specimen.clone(), largest_particle(&tess));
+        drop(vertices);
+        drop(tess);
         let law = make_law(&model);
-        let setup = Self::from_model(
-            model,
-            &tess.specimen,
-            largest_particle(tess),
-            config,
-            &law,
-            force_dt,
-        )?;
+        let setup = Self::from_model(model, &specimen, largest, config, &law, force_dt)?;
         Ok((setup, law))
     }
 

@@ -230,7 +230,7 @@ impl Kernel {
     /// are slower than the scalar law and the scalar law runs).
     pub fn on_this_cpu(self) -> &'static str {
         match self {
-            Kernel::Vector if crate::law::lanes::has_avx2() => "vector/avx2",
+            Kernel::Vector if lanes::has_avx2() => "vector/avx2",
             _ => "scalar/baseline",
         }
     }
@@ -293,11 +293,15 @@ impl<L: FacetLaw> Block<'_, L> {
                 0.0
             };
             let k0 = lt * FACETS_PER_TET;
+            // the tet slots of each facet's two nodes (read once, used for strains and forces)
+            let slots: [(usize, usize); FACETS_PER_TET] = std::array::from_fn(|kf| {
+                let s = model.facet_slots[t * FACETS_PER_TET + kf];
+                ((s & 3) as usize, (s >> 2 & 3) as usize)
+            });
             let input = |kf: usize| {
                 let (k, f) = (k0 + kf, t * FACETS_PER_TET + kf);
                 let g = &model.facet_geom[f];
-                let slots = model.facet_slots[f];
-                let (si, sj) = ((slots & 3) as usize, (slots >> 2 & 3) as usize);
+                let (si, sj) = slots[kf];
                 FacetInput {
                     facet: f,
                     eps: facet_strain(g, &u[q[si] as usize], &u[q[sj] as usize]),
@@ -322,8 +326,7 @@ impl<L: FacetLaw> Block<'_, L> {
             for (kf, (input, sn)) in inputs.iter().zip(stresses).enumerate() {
                 let (k, f) = (k0 + kf, input.facet);
                 let g = &model.facet_geom[f];
-                let slots = model.facet_slots[f];
-                let (si, sj) = ((slots & 3) as usize, (slots >> 2 & 3) as usize);
+                let (si, sj) = slots[kf];
                 let e = input.eps;
                 let so = sig[k];
                 let eo = eps[k];

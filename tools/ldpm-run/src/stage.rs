@@ -413,10 +413,20 @@ fn resolve(start: &Start) -> Result<Resolved, StageError> {
                     });
                 }
             }
-            // a curve begun by a build with other columns cannot be continued
+            // a curve begun by a build with other columns cannot be continued (checked here,
+            // before any work; its first line only: the curve can be long)
             let columns = crate::config::CURVE_COLUMNS.join(",");
-            let part = file("curve.csv.part")?;
-            let first = part.lines().next().unwrap_or("");
+            let mut first = String::new();
+            std::fs::File::open(dir.join("curve.csv.part"))
+                .and_then(|f| {
+                    std::io::BufRead::read_line(&mut std::io::BufReader::new(f), &mut first)
+                })
+                .map_err(|e| StageError::Restart {
+                    dir: dir.clone(),
+                    file: "curve.csv.part".into(),
+                    problem: e.to_string(),
+                })?;
+            let first = first.trim_end_matches(['\n', '\r']);
             if !(first == columns || first.starts_with(&format!("{columns},"))) {
                 return Err(StageError::Restart {
                     dir: dir.clone(),
@@ -427,7 +437,6 @@ fn resolve(start: &Start) -> Result<Resolved, StageError> {
                     ),
                 });
             }
-            drop(part);
             let text = file("config.toml")?;
             let record: Option<rundir::InputsRecord> = if dir.join(rundir::INPUTS).exists() {
                 let r: rundir::InputsRecord = serde_json::from_str(&file(rundir::INPUTS)?)
@@ -793,37 +802,21 @@ struct Ctx<'a> {
     checksum: u64,
 }
 
-/// Builds the setup (model, constraints, time step) and the law, then drops the
-/// tessellation: a run keeps only the model.
+/// Builds the setup (model, constraints, time step) and the law; the tessellation is freed
+/// once the model is built ([`Setup::with_law`]): a run keeps only the model.
 fn build<L: FacetLaw>(
     ctx: &Ctx<'_>,
     tess: Tessellation,
     config: RunConfig,
     make_law: impl FnOnce(&crate::model::Model) -> L,
 ) -> Result<(Setup, L), StageError> {
-    let vertices = (!config.output.no_vtk).then(|| crate::model::facet_vertices(&tess));
-    let model = crate::model::Model::new(&tess, vertices.as_deref());
-    // The tessellation is not needed once the model holds what the run reads: freed before
-    // the stable-step estimate, whose scratch would otherwise stack on it (the process's
-    // peak memory; docs/BENCHMARK-RECORDS.md "Peak memory").
-    let (specimen, largest) = (tess.specimen.clone(), crate::run::largest_particle(&tess));
-    drop(vertices);
-    drop(tess);
-    let law = make_law(&model);
-    let setup = Setup::from_model(
-        model,
-        &specimen,
-        largest,
-        config,
-        &law,
-        ctx.job.options.force_dt,
-    )
-    .map_err(|source| StageError::Setup {
-        config: ctx.r.name.clone(),
-        tess: ctx.r.tess.clone(),
-        source,
-    })?;
-    Ok((setup, law))
+    Setup::with_law(tess, config, make_law, ctx.job.options.force_dt).map_err(|source| {
+        StageError::Setup {
+            config: ctx.r.name.clone(),
+            tess: ctx.r.tess.clone(),
+            source,
+        }
+    })
 }
 
 type Arrays<'a, H> = &'a (dyn Fn(&State<H>) -> crate::output::ExtraFacetArrays + Sync);

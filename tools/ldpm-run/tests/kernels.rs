@@ -198,39 +198,26 @@ fn the_vector_law_is_the_scalar_law_bit_for_bit_with_multipliers_and_elastic_fac
     }
 }
 
-const RUN: &str = r#"
-[material]
-E0 = 41000.0
-alpha = 0.237
-
-[time]
-t_end = 1.0
-
-[output]
-curve_every = 25
-no_vtk = true
-
-[[plate]]
-name = "bottom"
-set = "z-"
-axis = "z"
-mode = "bonded"
-
-[[plate]]
-name = "top"
-set = "z+"
-axis = "z"
-mode = "bonded"
-velocity = VELOCITY
-ramp = 2e-5
-"#;
+/// A run of a 24 mm cube between bonded platens, the top one at `velocity` mm/s; `output`
+/// and `time` the tables' bodies.
+fn run_config(velocity: f64, time: &str, output: &str) -> String {
+    format!(
+        "[time]\n{time}\n\n[output]\n{output}\n\n{}",
+        common::bonded_platens(velocity, 2e-5)
+    )
+}
 
 /// Runs a 24 mm cube of the seed material for `steps` steps with each kernel, comparing the
 /// whole state every 50 steps; returns the final state.
 fn run_both(velocity: f64, steps: u64) -> State<CusatisHistory> {
     let tess = common::box_tess([24.0, 24.0, 24.0], 4.0, 11);
     let law = Cusatis::new(seed());
-    let cfg = RunConfig::from_toml(&RUN.replace("VELOCITY", &format!("{velocity:e}"))).unwrap();
+    let text = ldpm_run::config::merge_material_preset(
+        &run_config(velocity, "t_end = 1.0", "curve_every = 25\nno_vtk = true"),
+        common::SEED_MATERIAL,
+    )
+    .unwrap();
+    let cfg = RunConfig::from_toml(&text).unwrap();
     let su = Setup::new(&tess, None, cfg, &law, false).unwrap();
     let mut solvers = [Kernel::Scalar, Kernel::Vector].map(|k| {
         let mut s = Solver::new(&su.model, &su.constraints, su.dt, su.config.damping.mass);
@@ -298,12 +285,11 @@ fn the_kernel_flag_gives_the_same_files_and_is_recorded() {
         &common::box_tess([24.0, 24.0, 24.0], 4.0, 5),
     );
     let cp = d.path().join("run.toml");
-    let text = RUN
-        .replace("VELOCITY", "200.0")
-        .replace("t_end = 1.0", "t_end = 1e-4")
-        .replace("no_vtk = true", "vtk_every = 400")
-        .replace("E0 = 41000.0\nalpha = 0.237\n", "");
-    std::fs::write(&cp, text).unwrap();
+    std::fs::write(
+        &cp,
+        run_config(200.0, "t_end = 1e-4", "curve_every = 25\nvtk_every = 400"),
+    )
+    .unwrap();
     let material = common::SEED_MATERIAL_PATH;
     let mut kernels = Vec::new();
     for (kernel, threads) in [("scalar", "1"), ("vector", "1"), ("vector", "2")] {

@@ -65,6 +65,14 @@ pub fn frictionless_platens(velocity: f64, ramp: f64) -> String {
     )
 }
 
+/// Rigid platens bonded to the faces as `[[plate]]` tables: the bottom one fixed, the top one
+/// moving along z at `velocity` mm/s (signed: up pulls, down crushes) after a ramp of `ramp` s.
+pub fn bonded_platens(velocity: f64, ramp: f64) -> String {
+    format!(
+        "[[plate]]\nname = \"bottom\"\nset = \"z-\"\naxis = \"z\"\nmode = \"bonded\"\n\n[[plate]]\nname = \"top\"\nset = \"z+\"\naxis = \"z\"\nmode = \"bonded\"\nvelocity = {velocity:?}\nramp = {ramp:e}\n"
+    )
+}
+
 /// A prism `[lx, ly, lz]` (mm) placed by `place` (IRPP, the seed's mix and Fuller grading
 /// with d0 and da, surface nodes at spacing d0) and tessellated: the meshes the pipeline runs.
 pub fn placed_prism(size: [f64; 3], d0: f64, da: f64, seed: u64) -> Tessellation {
