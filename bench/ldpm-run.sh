@@ -126,7 +126,7 @@ peak_row() { # label tess run-config extra-set-args...
   fi
   "$BIN/ldpm-run" "$tess" --material pipelines/configs/materials/seed.toml \
     --config "$config" -o "$out" -q --threads 2 "${tend[@]}" \
-    --set time.estimate=power --set end.post_peak_fraction=0.95 --set output.no_vtk=true "$@" > /dev/null
+    --set time.estimate=power --set output.no_vtk=true "$@" > /dev/null
   python3 - "$label" "$out/summary.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[2]))
@@ -142,9 +142,9 @@ if [ "${PEAK:-1}" = 1 ]; then
   echo
   echo "| specimen, setting | facets | mass scaling | dt (s) | steps to peak | F@P | D@P | ms/step | ns/facet/step | wall to peak (min) |"
   echo "|---|---|---|---|---|---|---|---|---|---|"
-  peak_row "cube, power step, mass ×16" "$tmp/cube.tess" pipelines/configs/runs/cube_compression.toml --set time.mass_scaling=16
+  peak_row "cube, power step, mass ×16" "$tmp/cube.tess" pipelines/configs/runs/cube_compression.toml --set time.mass_scaling=16 --set end.post_peak_fraction=0.95
   if [ "${PEAK_UNSCALED:-0}" = 1 ]; then
-    peak_row "cube, power step" "$tmp/cube.tess" pipelines/configs/runs/cube_compression.toml
+    peak_row "cube, power step" "$tmp/cube.tess" pipelines/configs/runs/cube_compression.toml --set end.post_peak_fraction=0.95
   fi
   if [ "${PEAK_ALL:-0}" = 1 ]; then
     "$BIN/place" -c pipelines/configs/specimens/beam100x100x400.toml -c pipelines/configs/mix/seed.toml "${D0_ARGS[@]}" --seed 1 -q -o "$tmp/beam.particles" > /dev/null
@@ -152,10 +152,10 @@ if [ "${PEAK:-1}" = 1 ]; then
     peak_row "beam, power step, mass ×16" "$tmp/beam.tess" pipelines/configs/runs/beam_bending.toml --set time.mass_scaling=16
     "$BIN/place" -c pipelines/configs/specimens/cylinder150x300.toml -c pipelines/configs/mix/seed.toml "${D0_ARGS[@]}" --seed 1 -q -o "$tmp/cyl.particles" > /dev/null
     "$BIN/tessellate" "$tmp/cyl.particles" -o "$tmp/cyl.tess" -q > /dev/null
-    peak_row "cylinder, power step, mass ×16" "$tmp/cyl.tess" pipelines/configs/runs/cylinder_compression.toml --set time.mass_scaling=16
+    peak_row "cylinder, power step, mass ×16" "$tmp/cyl.tess" pipelines/configs/runs/cylinder_compression.toml --set time.mass_scaling=16 --set end.post_peak_fraction=0.95
   fi
   echo
-  echo "F@P: nominal stress for compression, load for the beam; D@P: nominal strain, load-point displacement. ms/step and ns/facet/step are averages over the whole run (to 95 % of the peak after it). Goals: the cube under 15 min, at most 100 ns/facet/step. Without mass scaling (PEAK_UNSCALED=1) the run takes 4× the steps; docs/ACCURACY.md measures what mass scaling and rate scaling cost in accuracy."
+  echo "F@P: nominal stress for compression, load for the beam; D@P: nominal strain, load-point displacement. ms/step and ns/facet/step are averages over the whole run: the compression runs to 95 % of the peak after it, the beam to its config's 70 % (its rising branch dips by more than 5 % in the first elastic oscillations, so a 95 % stop ends it at the first of those, 2.6 kN at step 3154). Goals: the cube under 15 min, at most 100 ns/facet/step. Without mass scaling (PEAK_UNSCALED=1) the run takes 4× the steps; docs/ACCURACY.md measures what mass scaling and rate scaling cost in accuracy."
   echo
 fi
 if [ "${BENCH_PEERS:-1}" = 0 ]; then

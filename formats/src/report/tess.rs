@@ -22,6 +22,70 @@ pub struct TessReportFile {
     pub vtk_s: f64,
     /// Seconds of the whole process.
     pub process_s: f64,
+    /// The LDPM-preprocessor mesh it was built from (`tessellate import --ldpm-pre`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ldpm_pre: Option<LdpmPreImport>,
+    /// The tet list it was built on (`tessellate --tets`), instead of a Delaunay
+    /// tetrahedralization.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub given_tets: Option<GivenTets>,
+}
+
+/// A tessellation built on a given tet list.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GivenTets {
+    /// The file of tets.
+    pub file: String,
+    /// Tets in it.
+    pub tets: usize,
+    /// Tets given negatively oriented, whose last two vertices were swapped.
+    pub reoriented: usize,
+}
+
+/// What `tessellate import --ldpm-pre` read, and how the facets it built compare with the
+/// file's own.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LdpmPreImport {
+    /// The mesh's prefix (`dir/LDPMgeo000`).
+    pub prefix: String,
+    /// Files read.
+    pub files: Vec<String>,
+    /// The fictitious diameter of the surface nodes used, mm.
+    pub surface_diameter_mm: f64,
+    /// Where it came from: `--d0` or `facet vertices` (inferred, see `inferred_mm`).
+    pub surface_diameter_from: String,
+    /// The diameter the facet vertices imply and the largest deviation of one edge's
+    /// estimate from it, mm (when the files have facets and facet vertices).
+    pub inferred_mm: Option<[f64; 2]>,
+    /// The comparison with `<geo>-data-facets.dat` (when the file is there).
+    pub check: Option<LdpmPreCheck>,
+}
+
+/// The largest differences between ldpmkit's facets and a file's, per facet.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct LdpmPreDiffs {
+    /// |n − p| of the unit normals (n from I to J; the file's p turned to match).
+    pub normal: f64,
+    /// Distance between the centroids, mm.
+    pub centroid_mm: f64,
+    /// Relative difference of the projected areas.
+    pub area_rel: f64,
+    /// Relative difference of the sub-volumes (the facet's two sub-tets).
+    pub sub_volume_rel: f64,
+}
+
+/// The comparison of a tessellation with the facets of an LDPM-preprocessor file.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct LdpmPreCheck {
+    /// Facets compared.
+    pub facets: usize,
+    /// Tets whose face or tet point ldpmkit pulled inside (thin surface tets); the generator
+    /// leaves them where the construction puts them, so their facets differ.
+    pub repaired_tets: usize,
+    /// Over all facets.
+    pub all: LdpmPreDiffs,
+    /// Over the facets of the other tets.
+    pub regular: LdpmPreDiffs,
 }
 
 impl super::Report for TessReportFile {

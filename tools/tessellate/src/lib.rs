@@ -28,6 +28,7 @@
 
 pub mod delaunay;
 pub mod ldpm;
+pub mod ldpm_pre;
 pub mod material;
 pub mod predicates;
 pub mod sort;
@@ -260,6 +261,35 @@ pub fn tessellate(
     params: &Params,
     materials: &[MaterialInput],
 ) -> Result<Output, TessellateError> {
+    build(particles, None, params, materials)
+}
+
+/// Tessellates a particle set on a given tetrahedralization instead of its Delaunay one (a
+/// mesh from another generator, [`ldpm_pre::given_tets`]): no tets are removed, and
+/// [`Params::check`] (of the Delaunay property) is refused.
+///
+/// # Errors
+/// As [`tessellate`].
+pub fn tessellate_on(
+    particles: &Particles,
+    tets: delaunay::Delaunay,
+    params: &Params,
+    materials: &[MaterialInput],
+) -> Result<Output, TessellateError> {
+    if params.check {
+        return Err(TessellateError::Input(
+            "the Delaunay check applies to tessellate's own tetrahedralization, not to a given tet list; leave out the check".into(),
+        ));
+    }
+    build(particles, Some(tets), params, materials)
+}
+
+fn build(
+    particles: &Particles,
+    given: Option<delaunay::Delaunay>,
+    params: &Params,
+    materials: &[MaterialInput],
+) -> Result<Output, TessellateError> {
     let t_all = Instant::now();
     let input = |m: String| TessellateError::Input(m);
     let param = ldpm_formats::stage::ParamError::new;
@@ -300,12 +330,16 @@ pub fn tessellate(
     let pos = &particles.positions;
 
     let t = Instant::now();
-    let mut dt = delaunay::tetrahedralize(pos).map_err(|e| match e {
-        DelaunayError::Internal(m) => TessellateError::Internal(m),
-        e => input(format!(
-            "the nodes have no tetrahedralization: {e}; regenerate the particles (place) so that the nodes span a volume without duplicates"
-        )),
-    })?;
+    let is_given = given.is_some();
+    let mut dt = match given {
+        Some(dt) => dt,
+        None => delaunay::tetrahedralize(pos).map_err(|e| match e {
+            DelaunayError::Internal(m) => TessellateError::Internal(m),
+            e => input(format!(
+                "the nodes have no tetrahedralization: {e}; regenerate the particles (place) so that the nodes span a volume without duplicates"
+            )),
+        })?,
+    };
     let mut timings = Timings {
         delaunay: secs(t),
         ..Default::default()
@@ -317,7 +351,7 @@ pub fn tessellate(
         None
     };
     timings.check = secs(t);
-    let face_tets = if params.keep_face_tets {
+    let face_tets = if params.keep_face_tets || is_given {
         FaceTets::default()
     } else {
         remove_face_tets(pos, &particles.faces, &mut dt)

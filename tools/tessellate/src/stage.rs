@@ -11,15 +11,33 @@ use ldpm_formats::stage::{Event, Observer};
 use ldpm_formats::{Provenance, load, save};
 use serde_json::json;
 
+use ldpm_formats::report::tess::{GivenTets, LdpmPreImport};
+
+use crate::ldpm_pre;
 use crate::{MaterialInput, MaterialSpec, Output, Params, TessReportFile, TessellateError};
 
 const VERSION: &str = env!("CARGO_PKG_VERSION");
 
+/// What [`Config::input`] is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Input {
+    /// A `.particles` file, tessellated on its Delaunay tetrahedralization.
+    Particles,
+    /// A `.particles` file, tessellated on the tets of this file (rows `n0 n1 n2 n3`,
+    /// 0-based; [`ldpm_pre::read_tets`]).
+    ParticlesOnTets(PathBuf),
+    /// An LDPM-preprocessor mesh (its directory or prefix; [`ldpm_pre`]), tessellated on its
+    /// tets and compared with its facets.
+    LdpmPre,
+}
+
 /// One tessellation: inputs, parameters and where the outputs go.
 #[derive(Debug, Clone)]
 pub struct Config {
-    /// The `.particles` to tessellate.
+    /// The input: a `.particles` file, or an LDPM-preprocessor mesh (see `kind`).
     pub input: PathBuf,
+    /// What the input is.
+    pub kind: Input,
     /// The `.tess` to write.
     pub output: PathBuf,
     /// The `.vtu` of tets, facets and surface triangles, if wanted.
@@ -39,6 +57,10 @@ pub struct Outcome {
     pub output: Output,
     /// The provenance the `.tess` carries.
     pub provenance: Provenance,
+    /// The LDPM-preprocessor mesh read and the comparison with its facets.
+    pub ldpm_pre: Option<LdpmPreImport>,
+    /// The given tet list.
+    pub given_tets: Option<GivenTets>,
     started: Instant,
 }
 
@@ -70,9 +92,19 @@ pub enum StageError {
         /// Its dimension.
         dim: usize,
     },
+    /// An input (an LDPM-preprocessor mesh, a tet list) cannot be read; the message names
+    /// the file.
+    #[error("{0}")]
+    Input(String),
     /// The report could not be encoded.
     #[error("report: {0}")]
     Report(String),
+}
+
+/// xxh3 of a text file's bytes (for the provenance of inputs that are not artifacts).
+fn raw_checksum(p: &std::path::Path) -> Result<u64, StageError> {
+    let bytes = std::fs::read(p).map_err(|e| StageError::Input(format!("{}: {e}", p.display())))?;
+    Ok(ldpm_formats::container::checksum(&bytes))
 }
 
 /// Reads the inputs and tessellates.
@@ -93,12 +125,81 @@ pub fn run(cfg: &Config, observer: &mut dyn Observer) -> Result<Outcome, StageEr
         ldpm_formats::container::check_file_output(p).map_err(StageError::Output)?;
     }
     let path_str = |p: &std::path::Path| p.display().to_string();
-    let particles = load::<Particles>(&cfg.input)?;
-    let mut prov = Provenance::new("tessellate", VERSION, "", None).with_input(
-        &path_str(&cfg.input),
-        "particles",
-        particles.checksum,
-    );
+    let failed = |source| StageError::Tessellate {
+        input: cfg.input.clone(),
+        source,
+    };
+    let (particles, mut prov, mesh) = match &cfg.kind {
+        Input::LdpmPre => {
+            let files = ldpm_pre::Files::locate(&cfg.input).map_err(StageError::Input)?;
+            let mesh = ldpm_pre::read(&files).map_err(StageError::Input)?;
+            let mut prov = Provenance::new("tessellate", VERSION, "", None);
+            for f in &mesh.read {
+                prov = prov.with_input(&path_str(f), "ldpm-pre", raw_checksum(f)?);
+            }
+            (mesh.particles.clone(), prov, Some((files, mesh)))
+        }
+        _ => {
+            let particles = load::<Particles>(&cfg.input)?;
+            let prov = Provenance::new("tessellate", VERSION, "", None).with_input(
+                &path_str(&cfg.input),
+                "particles",
+                particles.checksum,
+            );
+            (particles.value, prov, None)
+        }
+    };
+    let mut params = cfg.params.clone();
+    let mut import = None;
+    if let Some((files, mesh)) = &mesh {
+        // the files store d = 0 for the surface nodes; their fictitious diameter is
+        // surface_factor × d0, from --d0 or from the facet vertices
+        let (from, d) = match (params.d0, mesh.surface_diameter) {
+            (Some(d0), _) => ("--d0", params.surface_factor * d0),
+            (None, Some((d, spread))) => {
+                if spread > 1e-6 * d {
+                    return Err(StageError::Input(format!(
+                        "{}: the facet vertices imply surface-node diameters from {:.6} to {:.6} mm, not one; give the generator's minimum particle size with --d0",
+                        files.file("data-facetsVertices.dat").display(),
+                        d - spread,
+                        d + spread
+                    )));
+                }
+                ("facet vertices", d)
+            }
+            (None, None) if particles.surface_count() == 0 => ("no surface nodes", 0.0),
+            (None, None) => {
+                return Err(StageError::Input(format!(
+                    "{}: the surface nodes' fictitious diameter is not in the files (no facets and facet vertices to infer it from); give the generator's minimum particle size with --d0",
+                    files.prefix.display()
+                )));
+            }
+        };
+        if d > 0.0 {
+            params.d0 = Some(d / params.surface_factor);
+        } else if params.d0.is_none() {
+            params.d0 = Some(particles.grading.d0);
+        }
+        import = Some(LdpmPreImport {
+            prefix: path_str(&files.prefix),
+            files: mesh.read.iter().map(|p| path_str(p)).collect(),
+            surface_diameter_mm: d,
+            surface_diameter_from: from.into(),
+            inferred_mm: mesh.surface_diameter.map(|(d, s)| [d, s]),
+            check: None,
+        });
+    }
+    let tets_file = match &cfg.kind {
+        Input::ParticlesOnTets(p) => {
+            let t = ldpm_pre::read_tets(p, particles.len()).map_err(StageError::Input)?;
+            prov = prov.with_input(&path_str(p), "tets", raw_checksum(p)?);
+            Some((p.clone(), t))
+        }
+        Input::LdpmPre => mesh
+            .as_ref()
+            .map(|(f, m)| (f.file("data-tets.dat"), m.tets.clone())),
+        Input::Particles => None,
+    };
     let mut materials = Vec::new();
     for (spec, path) in &cfg.materials {
         let f = load::<Field>(path)?;
@@ -116,7 +217,7 @@ pub fn run(cfg: &Config, observer: &mut dyn Observer) -> Result<Outcome, StageEr
         });
     }
     prov.params_json = json!({
-        "params": cfg.params,
+        "params": params,
         "materials": materials.iter().map(|m| json!({
             "spec": m.spec, "field_checksum": m.checksum
         })).collect::<Vec<_>>(),
@@ -125,19 +226,37 @@ pub fn run(cfg: &Config, observer: &mut dyn Observer) -> Result<Outcome, StageEr
     observer.event(Event::Info(&format!(
         "{}: {} nodes ({} surface)",
         cfg.input.display(),
-        particles.value.len(),
-        particles.value.surface_count()
+        particles.len(),
+        particles.surface_count()
     )));
-    let output =
-        crate::tessellate(&particles.value, &cfg.params, &materials).map_err(|source| {
-            StageError::Tessellate {
-                input: cfg.input.clone(),
-                source,
-            }
-        })?;
+    let (output, given_tets) = match tets_file {
+        None => (
+            crate::tessellate(&particles, &params, &materials).map_err(failed)?,
+            None,
+        ),
+        Some((path, tets)) => {
+            let (dt, reoriented) =
+                ldpm_pre::given_tets(&particles.positions, &tets, &path).map_err(failed)?;
+            let out = crate::tessellate_on(&particles, dt, &params, &materials).map_err(failed)?;
+            let given = GivenTets {
+                file: path_str(&path),
+                tets: tets.len(),
+                reoriented,
+            };
+            (out, Some(given))
+        }
+    };
+    if let (Some(imp), Some((_, mesh))) = (import.as_mut(), &mesh)
+        && let Some(f) = &mesh.facets
+    {
+        let repaired: Vec<bool> = output.points.iter().map(|p| p.repaired != 0).collect();
+        imp.check = Some(ldpm_pre::compare(&output.tess, &repaired, &mesh.tets, f));
+    }
     Ok(Outcome {
         output,
         provenance: prov,
+        ldpm_pre: import,
+        given_tets,
         started,
     })
 }
@@ -168,6 +287,8 @@ pub fn write(
         write_s: t_save,
         vtk_s: t_vtk,
         process_s,
+        ldpm_pre: out.ldpm_pre.clone(),
+        given_tets: out.given_tets.clone(),
     };
     if let Some(r) = &cfg.report {
         let text = ldpm_formats::report::to_json_text(&doc)
@@ -186,4 +307,73 @@ pub fn write(
         t_vtk
     )));
     Ok(doc)
+}
+
+/// Writes the `.tess` at `tess` as LDPM-preprocessor files under `prefix`
+/// ([`ldpm_pre::export`]); warns about what the files cannot hold (material fields).
+pub fn export(
+    tess: &std::path::Path,
+    prefix: &std::path::Path,
+    observer: &mut dyn Observer,
+) -> Result<ldpm_pre::Exported, StageError> {
+    let t = ldpm_formats::load::<ldpm_formats::tessellation::Tessellation>(tess)?;
+    let dir = prefix
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    if !dir.is_dir() {
+        return Err(StageError::Output(format!(
+            "--ldpm-pre {}: the directory {} does not exist; create it or give another prefix",
+            prefix.display(),
+            dir.display()
+        )));
+    }
+    if prefix.file_name().is_none() || prefix.is_dir() {
+        return Err(StageError::Output(format!(
+            "--ldpm-pre {}: give a prefix for the file names (dir/LDPMgeo000), not a directory",
+            prefix.display()
+        )));
+    }
+    let done = ldpm_pre::export(&t.value, prefix)?;
+    if !done.not_written.is_empty() {
+        observer.event(Event::Warning(&format!(
+            "{}: the material fields {} are not written (the 19-column facet file has no place for them)",
+            tess.display(),
+            done.not_written.join(", ")
+        )));
+    }
+    observer.event(Event::Info(&format!(
+        "wrote {} files {}-*",
+        done.files.len(),
+        prefix.display()
+    )));
+    Ok(done)
+}
+
+/// The text summary of an import: what was read and the largest differences to the file's
+/// facets.
+pub fn import_summary(imp: &LdpmPreImport) -> String {
+    let mut s = format!(
+        "ldpm-pre {}: {} files; surface-node diameter {:.6} mm ({})",
+        imp.prefix,
+        imp.files.len(),
+        imp.surface_diameter_mm,
+        imp.surface_diameter_from
+    );
+    if let Some(c) = &imp.check {
+        let d = |m: &ldpm_formats::report::tess::LdpmPreDiffs| {
+            format!(
+                "normal {:.2e}, centroid {:.2e} mm, area {:.2e}, sub-volume {:.2e} (relative)",
+                m.normal, m.centroid_mm, m.area_rel, m.sub_volume_rel
+            )
+        };
+        s += &format!(
+            "\nagainst the file's {} facets, largest difference: {}; without the {} tets ldpmkit repaired: {}",
+            c.facets,
+            d(&c.all),
+            c.repaired_tets,
+            d(&c.regular)
+        );
+    }
+    s
 }
