@@ -89,8 +89,10 @@ echo
 # The memory-bandwidth limit beside it (issue 19): a STREAM-like triad and the kinematics-only
 # pass (tools/ldpm-run/examples/bandwidth.rs), 1 and 2 threads, and each law's rows above as
 # a multiple of the time its bytes per facet would take at the triad's bandwidth.
-"$BIN/examples/bandwidth" "$tmp/cube.tess" --steps "$STEPS" --threads 1 > "$tmp/bw_1.json"
-"$BIN/examples/bandwidth" "$tmp/cube.tess" --steps "$STEPS" --threads 2 > "$tmp/bw_2.json"
+for threads in 1 2; do
+  "$BIN/examples/bandwidth" "$tmp/cube.tess" --steps "$STEPS" --threads $threads \
+    --config "$tmp/run.toml" --material pipelines/configs/materials/seed.toml > "$tmp/bw_$threads.json"
+done
 echo "### ldpm-run against the memory-bandwidth bound (the same cube and steps)"
 echo
 echo "| law | threads | triad (GB/s) | bytes/facet/step (model) | bound (ns/facet/step) | measured (ns/facet/step) | measured / bound |"

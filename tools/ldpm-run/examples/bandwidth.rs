@@ -4,7 +4,8 @@
 //! ns/facet/step can be read as a multiple of what memory alone would allow.
 //!
 //! ```sh
-//! cargo run --release -p ldpm-run --example bandwidth -- cube.tess --steps 300 --threads 2
+//! cargo run --release -p ldpm-run --example bandwidth -- cube.tess --steps 300 --threads 2 \\
+//!     [--config run.toml --material pipelines/configs/materials/seed.toml]
 //! ```
 //!
 //! Prints one JSON object: `triad_gb_s` (best of 10, arrays of 3 × 64 MiB, far above the
@@ -114,13 +115,38 @@ fn main() {
             std::process::exit(2)
         })
         .value;
-    // a cube between fixed and moving faces, as the throughput rows of bench/ldpm-run.sh
-    let cfg = RunConfig::from_toml(
-        "[material]\nlaw = \"elastic\"\nE0 = 60000.0\nalpha = 0.25\n\n[time]\nt_end = 1.0\n\n\
-         [[constraint]]\nset = \"z-\"\ndofs = [\"uz\"]\ntype = \"displacement\"\nvalue = 0.0\n\n\
-         [[constraint]]\nset = \"z+\"\ndofs = [\"uz\"]\ntype = \"velocity\"\nvalue = -5.0\nramp = 1e-3\n",
-    )
-    .expect("the built-in config");
+    // The run config of the bench's throughput rows (--config RUN.toml --material PRESET.toml,
+    // merged as the CLI merges them: the same platens, contact and friction), so that the
+    // kinematics pass and the law rows step the same model; without them, a cube between a
+    // fixed and a moving face.
+    let text = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+            .map(|p| {
+                std::fs::read_to_string(p).unwrap_or_else(|e| {
+                    eprintln!("bandwidth: {flag} {p}: {e}");
+                    std::process::exit(2)
+                })
+            })
+    };
+    let cfg = match (text("--config"), text("--material")) {
+        (Some(c), Some(m)) => ldpm_run::config::merge_material_preset(&c, &m)
+            .and_then(|t| RunConfig::from_toml(&t)),
+        (None, None) => RunConfig::from_toml(
+            "[material]\nlaw = \"elastic\"\nE0 = 60000.0\nalpha = 0.25\n\n[time]\nt_end = 1.0\n\n\
+             [[constraint]]\nset = \"z-\"\ndofs = [\"uz\"]\ntype = \"displacement\"\nvalue = 0.0\n\n\
+             [[constraint]]\nset = \"z+\"\ndofs = [\"uz\"]\ntype = \"velocity\"\nvalue = -5.0\nramp = 1e-3\n",
+        ),
+        _ => {
+            eprintln!("bandwidth: give --config and --material together");
+            std::process::exit(2)
+        }
+    }
+    .unwrap_or_else(|e| {
+        eprintln!("bandwidth: {e}");
+        std::process::exit(2)
+    });
     let law = Kinematics;
     let su = Setup::new(&tess, None, cfg, &law, true).expect("setup");
     let pool = rayon::ThreadPoolBuilder::new()
