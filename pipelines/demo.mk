@@ -8,6 +8,7 @@ MMED  := $(BIN)/mmed
 PLACE := $(BIN)/place
 TESS  := $(BIN)/tessellate
 RUN   := $(BIN)/ldpm-run
+NPZ   := $(BIN)/ldpm-npz
 SPEC  := pipelines/configs/specimens/demo_cube50.toml
 MAT   := pipelines/configs/materials/seed.toml
 RUNCFG := pipelines/configs/runs/demo_cube_compression.toml
@@ -26,8 +27,8 @@ ifneq ($(V),1)
 .SILENT:
 endif
 
-.PHONY: all fields correlation placement tessellation runs adaptive
-all: fields correlation placement tessellation runs adaptive campaign
+.PHONY: all fields correlation placement tessellation runs adaptive interop
+all: fields correlation placement tessellation runs adaptive interop campaign
 	@echo "demo: results in $(OUT)/ (statistics and charts of the reduced campaign in $(OUT)/stats/)"
 
 placement: $(OUT)/cube_irpp.particles $(OUT)/cube_pggf.particles
@@ -84,6 +85,24 @@ $(OUT)/%.tess: $(OUT)/%.particles
 $(OUT)/cube_irpp_ft.tess: $(OUT)/cube_irpp.particles $(OUT)/random_a3.field
 	$(TESS) $< -o $@ --material-field $(OUT)/random_a3.field --property tensile_strength --mean 2.54 --cov 0.2 --transform lognormal -q > $@.log
 	echo "tessellate (tensile-strength field): $@"
+
+# The other tools' formats (docs/tessellate.md, docs/ARCHITECTURE.md "NumPy"): the IRPP cube as
+# the LDPM preprocessor's files (Chrono::LDPM, jax-ldpm), read back on their own tets with the
+# differences to their facets in cube_irpp_ldpm_pre.json, and as a NumPy archive.
+interop: $(OUT)/cube_irpp_ldpm_pre.tess $(OUT)/cube_irpp.tess.npz
+
+$(OUT)/ldpm_pre/LDPMgeo000-data-facets.dat: $(OUT)/cube_irpp.tess
+	@mkdir -p $(OUT)/ldpm_pre
+	$(TESS) export $< --ldpm-pre $(OUT)/ldpm_pre/LDPMgeo000 -q > /dev/null
+	echo "tessellate export --ldpm-pre: $(OUT)/ldpm_pre/LDPMgeo000-*"
+
+$(OUT)/cube_irpp_ldpm_pre.tess: $(OUT)/ldpm_pre/LDPMgeo000-data-facets.dat
+	$(TESS) import --ldpm-pre $(OUT)/ldpm_pre -o $@ --report $(OUT)/cube_irpp_ldpm_pre.json -q > $@.log
+	echo "tessellate import --ldpm-pre: $@"
+
+$(OUT)/cube_irpp.tess.npz: $(OUT)/cube_irpp.tess
+	$(NPZ) $< -o $@ > /dev/null
+	echo "ldpm-npz: $@"
 
 # Compression of the IRPP cube between frictional platens to past the peak (quick-look loading
 # rate, docs/ldpm-run.md): curve.csv, summary.json, snapshots at the start, the peak and the end.

@@ -36,6 +36,7 @@ pub mod cli;
 pub mod construction;
 pub mod container;
 pub mod field;
+pub mod npz;
 pub mod particles;
 pub mod provenance;
 pub mod report;

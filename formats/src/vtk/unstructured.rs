@@ -3,8 +3,9 @@
 //!
 //! [`UnstructuredMesh`] is a general builder: points, cells of mixed types (vertices, lines,
 //! triangles, tetrahedra) and named point/cell arrays of `f32`, `f64`, `i32` or `u8` with any
-//! number of components (1 = scalar, 3 = vector). It is written through
-//! [`super::write_xml`] (atomic; optional zlib) and reads in ParaView and meshio.
+//! number of components (1 = scalar, 3 = vector). [`UnstructuredMesh::write`] writes it as VTK
+//! XML with appended binary data (atomic; optional zlib), which ParaView, the VTK library and
+//! meshio read.
 //!
 //! ```
 //! use ldpm_formats::vtk::{Compression, unstructured::{CellKind, UnstructuredMesh}};
@@ -21,12 +22,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use vtkio::model::{
-    Attribute, Attributes, ByteOrder, CellType, Cells, DataArray, DataSet, IOBuffer, Piece,
-    UnstructuredGridPiece, Version, VertexNumbers, Vtk,
-};
-
-use super::{Compression, write_xml};
+use super::Compression;
 use crate::container::{Error, ErrorKind, write_atomic};
 
 /// The cell types the writer supports (VTK linear cells).
@@ -53,12 +49,13 @@ impl CellKind {
         }
     }
 
-    fn vtk(self) -> CellType {
+    /// The VTK cell type number.
+    fn vtk_id(self) -> u8 {
         match self {
-            CellKind::Vertex => CellType::Vertex,
-            CellKind::Line => CellType::Line,
-            CellKind::Triangle => CellType::Triangle,
-            CellKind::Tetra => CellType::Tetra,
+            CellKind::Vertex => 1,
+            CellKind::Line => 3,
+            CellKind::Triangle => 5,
+            CellKind::Tetra => 10,
         }
     }
 }
@@ -92,14 +89,6 @@ impl ArrayData {
         self.len() == 0
     }
 
-    fn into_buffer(self) -> IOBuffer {
-        match self {
-            ArrayData::F32(v) => IOBuffer::F32(v),
-            ArrayData::F64(v) => IOBuffer::F64(v),
-            ArrayData::I32(v) => IOBuffer::I32(v),
-            ArrayData::U8(v) => IOBuffer::U8(v),
-        }
-    }
 }
 
 impl From<Vec<f32>> for ArrayData {
@@ -271,59 +260,215 @@ impl UnstructuredMesh {
         Ok(())
     }
 
-    fn attribute(a: NamedArray) -> Attribute {
-        let da = if a.components == 3 {
-            DataArray::vectors(a.name)
-        } else {
-            DataArray::scalars(a.name, a.components)
-        };
-        Attribute::DataArray(da.with_data(a.data.into_buffer()))
-    }
-
-    /// The vtkio model of the mesh.
-    ///
-    /// # Errors
-    /// When [`Self::check`] fails.
-    pub fn into_vtk(self) -> Result<Vtk, String> {
-        self.check()?;
-        let points: Vec<f64> = self.points.iter().flatten().copied().collect();
-        let piece = UnstructuredGridPiece {
-            points: IOBuffer::F64(points),
-            cells: Cells {
-                cell_verts: VertexNumbers::XML {
-                    connectivity: self.connectivity,
-                    offsets: self.offsets,
-                },
-                types: self.kinds.iter().map(|k| k.vtk()).collect(),
-            },
-            data: Attributes {
-                point: self.point_data.into_iter().map(Self::attribute).collect(),
-                cell: self.cell_data.into_iter().map(Self::attribute).collect(),
-            },
-        };
-        Ok(Vtk {
-            version: Version::new_xml(1, 0),
-            title: self.title,
-            byte_order: ByteOrder::LittleEndian,
-            file_path: None,
-            data: DataSet::UnstructuredGrid {
-                meta: None,
-                pieces: vec![Piece::Inline(Box::new(piece))],
-            },
-        })
-    }
-
-    /// Writes the mesh as `.vtu` to `path`, atomically.
+    /// Writes the mesh as `.vtu` to `path`, atomically: VTK XML with the arrays appended as
+    /// raw binary after the XML (no base64), each array zlib-compressed in blocks
+    /// (`vtkZLibDataCompressor`, 64-bit headers) with [`Compression::Zlib`], or stored raw
+    /// with [`Compression::None`]. The blocks are compressed in parallel and in a fixed
+    /// order, so the bytes do not depend on the thread count. Every array carries
+    /// `RangeMin`/`RangeMax` as VTK's own writers set them: the value range of a scalar,
+    /// the range of the magnitude of a vector.
     ///
     /// # Errors
     /// [`ErrorKind::Encode`] when the mesh is inconsistent, [`ErrorKind::Io`] on a failed write.
     pub fn write(self, path: &Path, compression: Compression) -> Result<(), Error> {
-        let vtk = self.into_vtk().map_err(|e| Error {
+        self.check().map_err(|e| Error {
             path: path.to_path_buf(),
             kind: ErrorKind::Encode(e),
         })?;
-        write_xml(path, vtk, compression)
+        let level = match compression {
+            Compression::None => None,
+            Compression::Zlib(l) => Some(l.clamp(1, 9)),
+        };
+        let np = self.points.len();
+        let nc = self.kinds.len();
+        let points: Vec<f64> = self.points.iter().flatten().copied().collect();
+        let types: Vec<u8> = self.kinds.iter().map(|k| k.vtk_id()).collect();
+        let conn: Vec<i64> = self.connectivity.iter().map(|&i| i as i64).collect();
+        let offs: Vec<i64> = self.offsets.iter().map(|&i| i as i64).collect();
+        // (xml attributes, encoded bytes) of every array, in the order of the XML
+        let mut blobs: Vec<Vec<u8>> = Vec::new();
+        let mut offset = 0usize;
+        let mut array = |name: &str, comps: u32, data: Values<'_>, blobs: &mut Vec<Vec<u8>>| {
+            let (ty, bytes, range) = data.encode(comps);
+            let blob = appended(&bytes, level);
+            let mut a = format!(
+                r#"<DataArray type="{ty}" Name="{}" NumberOfComponents="{comps}" format="appended" offset="{offset}""#,
+                xml_escape(name)
+            );
+            if let Some((lo, hi)) = range {
+                a += &format!(r#" RangeMin="{lo:e}" RangeMax="{hi:e}""#);
+            }
+            a += "/>";
+            offset += blob.len();
+            blobs.push(blob);
+            a
+        };
+        let mut xml = String::new();
+        xml += "<?xml version=\"1.0\"?>\n";
+        xml += r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64""#;
+        if level.is_some() {
+            xml += r#" compressor="vtkZLibDataCompressor""#;
+        }
+        xml += ">\n";
+        xml += &format!(
+            "  <!-- {} -->\n",
+            xml_escape(&self.title).replace("--", "- -")
+        );
+        xml += "  <UnstructuredGrid>\n";
+        xml += &format!(r#"    <Piece NumberOfPoints="{np}" NumberOfCells="{nc}">"#);
+        xml += "\n";
+        for (tag, arrays) in [
+            ("PointData", &self.point_data),
+            ("CellData", &self.cell_data),
+        ] {
+            xml += &format!("      <{tag}>\n");
+            for a in arrays {
+                xml += &format!(
+                    "        {}\n",
+                    array(&a.name, a.components, Values::of(&a.data), &mut blobs)
+                );
+            }
+            xml += &format!("      </{tag}>\n");
+        }
+        xml += "      <Points>\n";
+        xml += &format!(
+            "        {}\n",
+            array("Points", 3, Values::F64(&points), &mut blobs)
+        );
+        xml += "      </Points>\n      <Cells>\n";
+        xml += &format!(
+            "        {}\n",
+            array("connectivity", 1, Values::I64(&conn), &mut blobs)
+        );
+        xml += &format!(
+            "        {}\n",
+            array("offsets", 1, Values::I64(&offs), &mut blobs)
+        );
+        xml += &format!(
+            "        {}\n",
+            array("types", 1, Values::U8(&types), &mut blobs)
+        );
+        xml += "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n";
+        xml += "  <AppendedData encoding=\"raw\">\n   _";
+        write_atomic(path, |w| {
+            w.write_all(xml.as_bytes())?;
+            for b in &blobs {
+                w.write_all(b)?;
+            }
+            w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
+        })
     }
+}
+
+/// The values of one array, borrowed, for [`UnstructuredMesh::write`].
+enum Values<'a> {
+    F32(&'a [f32]),
+    F64(&'a [f64]),
+    I32(&'a [i32]),
+    I64(&'a [i64]),
+    U8(&'a [u8]),
+}
+
+impl<'a> Values<'a> {
+    fn of(d: &'a ArrayData) -> Self {
+        match d {
+            ArrayData::F32(v) => Values::F32(v),
+            ArrayData::F64(v) => Values::F64(v),
+            ArrayData::I32(v) => Values::I32(v),
+            ArrayData::U8(v) => Values::U8(v),
+        }
+    }
+
+    /// The VTK type name, the little-endian bytes and the range VTK writes (of the values
+    /// for one component, of the magnitudes for several; `None` when empty or not finite).
+    fn encode(&self, comps: u32) -> (&'static str, Vec<u8>, Option<(f64, f64)>) {
+        fn range(v: impl Iterator<Item = f64>, comps: usize) -> Option<(f64, f64)> {
+            let v: Vec<f64> = v.collect();
+            let mut lo = f64::INFINITY;
+            let mut hi = f64::NEG_INFINITY;
+            for c in v.chunks_exact(comps.max(1)) {
+                let m = if comps == 1 {
+                    c[0]
+                } else {
+                    c.iter().map(|x| x * x).sum::<f64>().sqrt()
+                };
+                if m.is_finite() {
+                    lo = lo.min(m);
+                    hi = hi.max(m);
+                }
+            }
+            (lo <= hi).then_some((lo, hi))
+        }
+        let c = comps as usize;
+        match self {
+            Values::F32(v) => (
+                "Float32",
+                v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+                range(v.iter().map(|&x| x as f64), c),
+            ),
+            Values::F64(v) => (
+                "Float64",
+                v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+                range(v.iter().copied(), c),
+            ),
+            Values::I32(v) => (
+                "Int32",
+                v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+                range(v.iter().map(|&x| x as f64), c),
+            ),
+            Values::I64(v) => (
+                "Int64",
+                v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+                range(v.iter().map(|&x| x as f64), c),
+            ),
+            Values::U8(v) => ("UInt8", v.to_vec(), range(v.iter().map(|&x| x as f64), c)),
+        }
+    }
+}
+
+/// Uncompressed bytes per zlib block (VTK's reader takes any size from the header).
+const BLOCK: usize = 1 << 18;
+
+/// An array's bytes as VTK appends them: a 64-bit byte count then the bytes; or, with a
+/// zlib level, the `vtkZLibDataCompressor` header (blocks, block size, last block's size,
+/// each block's compressed size; 64-bit) then the blocks, compressed in parallel.
+fn appended(bytes: &[u8], level: Option<u32>) -> Vec<u8> {
+    use rayon::prelude::*;
+    let Some(level) = level else {
+        let mut out = Vec::with_capacity(8 + bytes.len());
+        out.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+        out.extend_from_slice(bytes);
+        return out;
+    };
+    let blocks: Vec<Vec<u8>> = bytes
+        .par_chunks(BLOCK)
+        .map(|b| {
+            let mut z = flate2::write::ZlibEncoder::new(
+                Vec::with_capacity(b.len() / 2 + 64),
+                flate2::Compression::new(level),
+            );
+            z.write_all(b).expect("writing to memory");
+            z.finish().expect("writing to memory")
+        })
+        .collect();
+    let n = blocks.len();
+    // a full last block is written as its size (VTK reads 0 and BLOCK alike; meshio and
+    // other readers take it literally)
+    let last = match bytes.len() % BLOCK {
+        0 if n > 0 => BLOCK,
+        r => r,
+    };
+    let mut out = Vec::with_capacity(8 * (3 + n) + blocks.iter().map(Vec::len).sum::<usize>());
+    for h in [n as u64, BLOCK as u64, last as u64] {
+        out.extend_from_slice(&h.to_le_bytes());
+    }
+    for b in &blocks {
+        out.extend_from_slice(&(b.len() as u64).to_le_bytes());
+    }
+    for b in &blocks {
+        out.extend_from_slice(b);
+    }
+    out
 }
 
 /// Escapes the five XML special characters.
@@ -380,8 +525,73 @@ mod tests {
         m
     }
 
+    /// Decodes every array of a `.vtu` this writer made: name → (type, components, bytes),
+    /// and the range attributes written.
+    fn decode(path: &Path) -> Vec<(String, String, u32, Vec<u8>, Option<(f64, f64)>)> {
+        use std::io::Read;
+        let bytes = std::fs::read(path).unwrap();
+        let app = bytes
+            .windows(13)
+            .position(|w| w == b"<AppendedData")
+            .unwrap();
+        let us = app + bytes[app..].iter().position(|&b| b == b'_').unwrap() + 1;
+        let xml = String::from_utf8_lossy(&bytes[..us]).into_owned();
+        let zlib = xml.contains("vtkZLibDataCompressor");
+        assert!(xml.contains(r#"header_type="UInt64""#));
+        let attr = |tag: &str, key: &str| -> Option<String> {
+            let k = format!(r#" {key}=""#);
+            let i = tag.find(&k)? + k.len();
+            Some(tag[i..i + tag[i..].find('"')?].to_string())
+        };
+        let u64_at = |o: usize| u64::from_le_bytes(bytes[o..o + 8].try_into().unwrap()) as usize;
+        xml.split("<DataArray")
+            .skip(1)
+            .map(|tag| {
+                let off = us + attr(tag, "offset").unwrap().parse::<usize>().unwrap();
+                let data = if zlib {
+                    let nb = u64_at(off);
+                    let sizes: Vec<usize> = (0..nb).map(|k| u64_at(off + 24 + 8 * k)).collect();
+                    let mut p = off + 24 + 8 * nb;
+                    let mut out = Vec::new();
+                    for s in sizes {
+                        flate2::read::ZlibDecoder::new(&bytes[p..p + s])
+                            .read_to_end(&mut out)
+                            .unwrap();
+                        p += s;
+                    }
+                    out
+                } else {
+                    let n = u64_at(off);
+                    bytes[off + 8..off + 8 + n].to_vec()
+                };
+                let range = attr(tag, "RangeMin")
+                    .zip(attr(tag, "RangeMax"))
+                    .map(|(a, b)| (a.parse().unwrap(), b.parse().unwrap()));
+                (
+                    attr(tag, "Name").unwrap(),
+                    attr(tag, "type").unwrap(),
+                    attr(tag, "NumberOfComponents").unwrap().parse().unwrap(),
+                    data,
+                    range,
+                )
+            })
+            .collect()
+    }
+
+    fn f64s(b: &[u8]) -> Vec<f64> {
+        b.chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    }
+
+    fn i64s(b: &[u8]) -> Vec<i64> {
+        b.chunks_exact(8)
+            .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    }
+
     #[test]
-    fn mixed_cells_round_trip_through_vtkio() {
+    fn mixed_cells_round_trip_raw_and_compressed() {
         let d = tempfile::tempdir().unwrap();
         for (name, comp) in [
             ("a.vtu", Compression::None),
@@ -389,35 +599,54 @@ mod tests {
         ] {
             let p = d.path().join(name);
             sample().write(&p, comp).unwrap();
-            let back = Vtk::import(&p).unwrap();
-            let DataSet::UnstructuredGrid { pieces, .. } = back.data else {
-                panic!("not an unstructured grid")
-            };
-            let Piece::Inline(piece) = &pieces[0] else {
-                panic!("not inline")
-            };
-            assert_eq!(piece.num_points(), 5);
+            let arrays = decode(&p);
+            let get = |n: &str| arrays.iter().find(|a| a.0 == n).unwrap().clone();
+            let text = String::from_utf8_lossy(&std::fs::read(&p).unwrap()).into_owned();
+            assert!(text.contains(r#"NumberOfPoints="5" NumberOfCells="4""#));
+            assert_eq!(get("types").3, vec![10, 10, 5, 3]);
             assert_eq!(
-                piece.cells.types,
-                vec![
-                    CellType::Tetra,
-                    CellType::Tetra,
-                    CellType::Triangle,
-                    CellType::Line
-                ]
+                i64s(&get("connectivity").3),
+                vec![0, 1, 2, 3, 1, 2, 3, 4, 0, 1, 2, 0, 4]
             );
-            let (conn, offs) = piece.cells.cell_verts.clone().into_xml();
-            assert_eq!(conn, vec![0, 1, 2, 3, 1, 2, 3, 4, 0, 1, 2, 0, 4]);
-            assert_eq!(offs, vec![4, 8, 11, 13]);
-            assert_eq!(piece.data.point.len(), 2);
-            assert_eq!(piece.data.cell.len(), 2);
-            let Attribute::DataArray(mass) = &piece.data.point[0] else {
-                panic!()
-            };
-            assert_eq!(mass.name, "mass");
-            let v: Vec<f64> = mass.data.clone().into_vec().unwrap();
-            assert_eq!(v, vec![1.0, 2.0, 3.0, 4.0, 5.0]);
+            assert_eq!(i64s(&get("offsets").3), vec![4, 8, 11, 13]);
+            let mass = get("mass");
+            assert_eq!((mass.1.as_str(), mass.2), ("Float64", 1));
+            assert_eq!(f64s(&mass.3), vec![1.0, 2.0, 3.0, 4.0, 5.0]);
+            assert_eq!(mass.4, Some((1.0, 5.0)));
+            let pts = get("Points");
+            assert_eq!(f64s(&pts.3)[12..15], [1.0, 1.0, 1.0]);
+            // a vector's range is the range of its magnitude, as VTK writes it
+            assert_eq!(pts.4, Some((0.0, 3f64.sqrt())));
+            assert_eq!(get("u").4, Some((0.5, 0.5)));
+            assert_eq!(get("kind").3, vec![0, 0, 1, 2]);
         }
+    }
+
+    #[test]
+    fn large_arrays_span_several_blocks_and_do_not_depend_on_threads() {
+        let d = tempfile::tempdir().unwrap();
+        let n = 3 * BLOCK / 8 + 17; // three full blocks of f64 and a partial one
+        let pts: Vec<[f64; 3]> = (0..n).map(|i| [i as f64, 0.5 * i as f64, 1.0]).collect();
+        let mesh = || {
+            let mut m = UnstructuredMesh::new(&pts);
+            m.point_scalars("x", (0..n).map(|i| (i as f64).sin()).collect::<Vec<f64>>());
+            m
+        };
+        let write = |threads: usize, name: &str| {
+            let p = d.path().join(name);
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| mesh().write(&p, Compression::Zlib(1)).unwrap());
+            std::fs::read(&p).unwrap()
+        };
+        let (one, two) = (write(1, "1.vtu"), write(2, "2.vtu"));
+        assert_eq!(one, two);
+        let arrays = decode(&d.path().join("2.vtu"));
+        let x = arrays.iter().find(|a| a.0 == "x").unwrap();
+        let want: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        assert_eq!(f64s(&x.3), want);
     }
 
     #[test]

@@ -18,8 +18,9 @@ pub fn crack_openings(model: &Model, law: &Cusatis, s: &State<CusatisHistory>) -
         .collect()
 }
 
-/// VTK arrays of the law: crack opening (N, M, L and |w|, mm) and dissipated energy density
-/// (MPa = mJ/mm³) per facet.
+/// VTK arrays of the law per facet: crack opening (N, M, L and |w|, mm), dissipated energy
+/// density (MPa = mJ/mm³), tensile damage ω ([`Cusatis::tensile_damage`]) and `cracked`
+/// (1 where ω > 0: the facet has passed its tensile strength, 0 elsewhere).
 pub fn cusatis_arrays(
     model: &Model,
     law: &Cusatis,
@@ -29,16 +30,24 @@ pub fn cusatis_arrays(
     let mut w3 = Vec::with_capacity(3 * nf);
     let mut wn = Vec::with_capacity(nf);
     let mut d = Vec::with_capacity(nf);
+    let mut dmg = Vec::with_capacity(nf);
     for f in 0..nf {
         let w = law.crack_opening(f, model.facet_geom[f].length, s.eps[f], s.sigma[f]);
         w3.extend(w.iter().map(|&x| x as f32));
         wn.push((w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt() as f32);
         d.push(law.dissipated_density(f, &s.history[f], s.sigma[f]) as f32);
+        dmg.push(law.tensile_damage(f, model.facet_geom[f].length, &s.history[f]) as f32);
     }
+    let cracked = dmg
+        .iter()
+        .map(|&w| if w > 0.0 { 1.0 } else { 0.0 })
+        .collect();
     vec![
         ("crack_opening_NML_mm".into(), 3, w3),
         ("crack_opening_mm".into(), 1, wn),
         ("dissipated_density_MPa".into(), 1, d),
+        ("damage".into(), 1, dmg),
+        ("cracked".into(), 1, cracked),
     ]
 }
 

@@ -52,6 +52,9 @@ pub struct Model {
     pub positions: Vec<[f64; 3]>,
     /// Node kinds (internal order).
     pub kinds: Vec<NodeKind>,
+    /// Node diameters (internal order), mm: the particles', and the fictitious ones of the
+    /// surface nodes (for the snapshots: glyphs by size).
+    pub diameters: Vec<f64>,
     /// Lumped 6-DOF mass (m, m, m, Ixx, Iyy, Izz), t and t·mm² (internal order).
     pub mass: Vec<[f64; 6]>,
     /// Facet nodes [I, J] (internal node numbers).
@@ -145,6 +148,10 @@ impl Model {
             .iter()
             .map(|&f| tess.nodes.kinds[f as usize])
             .collect();
+        let diameters = file_node
+            .iter()
+            .map(|&f| tess.nodes.diameters[f as usize])
+            .collect();
         let mass = file_node
             .iter()
             .map(|&f| tess.cells.lumped_mass(f as usize))
@@ -237,6 +244,7 @@ impl Model {
         Self {
             positions,
             kinds,
+            diameters,
             mass,
             facet_nodes,
             facet_geom,

@@ -6,6 +6,7 @@ use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use ldpm_formats::container::write_atomic;
+use ldpm_formats::tessellation::FACETS_PER_TET;
 use ldpm_formats::vtk::Compression;
 use ldpm_formats::vtk::unstructured::{CellKind, UnstructuredMesh};
 
@@ -220,6 +221,33 @@ fn write_facets<H>(
             m
         }
     };
+    // The displacement of each point (for Warp By Vector): the mean of the rigid-body
+    // motions of the facet's two cells at the point, u + θ × (x − x_node).
+    let rigid = |i: u32, x: &[f64; 3]| {
+        let (q, xi) = (&s.u[i as usize], model.positions[i as usize]);
+        let r = [x[0] - xi[0], x[1] - xi[1], x[2] - xi[2]];
+        [
+            q[0] + q[4] * r[2] - q[5] * r[1],
+            q[1] + q[5] * r[0] - q[3] * r[2],
+            q[2] + q[3] * r[1] - q[4] * r[0],
+        ]
+    };
+    let per_point = mesh.points.len() / nf.max(1);
+    let disp: Vec<[f64; 3]> = mesh
+        .points
+        .iter()
+        .enumerate()
+        .map(|(p, x)| {
+            let [i, j] = model.facet_nodes[p / per_point];
+            let (a, b) = (rigid(i, x), rigid(j, x));
+            [
+                0.5 * (a[0] + b[0]),
+                0.5 * (a[1] + b[1]),
+                0.5 * (a[2] + b[2]),
+            ]
+        })
+        .collect();
+    mesh.point_vectors("displacement_mm", disp);
     let flat = |v: &[[f64; 3]]| v.iter().flatten().map(|&x| x as f32).collect::<Vec<f32>>();
     mesh.cell_array("strain_NML", 3, flat(&s.eps));
     mesh.cell_array("stress_NML_MPa", 3, flat(&s.sigma));
@@ -231,10 +259,33 @@ fn write_facets<H>(
             .map(|&f| f as i32)
             .collect::<Vec<i32>>(),
     );
+    mesh.cell_scalars(
+        "tet_id",
+        model
+            .file_facet
+            .iter()
+            .map(|&f| (f as usize / FACETS_PER_TET) as i32)
+            .collect::<Vec<i32>>(),
+    );
+    // the facet's nodes I < J in the file's numbering (the node snapshot's node_id)
+    mesh.cell_array(
+        "node_IJ",
+        2,
+        model
+            .facet_nodes
+            .iter()
+            .flat_map(|&[i, j]| {
+                [
+                    model.file_node[i as usize] as i32,
+                    model.file_node[j as usize] as i32,
+                ]
+            })
+            .collect::<Vec<i32>>(),
+    );
     for (name, comps, data) in extra {
         mesh.cell_array(&name, comps, data);
     }
-    mesh.write(path, Compression::None)
+    mesh.write(path, Compression::Zlib(1))
 }
 
 fn write_nodes<H>(path: &Path, model: &Model, s: &State<H>) -> Result<(), ldpm_formats::Error> {
@@ -262,7 +313,14 @@ fn write_nodes<H>(path: &Path, model: &Model, s: &State<H>) -> Result<(), ldpm_f
             .map(|k| model.kinds[model.internal_node[k] as usize] as u8)
             .collect::<Vec<u8>>(),
     );
-    mesh.write(path, Compression::None)
+    mesh.point_scalars(
+        "diameter_mm",
+        (0..n)
+            .map(|k| model.diameters[model.internal_node[k] as usize])
+            .collect::<Vec<f64>>(),
+    );
+    mesh.point_scalars("node_id", (0..n as i32).collect::<Vec<i32>>());
+    mesh.write(path, Compression::Zlib(1))
 }
 
 /// `curve.png`: the load against every displacement measure of the run (the loading

@@ -11,8 +11,8 @@
 //!
 //! Point arrays: `mass`, `cell_volume`, `diameter`, `node_kind` (0 vertex, 1 edge, 2 face,
 //! 3 interior; 255 for construction points). Cell arrays that do not apply to a kind hold 0
-//! (−1 for indices, 1 for multipliers). Visualisation arrays are `f32` to keep the file
-//! small; the exact values are in the `.tess`.
+//! (−1 for indices, 1 for multipliers). Geometry (points, areas, lengths, volumes, normals,
+//! masses, diameters) is `f64`, the values of the `.tess`; the file is zlib-compressed.
 
 use std::path::Path;
 
@@ -68,10 +68,9 @@ pub fn mesh(tess: &Tessellation, points: &[TetPoints]) -> UnstructuredMesh {
     tet.extend(0..nt as i32);
     tet.extend(tess.facets.tet.iter().map(|&t| t as i32));
     tet.resize(total, -1);
-    let pad = |v: Vec<f64>, fill: f64| {
-        let mut out: Vec<f32> = v.into_iter().map(|x| x as f32).collect();
-        out.resize(total, fill as f32);
-        out
+    let pad = |mut v: Vec<f64>, fill: f64| {
+        v.resize(total, fill);
+        v
     };
     let mut volume = Vec::with_capacity(total);
     for v in &tess.tets {
@@ -84,8 +83,8 @@ pub fn mesh(tess: &Tessellation, points: &[TetPoints]) -> UnstructuredMesh {
     length.extend(&tess.facets.length);
     let mut sub_volume = vec![0.0; nt];
     sub_volume.extend(tess.facets.sub_volumes.iter().map(|v| v[0] + v[1]));
-    let mut normal = vec![[0.0f32; 3]; nt];
-    normal.extend(tess.facets.normal.iter().map(|v| v.map(|c| c as f32)));
+    let mut normal = vec![[0.0f64; 3]; nt];
+    normal.extend(tess.facets.normal.iter().copied());
     normal.resize(total, [0.0; 3]);
 
     m.cell_scalars("kind", kind);
@@ -104,8 +103,8 @@ pub fn mesh(tess: &Tessellation, points: &[TetPoints]) -> UnstructuredMesh {
 
     let np = pts.len();
     let extend = |v: &[f64], fill: f64| {
-        let mut out: Vec<f32> = v.iter().map(|&x| x as f32).collect();
-        out.resize(np, fill as f32);
+        let mut out = v.to_vec();
+        out.resize(np, fill);
         out
     };
     m.point_scalars("mass", extend(&tess.cells.mass, 0.0));
@@ -117,7 +116,7 @@ pub fn mesh(tess: &Tessellation, points: &[TetPoints]) -> UnstructuredMesh {
     m
 }
 
-/// Writes the tessellation's `.vtu` (uncompressed: several times faster than zlib).
+/// Writes the tessellation's `.vtu` (appended binary, zlib level 1 in parallel blocks).
 pub fn write_vtu(path: &Path, tess: &Tessellation, points: &[TetPoints]) -> Result<(), Error> {
-    mesh(tess, points).write(path, Compression::None)
+    mesh(tess, points).write(path, Compression::Zlib(1))
 }

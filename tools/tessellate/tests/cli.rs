@@ -74,28 +74,23 @@ fn writes_artifact_vtk_and_report() {
     assert_eq!(t.provenance.inputs[0].kind, "particles");
     assert_eq!(t.value.tets.len() as u64, r["tets"].as_u64().unwrap());
 
-    // the .vtu reads back with the expected cells
-    let vtk = vtkio::Vtk::import(&vtu).unwrap();
-    let vtkio::model::DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
-        panic!("not an unstructured grid")
-    };
-    let vtkio::model::Piece::Inline(piece) = &pieces[0] else {
-        panic!()
-    };
+    // the .vtu declares the expected cells and arrays (the VTK library and meshio read it in
+    // tests/pipeline/tests/readers.rs)
+    let bytes = std::fs::read(&vtu).unwrap();
+    let end = bytes.windows(13).position(|w| w == b"<AppendedData").unwrap();
+    let xml = String::from_utf8_lossy(&bytes[..end]).into_owned();
     let nb: usize = t.value.boundary.iter().map(|b| b.triangles.len()).sum();
-    assert_eq!(piece.cells.types.len(), 13 * t.value.tets.len() + nb);
-    let names: Vec<String> = piece
-        .data
-        .cell
-        .iter()
-        .map(|a| match a {
-            vtkio::model::Attribute::DataArray(d) => d.name.clone(),
-            vtkio::model::Attribute::Field { name, .. } => name.clone(),
-        })
-        .collect();
+    let cells = format!(r#"NumberOfCells="{}""#, 13 * t.value.tets.len() + nb);
+    assert!(xml.contains(&cells), "{cells} in {}", &xml[..400.min(xml.len())]);
+    assert!(xml.contains(r#"compressor="vtkZLibDataCompressor""#));
+    let cell_data = &xml[xml.find("<CellData>").unwrap()..xml.find("</CellData>").unwrap()];
     for want in ["kind", "area", "length", "normal", "face"] {
-        assert!(names.iter().any(|n| n == want), "{want} in {names:?}");
+        assert!(
+            cell_data.contains(&format!(r#"Name="{want}""#)),
+            "{want} in {cell_data}"
+        );
     }
+    assert!(cell_data.contains(r#"type="Float64" Name="area""#));
 
     // plain-text summary without --json
     let o = run(&[s(&input), "-o", s(&out), "-q"]);

@@ -576,6 +576,30 @@ impl Cusatis {
         ]
     }
 
+    /// Tensile damage ω ∈ [0, 1) of a facet: the loss of secant stiffness of its tensile
+    /// boundary at the largest strains it has reached, ω = 1 − σ_bt(ε_max)/(E_0 ε_max), in
+    /// the direction of (ε_N,max, ε_T,max) and without the rate effect; 0 while ε_max has not
+    /// passed the strain at the facet's strength σ_0/E_0 (so ω > 0 is "cracked"), for a
+    /// facet never in tension and for an elastic facet.
+    pub fn tensile_damage(&self, facet: usize, length: f64, h: &CusatisHistory) -> f64 {
+        if self.elastic.as_ref().is_some_and(|m| m[facet]) || h.eps_n_max <= 0.0 {
+            return 0.0;
+        }
+        let l = self.local(facet);
+        let a = self.p.alpha;
+        let (en, et) = (h.eps_n_max, h.eps_t_max);
+        let et2 = et * et;
+        let eff = (en * en + a * et2).sqrt();
+        let (st, inv_r) = self.tensile_strength(&l, length);
+        let s0 = 2.0 * st * eff / (en + (en * en + 4.0 * a * a * inv_r * inv_r * et2).sqrt());
+        let excess = eff - s0 * l.inv_e0;
+        if excess <= 0.0 {
+            return 0.0;
+        }
+        let sbt = self.softened(&l, length, en, et, excess, s0, 1.0);
+        (1.0 - sbt / (l.e0 * eff)).clamp(0.0, 1.0)
+    }
+
     /// Energy dissipated so far per unit volume: the work minus the energy recovered by
     /// elastic unloading, ½(σ_N²/E_N + (σ_M² + σ_L²)/E_T) (E_N = E_d beyond the compressive
     /// yield stress).
