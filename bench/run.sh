@@ -27,7 +27,7 @@ tmp=$(mktemp "$(dirname "$out")/.bench.XXXXXX"); trap 'rm -f "$tmp"' EXIT
   echo "- commit: $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
   echo "- other runnable processes at the start: $(others) (0 when nothing else runs)${BENCH_NOTE:+; $BENCH_NOTE}"
   echo
-  for b in bench/rfgen.sh bench/mmed.sh bench/place.sh bench/tessellate.sh bench/ldpm-run.sh bench/mcstats.sh; do
+  for b in bench/rfgen.sh bench/mmed.sh bench/place.sh bench/tessellate.sh bench/ldpm-run.sh bench/files.sh bench/mcstats.sh; do
     if [ -x "$b" ] || [ -f "$b" ]; then
       echo "running $b" >&2
       bash "$b"

@@ -88,7 +88,6 @@ impl ArrayData {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
-
 }
 
 impl From<Vec<f32>> for ArrayData {
@@ -525,9 +524,11 @@ mod tests {
         m
     }
 
-    /// Decodes every array of a `.vtu` this writer made: name → (type, components, bytes),
-    /// and the range attributes written.
-    fn decode(path: &Path) -> Vec<(String, String, u32, Vec<u8>, Option<(f64, f64)>)> {
+    /// One decoded array: name, VTK type, components, bytes, the range attributes written.
+    type Decoded = (String, String, u32, Vec<u8>, Option<(f64, f64)>);
+
+    /// Decodes every array of a `.vtu` this writer made.
+    fn decode(path: &Path) -> Vec<Decoded> {
         use std::io::Read;
         let bytes = std::fs::read(path).unwrap();
         let app = bytes

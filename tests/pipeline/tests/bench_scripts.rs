@@ -28,6 +28,7 @@ const SECTIONS: &[&str] = &[
     "### tessellate: seed specimens end to end",
     "### ldpm-run facet throughput",
     "### ldpm-run: seed specimens to their peaks",
+    "### Files of the seed cube",
     "### mcstats (600 synthetic run directories",
 ];
 

@@ -77,11 +77,18 @@ fn writes_artifact_vtk_and_report() {
     // the .vtu declares the expected cells and arrays (the VTK library and meshio read it in
     // tests/pipeline/tests/readers.rs)
     let bytes = std::fs::read(&vtu).unwrap();
-    let end = bytes.windows(13).position(|w| w == b"<AppendedData").unwrap();
+    let end = bytes
+        .windows(13)
+        .position(|w| w == b"<AppendedData")
+        .unwrap();
     let xml = String::from_utf8_lossy(&bytes[..end]).into_owned();
     let nb: usize = t.value.boundary.iter().map(|b| b.triangles.len()).sum();
     let cells = format!(r#"NumberOfCells="{}""#, 13 * t.value.tets.len() + nb);
-    assert!(xml.contains(&cells), "{cells} in {}", &xml[..400.min(xml.len())]);
+    assert!(
+        xml.contains(&cells),
+        "{cells} in {}",
+        &xml[..400.min(xml.len())]
+    );
     assert!(xml.contains(r#"compressor="vtkZLibDataCompressor""#));
     let cell_data = &xml[xml.find("<CellData>").unwrap()..xml.find("</CellData>").unwrap()];
     for want in ["kind", "area", "length", "normal", "face"] {
