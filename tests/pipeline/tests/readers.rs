@@ -266,6 +266,11 @@ fn every_vtk_file_reads_in_vtk_and_meshio() {
     let mut place = small_cube_place(&field, &particles, &[]);
     place.extend(["--vtk", vtp.as_str()]);
     run("place", &place);
+    // place also writes its particles as an UnstructuredGrid of vertices and face triangles
+    let (particles_vtu_set, particles_vtu) = (p("c2.particles"), p("c2.vtu"));
+    let mut place = small_cube_place(&field, &particles_vtu_set, &[]);
+    place.extend(["--vtk", particles_vtu.as_str()]);
+    run("place", &place);
     run(
         "tessellate",
         &[&particles, "-o", &tess, "--vtk", &vtu, "-q"],
@@ -307,7 +312,7 @@ fn every_vtk_file_reads_in_vtk_and_meshio() {
         .unwrap()
         .clone();
     assert!(snaps.len() >= 4, "{snaps:?}");
-    let mut files = vec![vti.clone(), vtp.clone(), vtu.clone()];
+    let mut files = vec![vti.clone(), vtp.clone(), particles_vtu.clone(), vtu.clone()];
     files.extend(snaps.iter().cloned());
     let args: Vec<&str> = files.iter().map(String::as_str).collect();
     let r = python(VTK_SUMMARY, &args);
@@ -317,6 +322,12 @@ fn every_vtk_file_reads_in_vtk_and_meshio() {
         assert_eq!(r[f]["errors"], 0, "{f}: the VTK reader reported an error");
         assert!(r[f]["points"].as_u64().unwrap() > 0, "{f}");
     }
+    let pv = load::<Particles>(&particles).unwrap().value;
+    assert_eq!(r[&vtp]["points"].as_u64().unwrap() as usize, pv.len());
+    assert_eq!(
+        r[&particles_vtu]["meshio_points"],
+        r[&particles_vtu]["points"]
+    );
     // the field overlays its 32 mm specimen
     assert_eq!(r[&vti]["points"], 32 * 32 * 32);
     // the tessellation: tets, facets and surface triangles on nodes and construction points

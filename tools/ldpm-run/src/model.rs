@@ -4,6 +4,7 @@
 //! Morton key of their centroid, so the facets of one tet are contiguous and the nodes a run
 //! of facets touches are close in memory. Outputs map back to the file's numbering.
 
+use ldpm_formats::vec3::bounding_box;
 use std::collections::BTreeMap;
 
 use ldpm_formats::particles::NodeKind;
@@ -119,14 +120,7 @@ impl Model {
     pub fn new(tess: &Tessellation, facet_vertices: Option<&[[[f64; 3]; 3]]>) -> Self {
         let np = tess.nodes.positions.len();
         let pos = &tess.nodes.positions;
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for p in pos {
-            for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
+        let (lo, hi) = bounding_box(pos);
         let inv = [0, 1, 2].map(|a| {
             if hi[a] > lo[a] {
                 1.0 / (hi[a] - lo[a])

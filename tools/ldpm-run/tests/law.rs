@@ -130,6 +130,37 @@ fn monotonic_tension_peaks_at_sigma_t_and_dissipates_g_t() {
 }
 
 #[test]
+fn tensile_damage_is_the_secant_loss_on_the_boundary_and_keeps_its_history() {
+    // the snapshots' `damage`: 0 up to the strength, then 1 − σ/(E_0 ε) on the softening
+    // branch of monotonic tension, towards 1; it does not heal when the facet unloads
+    let p = params();
+    let mut f = Facet::new(p, 8.0);
+    let eps_t = p.sigma_t / p.e0;
+    let mut last = 0.0;
+    for i in 1..=4000 {
+        let e = 40.0 * eps_t * i as f64 / 4000.0;
+        let s = f.to([e, 0.0, 0.0], 0.0);
+        let w = f.law.tensile_damage(0, f.length, &f.h);
+        if e < 0.999 * eps_t {
+            assert_eq!(w, 0.0, "ε = {e}: damage {w} before the strength");
+        } else if e > 1.01 * eps_t {
+            let secant = 1.0 - s[0] / (p.e0 * e);
+            assert!((w - secant).abs() < 1e-9, "ε = {e}: {w} against {secant}");
+        }
+        assert!(w >= last && w < 1.0, "ε = {e}: {w} after {last}");
+        last = w;
+    }
+    assert!(last > 0.99, "fully softened: {last}");
+    let before = f.law.tensile_damage(0, f.length, &f.h);
+    f.path([0.5 * eps_t, 0.0, 0.0], |_| 0.0, 100, 0);
+    assert_eq!(f.law.tensile_damage(0, f.length, &f.h), before);
+    // a facet only ever compressed is undamaged
+    let mut c = Facet::new(p, 8.0);
+    c.path([-5.0 * eps_t, 0.0, 0.0], |_| 0.0, 100, 0);
+    assert_eq!(c.law.tensile_damage(0, c.length, &c.h), 0.0);
+}
+
+#[test]
 fn edges_longer_than_lt_keep_g_t() {
     // Snap-back guard: for ℓ ≥ χℓ_t the strength is lowered so the dissipated energy stays G_t.
     let p = params();

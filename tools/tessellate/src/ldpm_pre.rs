@@ -40,7 +40,7 @@ use ldpm_formats::container::write_atomic;
 use ldpm_formats::particles::{Grading, NodeKind, Particles, Specimen, SurfaceFace};
 use ldpm_formats::report::tess::{LdpmPreCheck, LdpmPreDiffs};
 use ldpm_formats::tessellation::{NO_NEIGHBOR, Tessellation};
-use ldpm_formats::vec3::{cross, dot, norm, sub};
+use ldpm_formats::vec3::{bounding_box, cross, dot, norm, sub};
 
 use crate::delaunay::Delaunay;
 use crate::predicates::{det6, orient};
@@ -411,20 +411,8 @@ pub fn read(files: &Files) -> Result<Mesh, String> {
     })
 }
 
-fn bbox(p: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for x in p {
-        for a in 0..3 {
-            lo[a] = lo[a].min(x[a]);
-            hi[a] = hi[a].max(x[a]);
-        }
-    }
-    (lo, hi)
-}
-
 fn bbox_size(p: &[[f64; 3]]) -> f64 {
-    let (lo, hi) = bbox(p);
+    let (lo, hi) = bounding_box(p);
     (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max)
 }
 
@@ -471,7 +459,7 @@ fn particle_set(
     nodes_path: &Path,
 ) -> Result<Particles, String> {
     let n = positions.len();
-    let (lo, hi) = bbox(&positions);
+    let (lo, hi) = bounding_box(&positions);
     let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
     let size = ext.iter().copied().fold(0.0, f64::max);
     // the generator's surface mesh is stored in single precision

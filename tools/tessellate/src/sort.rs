@@ -7,6 +7,7 @@
 //! curve inside a round keeps consecutive points close, so the walk from the last inserted
 //! tetrahedron is short. The order depends only on the points: it is deterministic.
 
+use ldpm_formats::vec3::bounding_box;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
@@ -65,14 +66,7 @@ fn spread3(v: u32) -> u64 {
 
 /// Hilbert keys of all points on a grid over their bounding box.
 pub fn hilbert_keys(points: &[[f64; 3]]) -> Vec<u64> {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in points {
-        for a in 0..3 {
-            lo[a] = lo[a].min(p[a]);
-            hi[a] = hi[a].max(p[a]);
-        }
-    }
+    let (lo, hi) = bounding_box(points);
     let ext = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
     let scale = if ext > 0.0 {
         ((1u64 << BITS) - 1) as f64 / ext

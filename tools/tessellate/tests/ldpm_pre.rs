@@ -191,18 +191,22 @@ fn a_given_tet_list_reproduces_the_delaunay_tessellation() {
     for t in &a.tets {
         text += &format!("{} {} {} {}\r\n", t[0], t[1], t[2], t[3]);
     }
-    std::fs::write(&tets, text).unwrap();
     let b_path = d.path().join("given.tess");
-    let r = json(&run(&[
-        s(&d.path().join("box.particles")),
-        "--tets",
-        s(&tets),
-        "-o",
-        s(&b_path),
-        "--json",
-    ]));
+    // tessellates box.particles on the tets of `text`: the report and the .tess
+    let on = |text: String| {
+        std::fs::write(&tets, text).unwrap();
+        let r = json(&run(&[
+            s(&d.path().join("box.particles")),
+            "--tets",
+            s(&tets),
+            "-o",
+            s(&b_path),
+            "--json",
+        ]));
+        (r, load::<Tessellation>(&b_path).unwrap().value)
+    };
+    let (r, b) = on(text);
     assert_eq!(r["given_tets"]["reoriented"], 0);
-    let b = load::<Tessellation>(&b_path).unwrap().value;
     assert!(a == b, "the tessellation on the given tets differs");
 
     // a reversed tet is reoriented, and gives the same facets
@@ -211,17 +215,8 @@ fn a_given_tet_list_reproduces_the_delaunay_tessellation() {
         let t = if k == 0 { [t[1], t[0], t[2], t[3]] } else { *t };
         text += &format!("{} {} {} {}\n", t[0], t[1], t[2], t[3]);
     }
-    std::fs::write(&tets, text).unwrap();
-    let r = json(&run(&[
-        s(&d.path().join("box.particles")),
-        "--tets",
-        s(&tets),
-        "-o",
-        s(&b_path),
-        "--json",
-    ]));
+    let (r, c) = on(text);
     assert_eq!(r["given_tets"]["reoriented"], 1);
-    let c = load::<Tessellation>(&b_path).unwrap().value;
     assert!(max_rel(&a.cells.volume, &c.cells.volume) < 1e-12);
 }
 
