@@ -214,12 +214,15 @@ print(json.dumps({
 /// first value and VTK's own range of it (of the magnitude for vectors).
 const VTK_SUMMARY: &str = r#"
 import json, sys
-import vtk, meshio
-from vtk.util.numpy_support import vtk_to_numpy
+import meshio
+# the XML readers alone: no rendering libraries (libGL, X11) needed
+from vtkmodules.vtkIOXML import (vtkXMLImageDataReader, vtkXMLPolyDataReader,
+                                 vtkXMLUnstructuredGridReader)
+from vtkmodules.util.numpy_support import vtk_to_numpy
 out = {}
 for path in sys.argv[1:]:
-    r = {"vti": vtk.vtkXMLImageDataReader, "vtp": vtk.vtkXMLPolyDataReader,
-         "vtu": vtk.vtkXMLUnstructuredGridReader}[path.rsplit(".", 1)[1]]()
+    r = {"vti": vtkXMLImageDataReader, "vtp": vtkXMLPolyDataReader,
+         "vtu": vtkXMLUnstructuredGridReader}[path.rsplit(".", 1)[1]]()
     r.SetFileName(path)
     r.Update()
     d = r.GetOutput()
@@ -247,7 +250,7 @@ print(json.dumps(out))
 #[test]
 fn every_vtk_file_reads_in_vtk_and_meshio() {
     if !python_has(
-        &["vtk", "meshio", "numpy"],
+        &["vtkmodules.vtkIOXML", "meshio", "numpy"],
         "every_vtk_file_reads_in_vtk_and_meshio",
     ) {
         return;
