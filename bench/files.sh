@@ -27,8 +27,7 @@ measure() { # BIN-DIR LABEL
   "$b/tessellate" "$tmp/cube.particles" -o "$d/cube.tess" --vtk "$d/cube.vtu" --report "$d/tess.json" -q > /dev/null
   # ldpm-run: 1 step with and without its two snapshots (start and end); the difference is
   # the time of writing them
-  sed 's/^vtk_every = 0/vtk_every = 0/' pipelines/configs/runs/cube_compression.toml > "$d/run.toml"
-  local args=("$d/cube.tess" --material pipelines/configs/materials/seed.toml --config "$d/run.toml" -q
+  local args=("$d/cube.tess" --material pipelines/configs/materials/seed.toml --config pipelines/configs/runs/cube_compression.toml -q
     --set time.max_steps=1 --set end.kinetic_error=0 --set end.kinetic_warning=1 --set gauge.0.radius=15)
   local with without
   with=$(wall "$b/ldpm-run" "${args[@]}" -o "$d/run")

@@ -61,6 +61,27 @@ pub struct LdpmPreImport {
     pub check: Option<LdpmPreCheck>,
 }
 
+/// What `tessellate export --ldpm-pre` wrote (its `--json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LdpmPreExport {
+    /// The files, in the order written.
+    pub files: Vec<String>,
+    /// Nodes.
+    pub nodes: usize,
+    /// Surface nodes (written with d = 0).
+    pub surface_nodes: usize,
+    /// Tets.
+    pub tets: usize,
+    /// Facets.
+    pub facets: usize,
+    /// Material-field properties of the `.tess` that the 19-column facet file cannot hold.
+    pub not_written: Vec<String>,
+}
+
+impl super::Report for LdpmPreExport {
+    const VERSION: u32 = 1;
+}
+
 /// The largest differences between ldpmkit's facets and a file's, per facet.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct LdpmPreDiffs {

@@ -280,14 +280,11 @@ impl UnstructuredMesh {
         };
         let np = self.points.len();
         let nc = self.kinds.len();
-        let points: Vec<f64> = self.points.iter().flatten().copied().collect();
         let types: Vec<u8> = self.kinds.iter().map(|k| k.vtk_id()).collect();
-        let conn: Vec<i64> = self.connectivity.iter().map(|&i| i as i64).collect();
-        let offs: Vec<i64> = self.offsets.iter().map(|&i| i as i64).collect();
-        // (xml attributes, encoded bytes) of every array, in the order of the XML
+        // the appended bytes of every array, in the order of the XML
         let mut blobs: Vec<Vec<u8>> = Vec::new();
         let mut offset = 0usize;
-        let mut array = |name: &str, comps: u32, data: Values<'_>, blobs: &mut Vec<Vec<u8>>| {
+        let mut array = |name: &str, comps: u32, data: Values<'_>| {
             let (ty, bytes, range) = data.encode(comps);
             let blob = appended(&bytes, level);
             let mut a = format!(
@@ -324,7 +321,7 @@ impl UnstructuredMesh {
             for a in arrays {
                 xml += &format!(
                     "        {}\n",
-                    array(&a.name, a.components, Values::of(&a.data), &mut blobs)
+                    array(&a.name, a.components, Values::of(&a.data))
                 );
             }
             xml += &format!("      </{tag}>\n");
@@ -332,21 +329,18 @@ impl UnstructuredMesh {
         xml += "      <Points>\n";
         xml += &format!(
             "        {}\n",
-            array("Points", 3, Values::F64(&points), &mut blobs)
+            array("Points", 3, Values::F64(self.points.as_flattened()))
         );
         xml += "      </Points>\n      <Cells>\n";
         xml += &format!(
             "        {}\n",
-            array("connectivity", 1, Values::I64(&conn), &mut blobs)
+            array("connectivity", 1, Values::Ids(&self.connectivity))
         );
         xml += &format!(
             "        {}\n",
-            array("offsets", 1, Values::I64(&offs), &mut blobs)
+            array("offsets", 1, Values::Ids(&self.offsets))
         );
-        xml += &format!(
-            "        {}\n",
-            array("types", 1, Values::U8(&types), &mut blobs)
-        );
+        xml += &format!("        {}\n", array("types", 1, Values::U8(&types)));
         xml += "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n";
         xml += "  <AppendedData encoding=\"raw\">\n   _";
         write_atomic(path, |w| {
@@ -364,7 +358,8 @@ enum Values<'a> {
     F32(&'a [f32]),
     F64(&'a [f64]),
     I32(&'a [i32]),
-    I64(&'a [i64]),
+    /// Point indices and offsets, written as `Int64` (they are below 2⁶³).
+    Ids(&'a [u64]),
     U8(&'a [u8]),
 }
 
@@ -382,14 +377,14 @@ impl<'a> Values<'a> {
     /// for one component, of the magnitudes for several; `None` when empty or not finite).
     fn encode(&self, comps: u32) -> (&'static str, Vec<u8>, Option<(f64, f64)>) {
         fn range(v: impl Iterator<Item = f64>, comps: usize) -> Option<(f64, f64)> {
-            let v: Vec<f64> = v.collect();
+            let mut v = v.peekable();
             let mut lo = f64::INFINITY;
             let mut hi = f64::NEG_INFINITY;
-            for c in v.chunks_exact(comps.max(1)) {
+            while v.peek().is_some() {
                 let m = if comps == 1 {
-                    c[0]
+                    v.next().unwrap_or(f64::NAN)
                 } else {
-                    c.iter().map(|x| x * x).sum::<f64>().sqrt()
+                    v.by_ref().take(comps).map(|x| x * x).sum::<f64>().sqrt()
                 };
                 if m.is_finite() {
                     lo = lo.min(m);
@@ -415,7 +410,7 @@ impl<'a> Values<'a> {
                 v.iter().flat_map(|x| x.to_le_bytes()).collect(),
                 range(v.iter().map(|&x| x as f64), c),
             ),
-            Values::I64(v) => (
+            Values::Ids(v) => (
                 "Int64",
                 v.iter().flat_map(|x| x.to_le_bytes()).collect(),
                 range(v.iter().map(|&x| x as f64), c),

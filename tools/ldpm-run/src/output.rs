@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use ldpm_formats::container::write_atomic;
 use ldpm_formats::tessellation::FACETS_PER_TET;
+use ldpm_formats::vec3::{add, scale, sub};
 use ldpm_formats::vtk::Compression;
 use ldpm_formats::vtk::unstructured::{CellKind, UnstructuredMesh};
 
@@ -224,8 +225,7 @@ fn write_facets<H>(
     // The displacement of each point (for Warp By Vector): the mean of the rigid-body
     // motions of the facet's two cells at the point, u + θ × (x − x_node).
     let rigid = |i: u32, x: &[f64; 3]| {
-        let (q, xi) = (&s.u[i as usize], model.positions[i as usize]);
-        let r = [x[0] - xi[0], x[1] - xi[1], x[2] - xi[2]];
+        let (q, r) = (&s.u[i as usize], sub(*x, model.positions[i as usize]));
         [
             q[0] + q[4] * r[2] - q[5] * r[1],
             q[1] + q[5] * r[0] - q[3] * r[2],
@@ -239,12 +239,7 @@ fn write_facets<H>(
         .enumerate()
         .map(|(p, x)| {
             let [i, j] = model.facet_nodes[p / per_point];
-            let (a, b) = (rigid(i, x), rigid(j, x));
-            [
-                0.5 * (a[0] + b[0]),
-                0.5 * (a[1] + b[1]),
-                0.5 * (a[2] + b[2]),
-            ]
+            scale(add(rigid(i, x), rigid(j, x)), 0.5)
         })
         .collect();
     mesh.point_vectors("displacement_mm", disp);

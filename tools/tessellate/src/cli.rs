@@ -287,9 +287,13 @@ fn export(
 ) -> Result<(), CliError> {
     shared.start_threads()?;
     let mut term = Terminal::new("tessellate", shared);
-    let done = stage::export(tess, prefix, &mut term).map_err(map_err)?;
+    let done = stage::export(tess, prefix, &mut term).map_err(|e| match e {
+        StageError::Output(m) => input(format!("--ldpm-pre {m}")),
+        e => map_err(e),
+    })?;
     if shared.json {
-        let text = serde_json::to_string_pretty(&done).map_err(|e| CliError::Run(e.to_string()))?;
+        let text =
+            ldpm_formats::report::to_json_text(&done).map_err(|e| CliError::Run(e.to_string()))?;
         println!("{text}");
     } else {
         println!(

@@ -38,13 +38,13 @@ use std::path::{Path, PathBuf};
 use ldpm_formats::construction::{EDGES, FACETS, tet_points};
 use ldpm_formats::container::write_atomic;
 use ldpm_formats::particles::{Grading, NodeKind, Particles, Specimen, SurfaceFace};
-use ldpm_formats::report::tess::{LdpmPreCheck, LdpmPreDiffs};
+use ldpm_formats::report::tess::{LdpmPreCheck, LdpmPreDiffs, LdpmPreExport};
 use ldpm_formats::tessellation::{NO_NEIGHBOR, Tessellation};
 use ldpm_formats::vec3::{bounding_box, cross, dot, norm, sub};
 
+use crate::DelaunayStats;
 use crate::delaunay::Delaunay;
-use crate::predicates::{det6, orient};
-use crate::{DelaunayStats, TessellateError};
+use crate::predicates::orient;
 
 /// The files of one mesh.
 #[derive(Debug, Clone, PartialEq)]
@@ -180,8 +180,8 @@ pub fn given_tets(
     positions: &[[f64; 3]],
     tets: &[[u32; 4]],
     path: &Path,
-) -> Result<(Delaunay, usize), TessellateError> {
-    let bad = |m: String| TessellateError::Input(format!("{}: {m}", path.display()));
+) -> Result<(Delaunay, usize), String> {
+    let bad = |m: String| format!("{}: {m}", path.display());
     let mut out = Vec::with_capacity(tets.len());
     let mut flipped = 0;
     for (k, t) in tets.iter().enumerate() {
@@ -230,13 +230,7 @@ pub fn given_tets(
             }
         }
     }
-    let mut used = vec![false; positions.len()];
-    for v in &out {
-        for &i in v {
-            used[i as usize] = true;
-        }
-    }
-    if let Some(i) = used.iter().position(|u| !u) {
+    if let Some(i) = crate::unused_node(positions.len(), &out) {
         return Err(bad(format!(
             "node {i} is in no tet; every node needs a cell (remove it from the nodes or add its tets)"
         )));
@@ -263,10 +257,16 @@ pub fn given_tets(
 /// One mesh read from the files.
 #[derive(Debug, Clone)]
 pub struct Mesh {
+    /// Where it was read from.
+    pub files: Files,
     /// The nodes as a particle set (surface nodes first, as the files have them).
     pub particles: Particles,
-    /// The tets of `<geo>-data-tets.dat`.
+    /// The tets of `<geo>-data-tets.dat`, as the file has them.
     pub tets: Vec<[u32; 4]>,
+    /// The same tets positively oriented, with their neighbours ([`given_tets`]).
+    pub dt: Delaunay,
+    /// Tets of the file that were negatively oriented (reoriented in `dt`).
+    pub reoriented: usize,
     /// The rows of `<geo>-data-facets.dat` (columns 0–17), if the file is there.
     pub facets: Option<Vec<[f64; 18]>>,
     /// The fictitious surface-node diameter the facet vertices imply, mm, and the spread of
@@ -351,6 +351,7 @@ pub fn read(files: &Files) -> Result<Mesh, String> {
     }
     let tets_path = files.file("data-tets.dat");
     let tets = read_tets(&tets_path, n)?;
+    let (dt, reoriented) = given_tets(&positions, &tets, &tets_path)?;
     read.push(tets_path);
     let nt = tets.len();
 
@@ -386,8 +387,9 @@ pub fn read(files: &Files) -> Result<Mesh, String> {
         None
     };
     let verts_path = files.file("data-facetsVertices.dat");
-    let surface_diameter = match (&facets, verts_path.is_file(), surface > 0 && surface < n) {
-        (Some(_), true, true) => {
+    // inferred from the edge points between surface nodes and particles, if both are there
+    let surface_diameter = match verts_path.is_file() && surface > 0 && surface < n {
+        true => {
             let r = rows(&verts_path, 3, "X Y Z")?;
             read.push(verts_path.clone());
             if r.len() != 36 * nt {
@@ -399,16 +401,46 @@ pub fn read(files: &Files) -> Result<Mesh, String> {
             }
             infer_surface_diameter(&positions, &diameters, &tets, &r)
         }
-        _ => None,
+        false => None,
     };
-    let particles = particle_set(positions, diameters, &tets, &nodes_path)?;
+    let particles = particle_set(positions, diameters, &dt, &nodes_path)?;
     Ok(Mesh {
+        files: files.clone(),
         particles,
         tets,
+        dt,
+        reoriented,
         facets,
         surface_diameter,
         read,
     })
+}
+
+impl Mesh {
+    /// The fictitious diameter of the surface nodes, mm, and where it came from: `--d0`
+    /// (`surface_factor × d0`), the facet vertices (refused when they imply more than one:
+    /// a zoned mesh), or none for a mesh without surface nodes.
+    pub fn surface_diameter(
+        &self,
+        d0: Option<f64>,
+        surface_factor: f64,
+    ) -> Result<(&'static str, f64), String> {
+        match (d0, self.surface_diameter) {
+            (Some(d0), _) => Ok(("--d0", surface_factor * d0)),
+            (None, Some((d, spread))) if spread > 1e-6 * d => Err(format!(
+                "{}: the facet vertices imply surface-node diameters from {:.6} to {:.6} mm, not one; give the generator's minimum particle size with --d0",
+                self.files.file("data-facetsVertices.dat").display(),
+                d - spread,
+                d + spread
+            )),
+            (None, Some((d, _))) => Ok(("facet vertices", d)),
+            (None, None) if self.particles.surface_count() == 0 => Ok(("no surface nodes", 0.0)),
+            (None, None) => Err(format!(
+                "{}: the surface nodes' fictitious diameter is not in the files (no facet vertices to infer it from); give the generator's minimum particle size with --d0",
+                self.files.prefix.display()
+            )),
+        }
+    }
 }
 
 fn bbox_size(p: &[[f64; 3]]) -> f64 {
@@ -455,7 +487,7 @@ fn infer_surface_diameter(
 fn particle_set(
     positions: Vec<[f64; 3]>,
     diameters: Vec<f64>,
-    tets: &[[u32; 4]],
+    dt: &Delaunay,
     nodes_path: &Path,
 ) -> Result<Particles, String> {
     let n = positions.len();
@@ -567,32 +599,19 @@ fn particle_set(
             }
         })
         .collect();
-    // boundary triangles: the tet faces no other tet shares, oriented outward
-    let mut count: HashMap<[u32; 3], ([u32; 3], usize)> = HashMap::new();
-    for v in tets {
-        let x = v.map(|i| positions[i as usize]);
-        let positive = det6(&x[0], &x[1], &x[2], &x[3]) > 0.0;
-        for k in 0..4 {
-            // the face opposite vertex k, counter-clockwise seen from outside a positive tet
-            let mut f = match k {
+    // boundary triangles: the faces without a neighbour, counter-clockwise seen from outside
+    // their (positive) tet
+    let mut hull: Vec<[u32; 3]> = Vec::new();
+    for (v, nb) in dt.tets.iter().zip(&dt.neighbors) {
+        for k in (0..4).filter(|&k| nb[k] == NO_NEIGHBOR) {
+            hull.push(match k {
                 0 => [v[1], v[3], v[2]],
                 1 => [v[0], v[2], v[3]],
                 2 => [v[0], v[3], v[1]],
                 _ => [v[0], v[1], v[2]],
-            };
-            if !positive {
-                f.swap(1, 2);
-            }
-            let mut key = f;
-            key.sort_unstable();
-            count.entry(key).or_insert((f, 0)).1 += 1;
+            });
         }
     }
-    let mut hull: Vec<[u32; 3]> = count
-        .into_values()
-        .filter(|(_, c)| *c == 1)
-        .map(|(f, _)| f)
-        .collect();
     hull.sort_unstable();
     let mut faces: Vec<SurfaceFace> = labels
         .iter()
@@ -731,22 +750,15 @@ pub fn compare(
     c
 }
 
-/// What an export wrote.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Exported {
-    /// The files, in the order written.
-    pub files: Vec<String>,
-    /// Nodes, of which surface nodes.
-    pub nodes: usize,
-    /// Surface nodes (written with d = 0).
-    pub surface_nodes: usize,
-    /// Tets.
-    pub tets: usize,
-    /// Facets.
-    pub facets: usize,
-    /// Material-field properties of the `.tess` that the 19-column facet file cannot hold.
-    pub not_written: Vec<String>,
-}
+/// The files an export writes, as suffixes of the prefix, in the order written.
+pub const EXPORTED: [&str; 6] = [
+    "data-nodes.dat",
+    "data-tets.dat",
+    "data-particles.dat",
+    "data-facets.dat",
+    "data-facetsVertices.dat",
+    "para-mesh.000.vtk",
+];
 
 fn header(w: &mut impl Write, title: &str, structure: &[&str]) -> std::io::Result<()> {
     let rule =
@@ -783,7 +795,7 @@ fn header(w: &mut impl Write, title: &str, structure: &[&str]) -> std::io::Resul
 
 /// Writes a tessellation as LDPM-preprocessor files `<prefix>-data-*.dat` and
 /// `<prefix>-para-mesh.000.vtk` (each written whole or not at all).
-pub fn export(tess: &Tessellation, prefix: &Path) -> Result<Exported, ldpm_formats::Error> {
+pub fn export(tess: &Tessellation, prefix: &Path) -> Result<LdpmPreExport, ldpm_formats::Error> {
     let files = Files {
         prefix: prefix.to_path_buf(),
     };
@@ -793,7 +805,7 @@ pub fn export(tess: &Tessellation, prefix: &Path) -> Result<Exported, ldpm_forma
     let surface = |i: usize| tess.nodes.kinds[i] != NodeKind::Interior;
     let mut written = Vec::new();
 
-    let p = files.file("data-nodes.dat");
+    let p = files.file(EXPORTED[0]);
     write_atomic(&p, |w| {
         header(w, "Node Data File", &["X Y Z"])?;
         for q in x {
@@ -803,7 +815,7 @@ pub fn export(tess: &Tessellation, prefix: &Path) -> Result<Exported, ldpm_forma
     })?;
     written.push(p);
 
-    let p = files.file("data-tets.dat");
+    let p = files.file(EXPORTED[1]);
     write_atomic(&p, |w| {
         header(
             w,
@@ -820,7 +832,7 @@ pub fn export(tess: &Tessellation, prefix: &Path) -> Result<Exported, ldpm_forma
     })?;
     written.push(p);
 
-    let p = files.file("data-particles.dat");
+    let p = files.file(EXPORTED[2]);
     write_atomic(&p, |w| {
         header(
             w,
@@ -843,7 +855,7 @@ pub fn export(tess: &Tessellation, prefix: &Path) -> Result<Exported, ldpm_forma
     written.push(p);
 
     let f = &tess.facets;
-    let p = files.file("data-facets.dat");
+    let p = files.file(EXPORTED[3]);
     write_atomic(&p, |w| {
         for (t, v) in tess.tets.iter().enumerate() {
             for (k, &(e, _)) in FACETS.iter().enumerate() {
@@ -883,7 +895,7 @@ pub fn export(tess: &Tessellation, prefix: &Path) -> Result<Exported, ldpm_forma
     })?;
     written.push(p);
 
-    let p = files.file("data-facetsVertices.dat");
+    let p = files.file(EXPORTED[4]);
     write_atomic(&p, |w| {
         for v in &tess.tets {
             let xs = v.map(|i| x[i as usize]);
@@ -899,7 +911,7 @@ pub fn export(tess: &Tessellation, prefix: &Path) -> Result<Exported, ldpm_forma
     })?;
     written.push(p);
 
-    let p = files.file("para-mesh.000.vtk");
+    let p = files.file(EXPORTED[5]);
     write_atomic(&p, |w| {
         writeln!(w, "# vtk DataFile Version 2.0")?;
         writeln!(w, "Unstructured Grid")?;
@@ -923,7 +935,7 @@ pub fn export(tess: &Tessellation, prefix: &Path) -> Result<Exported, ldpm_forma
     })?;
     written.push(p);
 
-    Ok(Exported {
+    Ok(LdpmPreExport {
         files: written.iter().map(|p| p.display().to_string()).collect(),
         nodes: n,
         surface_nodes: (0..n).filter(|&i| surface(i)).count(),

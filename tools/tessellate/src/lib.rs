@@ -144,7 +144,7 @@ pub fn surface_mesh_volume(
 }
 
 /// The first node no tet uses, if any.
-fn unused_node(n: usize, tets: &[[u32; 4]]) -> Option<usize> {
+pub(crate) fn unused_node(n: usize, tets: &[[u32; 4]]) -> Option<usize> {
     let mut used = vec![false; n];
     for v in tets {
         for &i in v {

@@ -11,7 +11,7 @@ use ldpm_formats::stage::{Event, Observer};
 use ldpm_formats::{Provenance, load, save};
 use serde_json::json;
 
-use ldpm_formats::report::tess::{GivenTets, LdpmPreImport};
+use ldpm_formats::report::tess::{GivenTets, LdpmPreExport, LdpmPreImport};
 
 use crate::ldpm_pre;
 use crate::{MaterialInput, MaterialSpec, Output, Params, TessReportFile, TessellateError};
@@ -129,7 +129,10 @@ pub fn run(cfg: &Config, observer: &mut dyn Observer) -> Result<Outcome, StageEr
         input: cfg.input.clone(),
         source,
     };
-    let (particles, mut prov, mesh) = match &cfg.kind {
+    let mut params = cfg.params.clone();
+    // the particles, the given tets (their report and tetrahedralization) and, for an
+    // LDPM-preprocessor mesh, its report and what its facets are compared against
+    let (particles, mut prov, given, mut import) = match &cfg.kind {
         Input::LdpmPre => {
             let files = ldpm_pre::Files::locate(&cfg.input).map_err(StageError::Input)?;
             let mesh = ldpm_pre::read(&files).map_err(StageError::Input)?;
@@ -137,68 +140,66 @@ pub fn run(cfg: &Config, observer: &mut dyn Observer) -> Result<Outcome, StageEr
             for f in &mesh.read {
                 prov = prov.with_input(&path_str(f), "ldpm-pre", raw_checksum(f)?);
             }
-            (mesh.particles.clone(), prov, Some((files, mesh)))
+            let (from, d) = mesh
+                .surface_diameter(params.d0, params.surface_factor)
+                .map_err(StageError::Input)?;
+            params.d0 = Some(if d > 0.0 {
+                d / params.surface_factor
+            } else {
+                params.d0.unwrap_or(mesh.particles.grading.d0)
+            });
+            let report = LdpmPreImport {
+                prefix: path_str(&files.prefix),
+                files: mesh.read.iter().map(|p| path_str(p)).collect(),
+                surface_diameter_mm: d,
+                surface_diameter_from: from.into(),
+                inferred_mm: mesh.surface_diameter.map(|(d, s)| [d, s]),
+                check: None,
+            };
+            let given = GivenTets {
+                file: path_str(&files.file("data-tets.dat")),
+                tets: mesh.tets.len(),
+                reoriented: mesh.reoriented,
+            };
+            let ldpm_pre::Mesh {
+                particles,
+                tets,
+                dt,
+                facets,
+                ..
+            } = mesh;
+            (
+                particles,
+                prov,
+                Some((given, dt)),
+                Some((report, tets, facets)),
+            )
         }
-        _ => {
+        kind => {
             let particles = load::<Particles>(&cfg.input)?;
-            let prov = Provenance::new("tessellate", VERSION, "", None).with_input(
+            let mut prov = Provenance::new("tessellate", VERSION, "", None).with_input(
                 &path_str(&cfg.input),
                 "particles",
                 particles.checksum,
             );
-            (particles.value, prov, None)
-        }
-    };
-    let mut params = cfg.params.clone();
-    let mut import = None;
-    if let Some((files, mesh)) = &mesh {
-        // the files store d = 0 for the surface nodes; their fictitious diameter is
-        // surface_factor × d0, from --d0 or from the facet vertices
-        let (from, d) = match (params.d0, mesh.surface_diameter) {
-            (Some(d0), _) => ("--d0", params.surface_factor * d0),
-            (None, Some((d, spread))) => {
-                if spread > 1e-6 * d {
-                    return Err(StageError::Input(format!(
-                        "{}: the facet vertices imply surface-node diameters from {:.6} to {:.6} mm, not one; give the generator's minimum particle size with --d0",
-                        files.file("data-facetsVertices.dat").display(),
-                        d - spread,
-                        d + spread
-                    )));
+            let given = match kind {
+                Input::ParticlesOnTets(p) => {
+                    let x = &particles.value.positions;
+                    let tets = ldpm_pre::read_tets(p, x.len()).map_err(StageError::Input)?;
+                    let (dt, reoriented) =
+                        ldpm_pre::given_tets(x, &tets, p).map_err(StageError::Input)?;
+                    prov = prov.with_input(&path_str(p), "tets", raw_checksum(p)?);
+                    let report = GivenTets {
+                        file: path_str(p),
+                        tets: tets.len(),
+                        reoriented,
+                    };
+                    Some((report, dt))
                 }
-                ("facet vertices", d)
-            }
-            (None, None) if particles.surface_count() == 0 => ("no surface nodes", 0.0),
-            (None, None) => {
-                return Err(StageError::Input(format!(
-                    "{}: the surface nodes' fictitious diameter is not in the files (no facets and facet vertices to infer it from); give the generator's minimum particle size with --d0",
-                    files.prefix.display()
-                )));
-            }
-        };
-        if d > 0.0 {
-            params.d0 = Some(d / params.surface_factor);
-        } else if params.d0.is_none() {
-            params.d0 = Some(particles.grading.d0);
+                _ => None,
+            };
+            (particles.value, prov, given, None)
         }
-        import = Some(LdpmPreImport {
-            prefix: path_str(&files.prefix),
-            files: mesh.read.iter().map(|p| path_str(p)).collect(),
-            surface_diameter_mm: d,
-            surface_diameter_from: from.into(),
-            inferred_mm: mesh.surface_diameter.map(|(d, s)| [d, s]),
-            check: None,
-        });
-    }
-    let tets_file = match &cfg.kind {
-        Input::ParticlesOnTets(p) => {
-            let t = ldpm_pre::read_tets(p, particles.len()).map_err(StageError::Input)?;
-            prov = prov.with_input(&path_str(p), "tets", raw_checksum(p)?);
-            Some((p.clone(), t))
-        }
-        Input::LdpmPre => mesh
-            .as_ref()
-            .map(|(f, m)| (f.file("data-tets.dat"), m.tets.clone())),
-        Input::Particles => None,
     };
     let mut materials = Vec::new();
     for (spec, path) in &cfg.materials {
@@ -229,33 +230,24 @@ pub fn run(cfg: &Config, observer: &mut dyn Observer) -> Result<Outcome, StageEr
         particles.len(),
         particles.surface_count()
     )));
-    let (output, given_tets) = match tets_file {
+    let (output, given_tets) = match given {
         None => (
             crate::tessellate(&particles, &params, &materials).map_err(failed)?,
             None,
         ),
-        Some((path, tets)) => {
-            let (dt, reoriented) =
-                ldpm_pre::given_tets(&particles.positions, &tets, &path).map_err(failed)?;
-            let out = crate::tessellate_on(&particles, dt, &params, &materials).map_err(failed)?;
-            let given = GivenTets {
-                file: path_str(&path),
-                tets: tets.len(),
-                reoriented,
-            };
-            (out, Some(given))
-        }
+        Some((report, dt)) => (
+            crate::tessellate_on(&particles, dt, &params, &materials).map_err(failed)?,
+            Some(report),
+        ),
     };
-    if let (Some(imp), Some((_, mesh))) = (import.as_mut(), &mesh)
-        && let Some(f) = &mesh.facets
-    {
+    if let Some((report, tets, Some(facets))) = import.as_mut() {
         let repaired: Vec<bool> = output.points.iter().map(|p| p.repaired != 0).collect();
-        imp.check = Some(ldpm_pre::compare(&output.tess, &repaired, &mesh.tets, f));
+        report.check = Some(ldpm_pre::compare(&output.tess, &repaired, tets, facets));
     }
     Ok(Outcome {
         output,
         provenance: prov,
-        ldpm_pre: import,
+        ldpm_pre: import.map(|(report, ..)| report),
         given_tets,
         started,
     })
@@ -315,25 +307,21 @@ pub fn export(
     tess: &std::path::Path,
     prefix: &std::path::Path,
     observer: &mut dyn Observer,
-) -> Result<ldpm_pre::Exported, StageError> {
-    let t = ldpm_formats::load::<ldpm_formats::tessellation::Tessellation>(tess)?;
-    let dir = prefix
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(std::path::Path::new("."));
-    if !dir.is_dir() {
-        return Err(StageError::Output(format!(
-            "--ldpm-pre {}: the directory {} does not exist; create it or give another prefix",
-            prefix.display(),
-            dir.display()
-        )));
-    }
+) -> Result<LdpmPreExport, StageError> {
     if prefix.file_name().is_none() || prefix.is_dir() {
         return Err(StageError::Output(format!(
-            "--ldpm-pre {}: give a prefix for the file names (dir/LDPMgeo000), not a directory",
+            "{}: a prefix for the file names (dir/LDPMgeo000) is needed, not a directory",
             prefix.display()
         )));
     }
+    let files = ldpm_pre::Files {
+        prefix: prefix.to_path_buf(),
+    };
+    for suffix in ldpm_pre::EXPORTED {
+        ldpm_formats::container::check_file_output(&files.file(suffix))
+            .map_err(StageError::Output)?;
+    }
+    let t = ldpm_formats::load::<ldpm_formats::tessellation::Tessellation>(tess)?;
     let done = ldpm_pre::export(&t.value, prefix)?;
     if !done.not_written.is_empty() {
         observer.event(Event::Warning(&format!(

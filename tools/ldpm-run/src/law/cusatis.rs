@@ -432,6 +432,16 @@ impl Cusatis {
         }
     }
 
+    /// The strength σ_0(ω) of the facet in the direction of the strains (ε_N, ε_T² = `et2`,
+    /// effective ε = `eff`): with sin ω = ε_N/ε, cos ω = √α ε_T/ε, multiplied through by ε,
+    /// σ_0 = 2σ_t ε / (ε_N + √(ε_N² + 4α² ε_T²/r²)) (no trigonometry, one root).
+    #[inline(always)]
+    fn strength_at(&self, l: &Local, length: f64, en: f64, et2: f64, eff: f64) -> f64 {
+        let a = self.p.alpha;
+        let (st, inv_r) = self.tensile_strength(l, length);
+        2.0 * st * eff / (en + (en * en + 4.0 * a * a * inv_r * inv_r * et2).sqrt())
+    }
+
     /// Tensile softening modulus H_t of an edge of length ℓ: 2E_0/(ℓ_t/ℓ − 1), held at its
     /// value for ℓ = χℓ_t on longer edges (the snap-back guard of [`Self::tensile_strength`]).
     #[inline]
@@ -586,12 +596,10 @@ impl Cusatis {
             return 0.0;
         }
         let l = self.local(facet);
-        let a = self.p.alpha;
         let (en, et) = (h.eps_n_max, h.eps_t_max);
         let et2 = et * et;
-        let eff = (en * en + a * et2).sqrt();
-        let (st, inv_r) = self.tensile_strength(&l, length);
-        let s0 = 2.0 * st * eff / (en + (en * en + 4.0 * a * a * inv_r * inv_r * et2).sqrt());
+        let eff = (en * en + self.p.alpha * et2).sqrt();
+        let s0 = self.strength_at(&l, length, en, et2, eff);
         let excess = eff - s0 * l.inv_e0;
         if excess <= 0.0 {
             return 0.0;
@@ -868,11 +876,7 @@ impl FacetLaw for Cusatis {
             let fr = self.rate_factor(input);
             let eff = (e[0] * e[0] + a * et2).sqrt();
             let eff_old = (eo[0] * eo[0] + a * (eo[1] * eo[1] + eo[2] * eo[2])).sqrt();
-            let (st, inv_r) = self.tensile_strength(&l, input.length);
-            // σ_0(ω) with sin ω = ε_N/ε, cos ω = √α ε_T/ε, multiplied through by ε:
-            // σ_0 = 2σ_t ε / (ε_N + √(ε_N² + 4α² ε_T²/r²)) (no trigonometry, one root).
-            let s0 =
-                2.0 * st * eff / (e[0] + (e[0] * e[0] + 4.0 * a * a * inv_r * inv_r * et2).sqrt());
+            let s0 = self.strength_at(&l, input.length, e[0], et2, eff);
             let eps0 = s0 * l.inv_e0;
             let eps_max = (h.eps_n_max * h.eps_n_max + a * h.eps_t_max * h.eps_t_max).sqrt();
             let excess = eps_max - fr * eps0;
