@@ -25,36 +25,35 @@ sed 's/^vtk_every = 0/vtk_every = 0\nno_vtk = true/' pipelines/configs/runs/cube
 # the extensometer's 6 mm search radius holds surface nodes at d0 = 4; coarser smoke cubes need more
 if smoke; then sed -i 's/^radius = 6.0/radius = 15.0/' "$tmp/run.toml"; fi
 sed 's/^law = "cusatis"/law = "elastic"/' pipelines/configs/materials/seed.toml > "$tmp/elastic.toml"
-row() { # law threads law-file kernel
-  local kernel=${4:-vector}
-  local out="$tmp/r_$1_$2_$kernel"
-  local rss=-
+once() { # law threads law-file kernel rep: one run of a throughput row
+  local out="$tmp/r_$1_$2_$4"
   local timer=()
-  if [ -x /usr/bin/time ]; then timer=(/usr/bin/time -o "$out.rss" -f '%M'); fi
+  if [ -x /usr/bin/time ]; then timer=(/usr/bin/time -o "$out.$5.rss" -f '%M'); fi
   # A few hundred steps into the ramp the kinetic energy is still a large share of the
   # external work: the quasi-static end check means nothing for a throughput probe.
-  # Best of REPS runs (a shared VM's speed drifts from one run to the next).
-  local rep
-  for rep in $(seq "$REPS"); do
-    if ! "${timer[@]}" "$BIN/ldpm-run" "$tmp/cube.tess" --material "$3" \
-         --config "$tmp/run.toml" -o "$out" --threads "$2" --kernel "$kernel" -q --json \
-         --set end.kinetic_error=0 --set end.kinetic_warning=1 > "$out.$rep.json" 2> "$out.err"; then
-      echo "bench/ldpm-run.sh: ldpm-run ($1, $2 threads, $kernel kernel) failed:" >&2
-      cat "$out.err" >&2
-      exit 1
-    fi
-  done
-  if [ -f "$out.rss" ]; then rss=$(tail -1 "$out.rss"); fi
-  # the fastest of the runs is the row (and $out.json, which the bound table reads)
-  python3 - "$1" "$2" "$rss" "$out" "$REPS" <<'PY'
-import json, shutil, sys
-law, threads, rss, out, reps = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], int(sys.argv[5])
-runs = [(json.load(open(f"{out}.{r}.json")), f"{out}.{r}.json") for r in range(1, reps + 1)]
+  if ! "${timer[@]}" "$BIN/ldpm-run" "$tmp/cube.tess" --material "$3" \
+       --config "$tmp/run.toml" -o "$out" --threads "$2" --kernel "$4" -q --json \
+       --set end.kinetic_error=0 --set end.kinetic_warning=1 > "$out.$5.json" 2> "$out.err"; then
+    echo "bench/ldpm-run.sh: ldpm-run ($1, $2 threads, $4 kernel) failed:" >&2
+    cat "$out.err" >&2
+    exit 1
+  fi
+}
+row() { # law threads kernel: the fastest of its REPS runs is the row (and $out.json)
+  python3 - "$1" "$2" "$tmp/r_$1_$2_$3" "$REPS" <<'PY'
+import json, os, shutil, sys
+law, threads, out, reps = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+runs = [(json.load(open(f"{out}.{r}.json")), r) for r in range(1, reps + 1)]
 d, best = min(runs, key=lambda x: x[0]["timings"]["per_step_s"])
-shutil.copy(best, f"{out}.json")
+shutil.copy(f"{out}.{best}.json", f"{out}.json")
 f = d["model"]["facets"]
 t = d["timings"]
-mem = "– | –" if rss == "-" else f"{float(rss)/1024:.0f} | {float(rss)*1024/f:.0f}"
+rss = f"{out}.{best}.rss"
+if os.path.exists(rss):
+    kb = float(open(rss).read().split()[-1])
+    mem = f"{kb/1024:.0f} | {kb*1024/f:.0f}"
+else:
+    mem = "– | –"
 print(f"| {law} | {t['kernel']} | {threads} | {f} | {d['steps']} | {t['per_step_s']*1e3:.1f} | {t['ns_per_facet_step']:.1f} | {mem} |")
 PY
 }
@@ -65,12 +64,21 @@ echo "### ldpm-run facet throughput (seed cube 150 mm, d0 = ${D0:-4}, IRPP; $STE
 echo
 echo "| law | kernel | threads | facets | steps | ms/step | ns/facet/step | peak RSS (MiB) | bytes/facet |"
 echo "|---|---|---|---|---|---|---|---|---|"
+KERNELS=(scalar avx2 avx512)
+law_file() { if [ "$1" = elastic ]; then echo "$tmp/elastic.toml"; else echo pipelines/configs/materials/seed.toml; fi; }
+# Each rep runs every row once, so that a drift of the VM's speed between minutes hits
+# every row alike (rows run back to back REPS times once made the kinematics pass of the
+# bound table, measured minutes later, slower than the elastic law's whole step).
+for rep in $(seq "$REPS"); do
+  for law in elastic cusatis; do
+    for threads in 1 2; do
+      for kernel in "${KERNELS[@]}"; do once $law $threads "$(law_file $law)" $kernel "$rep"; done
+    done
+  done
+done
 for law in elastic cusatis; do
-  file=pipelines/configs/materials/seed.toml
-  if [ $law = elastic ]; then file=$tmp/elastic.toml; fi
   for threads in 1 2; do
-    row $law $threads "$file" scalar
-    row $law $threads "$file" vector
+    for kernel in "${KERNELS[@]}"; do row $law $threads $kernel; done
   done
 done
 python3 - "$tmp" <<'PY'
@@ -78,16 +86,24 @@ import json, sys
 tmp = sys.argv[1]
 def ns(law, threads, kernel):
     return json.load(open(f"{tmp}/r_{law}_{threads}_{kernel}.json"))["timings"]["ns_per_facet_step"]
-parts = [f"{law} {threads} thread{'s' if threads > 1 else ''} {ns(law, threads, 'scalar') / ns(law, threads, 'vector'):.2f}×"
+def ran(threads, kernel):
+    return json.load(open(f"{tmp}/r_elastic_{threads}_{kernel}.json"))["timings"]["kernel"]
+for kernel in ("avx2", "avx512"):
+    parts = [f"{law} {threads} thread{'s' if threads > 1 else ''} {ns(law, threads, 'scalar') / ns(law, threads, kernel):.2f}×"
+             for law in ("elastic", "cusatis") for threads in (1, 2)]
+    print()
+    print(f"Kernel {kernel} ({ran(1, kernel)} here) against scalar (scalar time / its time, same run): " + ", ".join(parts) + ".")
+parts = [f"{law} {threads} thread{'s' if threads > 1 else ''} {ns(law, threads, 'avx2') / ns(law, threads, 'avx512'):.2f}×"
          for law in ("elastic", "cusatis") for threads in (1, 2)]
 print()
-print("Vector kernel against scalar (scalar time / vector time, same run): " + ", ".join(parts) + ".")
+print("avx512 against avx2 (avx2 time / avx512 time): " + ", ".join(parts) + ".")
 PY
 echo
-echo "Wall time of the step loop only (setup, the stable-step estimate and file I/O excluded), best of $REPS runs each; peak RSS of the whole process, no VTK snapshots. The two kernels give the same numbers bit for bit (tools/ldpm-run/tests/kernels.rs); kernel/ISA as summary.json records it."
+echo "Wall time of the step loop only (setup, the stable-step estimate and file I/O excluded), best of $REPS runs each, the rows' runs taken in turn (each rep runs every row once); peak RSS of the whole process (that of the fastest run), no VTK snapshots. The default kernel, vector, is the avx2 rows' (four lanes, also where the CPU has AVX-512: docs/ldpm-run.md, Kernels). Every kernel gives the same numbers bit for bit (tools/ldpm-run/tests/kernels.rs); kernel/ISA as summary.json records it (a kernel the CPU lacks runs the widest it has)."
 echo
-# The memory-bandwidth limit beside it (issue 19): a STREAM-like triad and the kinematics-only
-# pass (tools/ldpm-run/examples/bandwidth.rs), 1 and 2 threads, and each law's rows above as
+# The memory-bandwidth limit beside it (issue 19): a STREAM-like triad, and the step under
+# the kinematics alone, the elastic law and the Cusatis law on one model in one process,
+# their passes alternating (tools/ldpm-run/examples/bandwidth.rs), 1 and 2 threads; each as
 # a multiple of the time its bytes per facet would take at the triad's bandwidth.
 for threads in 1 2; do
   "$BIN/examples/bandwidth" "$tmp/cube.tess" --steps "$STEPS" --threads $threads \
@@ -95,8 +111,8 @@ for threads in 1 2; do
 done
 echo "### ldpm-run against the memory-bandwidth bound (the same cube and steps)"
 echo
-echo "| law | threads | triad (GB/s) | bytes/facet/step (model) | bound (ns/facet/step) | measured (ns/facet/step) | measured / bound |"
-echo "|---|---|---|---|---|---|---|"
+echo "| law | kernel | threads | triad (GB/s) | bytes/facet/step (model) | bound (ns/facet/step) | measured (ns/facet/step) | measured / bound |"
+echo "|---|---|---|---|---|---|---|---|"
 python3 - "$tmp" <<'PY'
 import json, sys
 tmp = sys.argv[1]
@@ -104,14 +120,11 @@ for threads in (1, 2):
     bw = json.load(open(f"{tmp}/bw_{threads}.json"))
     for law in ("kinematics", "elastic", "cusatis"):
         l = bw["laws"][law]
-        if law == "kinematics":
-            ns = bw["kinematics_ns_per_facet_step"]
-        else:
-            ns = json.load(open(f"{tmp}/r_{law}_{threads}_vector.json"))["timings"]["ns_per_facet_step"]
-        print(f"| {law} | {threads} | {bw['triad_gb_s']:.1f} | {l['bytes_per_facet_step']:.0f} | {l['bound_ns']:.2f} | {ns:.1f} | {ns / l['bound_ns']:.1f}× |")
+        ns = l["ns_per_facet_step"]
+        print(f"| {law} | {bw['kernel']} | {threads} | {bw['triad_gb_s']:.1f} | {l['bytes_per_facet_step']:.0f} | {l['bound_ns']:.2f} | {ns:.1f} | {ns / l['bound_ns']:.1f}× |")
 PY
 echo
-echo "Triad: best of 10 over three 64 MiB arrays (24 bytes per element, as STREAM counts them). Kinematics: the solver's step with no constitutive update (strains, forces, assembly, integration; the vector kernel). Measured: the vector kernel's rows above. Bytes per facet: each array a step reads or writes counted once (facet records, strains, stresses, history; per-tet volumes and force records; per-node state, masses, forces, tet lists), a lower bound. A multiple near 1 is bound by memory; a large one by the arithmetic."
+echo "Triad: best of 10 over three 64 MiB arrays (24 bytes per element, as STREAM counts them). Measured: the solver's step (strains, stresses, forces, assembly, integration; the default vector kernel) on one model in one process, best of 3 passes of $STEPS steps per law, the laws' passes alternating; kinematics: no constitutive update (the stresses stay as they are). These are not the throughput table's runs (whole processes at other moments): compare within this table. Bytes per facet: each array a step reads or writes counted once (facet records, strains, stresses, history; per-tet volumes and force records; per-node state, masses, forces, tet lists), a lower bound. A multiple near 1 is bound by memory; a large one by the arithmetic."
 echo
 # Wall time to the peak at the seed rates, full law, 2 threads, with the recommended
 # quick-look setting (power step, uniform mass scaling 16, docs/ACCURACY.md):
@@ -171,7 +184,7 @@ if command -v yade >/dev/null 2>&1; then
   line=$(yade -n -x -j1 bench/yade_cpm.py 200 2>/dev/null | grep '^YADE' || true)
   if [ -z "$line" ]; then echo "Yade ran but printed no timing; no peer figure."; exit 0; fi
   read -r _ bodies inter per ns <<<"$line"
-  ours=$(python3 - "$tmp/r_elastic_1_vector.json" "$tmp/r_cusatis_1_vector.json" <<'PY'
+  ours=$(python3 - "$tmp/r_elastic_1_avx2.json" "$tmp/r_cusatis_1_avx2.json" <<'PY'
 import json, sys
 print(" ".join(f"{json.load(open(p))['timings']['ns_per_facet_step']:.1f}" for p in sys.argv[1:]))
 PY

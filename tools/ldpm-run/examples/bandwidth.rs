@@ -1,18 +1,23 @@
 //! The memory-bandwidth limit beside the solver (issue 19, `bench/ldpm-run.sh`): a STREAM-like
-//! triad on this machine, the kinematics-only pass of the solver (every array a step moves,
-//! no constitutive update), and the bytes per facet per step each law moves, so that a law's
+//! triad on this machine, and the solver's step under three laws on one model: the
+//! kinematics alone (every array a step moves, no constitutive update), the elastic law and
+//! the Cusatis law, with the bytes per facet per step each moves, so that a law's
 //! ns/facet/step can be read as a multiple of what memory alone would allow.
 //!
 //! ```sh
 //! cargo run --release -p ldpm-run --example bandwidth -- cube.tess --steps 300 --threads 2 \\
-//!     [--config run.toml --material pipelines/configs/materials/seed.toml]
+//!     [--config run.toml --material pipelines/configs/materials/seed.toml] \\
+//!     [--kernels vector,scalar,avx2,avx512] [--passes 3]
 //! ```
 //!
 //! Prints one JSON object: `triad_gb_s` (best of 10, arrays of 3 × 64 MiB, far above the
-//! caches; 24 bytes per element as STREAM counts them), `kinematics_ns_per_facet_step` (best
-//! of 3 passes of `--steps` steps), and
-//! per law (`kinematics`, `elastic`, `cusatis`) the bytes a step moves per facet and the
-//! bound `bytes / triad bandwidth` in ns.
+//! caches; 24 bytes per element as STREAM counts them) and per law (`kinematics`,
+//! `elastic`, `cusatis`; the last only for a Cusatis material) `ns_per_facet_step` with the
+//! first of `--kernels` and `by_kernel` with each (best of `--passes` passes of `--steps`
+//! steps, the passes of every law and kernel taken in turn so that the VM's drifting speed
+//! hits all alike: timed at different moments, the kinematics pass once came out slower
+//! than the elastic law's whole step), the bytes a step moves per facet and the bound
+//! `bytes / triad bandwidth` in ns.
 //!
 //! The byte count is a model, a lower bound: each array the step reads or writes is counted
 //! once per step (facet records, strains, stresses, history; the per-tet volume and force
@@ -28,7 +33,7 @@ use ldpm_run::law::elastic::Elastic;
 use ldpm_run::law::{FacetInput, FacetLaw};
 use ldpm_run::model::FacetGeom;
 use ldpm_run::run::Setup;
-use ldpm_run::solver::{Solver, State};
+use ldpm_run::solver::{Kernel, Solver, State};
 use rayon::prelude::*;
 
 /// No constitutive update: the stress stays at zero, so a step is its kinematics (strains,
@@ -64,6 +69,46 @@ fn bytes_per_facet<L: FacetLaw>(m: &ldpm_run::model::Model) -> f64 {
     // u, v read and written; the node forces written and read; the masses read
     let node = 4 * 48 + 2 * 48 + 48 + 4; // and the CSR offset
     (facet as f64 * f + tet as f64 * t + node as f64 * n + 4.0 * m.node_tets.len() as f64) / f
+}
+
+/// One law stepping the shared model: its solver and state, for passes of timed steps.
+struct Stepper<'a, L: FacetLaw> {
+    su: &'a Setup,
+    law: L,
+    solver: Solver,
+    s: State<L::History>,
+}
+
+/// A law's timed passes, whatever its history type (so the laws can alternate).
+trait Pass {
+    /// Wall time of `steps` steps, ns per facet per step.
+    fn pass(&mut self, steps: u64) -> f64;
+}
+
+impl<'a, L: FacetLaw> Stepper<'a, L> {
+    /// Ready to time: 10 steps taken (the first steps' page faults and ramps are not timed).
+    fn new(su: &'a Setup, law: L, kernel: Kernel) -> Self {
+        let mut solver = Solver::new(&su.model, &su.constraints, su.dt, su.config.damping.mass);
+        solver.kernel = kernel;
+        let mut s = State::for_constraints(&su.model, &su.constraints);
+        solver.start(&mut s, &su.model);
+        let mut me = Self { su, law, solver, s };
+        me.pass(10);
+        me
+    }
+}
+
+impl<L: FacetLaw> Pass for Stepper<'_, L> {
+    fn pass(&mut self, steps: u64) -> f64 {
+        let su = self.su;
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            self.solver
+                .step(&su.model, &self.law, &su.constraints, &mut self.s)
+                .unwrap();
+        }
+        t0.elapsed().as_secs_f64() * 1e9 / (steps as f64 * su.model.facet_count() as f64)
+    }
 }
 
 fn triad_gb_s(threads: usize) -> f64 {
@@ -147,52 +192,84 @@ fn main() {
         eprintln!("bandwidth: {e}");
         std::process::exit(2)
     });
-    let law = Kinematics;
-    let su = Setup::new(&tess, None, cfg, &law, true).expect("setup");
+    // --kernels a,b,...: each law steps with each kernel (one stepper per pair); default the
+    // default kernel alone
+    let kernels: Vec<Kernel> = args
+        .iter()
+        .position(|a| a == "--kernels")
+        .and_then(|i| args.get(i + 1))
+        .map_or("vector", |k| k.as_str())
+        .split(',')
+        .map(|k| {
+            Kernel::parse(k).unwrap_or_else(|| {
+                let names = Kernel::ALL.map(Kernel::name);
+                eprintln!("bandwidth: --kernels takes names from {names:?}");
+                std::process::exit(2)
+            })
+        })
+        .collect();
+    let passes = value("--passes", 3);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
-    let ns = pool.install(|| {
-        let mut solver = Solver::new(&su.model, &su.constraints, su.dt, su.config.damping.mass);
-        let mut s: State<()> = State::for_constraints(&su.model, &su.constraints);
-        solver.start(&mut s, &su.model);
-        for _ in 0..10 {
-            solver
-                .step(&su.model, &law, &su.constraints, &mut s)
-                .unwrap();
-        }
-        // best of 3 passes of `steps` steps, as the bench's law rows (a shared VM drifts)
-        let mut best = f64::INFINITY;
-        for _ in 0..3 {
-            let t0 = Instant::now();
-            for _ in 0..steps {
-                solver
-                    .step(&su.model, &law, &su.constraints, &mut s)
-                    .unwrap();
+    // One model and time step for the three laws (the step's cost does not depend on Δt).
+    let (elastic, cusatis) = (
+        Elastic::new(cfg.material.e0, cfg.material.alpha),
+        cfg.material.cusatis().ok().map(Cusatis::new),
+    );
+    let su = Setup::new(&tess, None, cfg, &elastic, true).expect("setup");
+    drop(tess);
+    // (law, kernel, best ns/facet/step)
+    let ns: Vec<(&str, Kernel, f64)> = pool.install(|| {
+        let mut runs: Vec<(&str, Kernel, Box<dyn Pass>)> = Vec::new();
+        for &k in &kernels {
+            runs.push(("kinematics", k, Box::new(Stepper::new(&su, Kinematics, k))));
+            runs.push(("elastic", k, Box::new(Stepper::new(&su, elastic, k))));
+            if let Some(c) = &cusatis {
+                runs.push(("cusatis", k, Box::new(Stepper::new(&su, c.clone(), k))));
             }
-            best = best.min(t0.elapsed().as_secs_f64());
         }
-        best * 1e9 / (steps as f64 * su.model.facet_count() as f64)
+        // best of the passes each, every law and kernel in turn, so that a drift of the VM's
+        // speed hits all of them alike
+        let mut best = vec![f64::INFINITY; runs.len()];
+        for _ in 0..passes {
+            for ((_, _, r), b) in runs.iter_mut().zip(&mut best) {
+                *b = b.min(r.pass(steps));
+            }
+        }
+        runs.iter()
+            .zip(best)
+            .map(|((l, k, _), b)| (*l, *k, b))
+            .collect()
     });
     let gb = triad_gb_s(threads);
+
     let m = &su.model;
-    let laws = [
-        ("kinematics", bytes_per_facet::<Kinematics>(m)),
-        ("elastic", bytes_per_facet::<Elastic>(m)),
-        ("cusatis", bytes_per_facet::<Cusatis>(m)),
-    ];
-    let per_law: Vec<String> = laws
-        .iter()
-        .map(|(name, b)| {
-            format!(
-                "\"{name}\": {{\"bytes_per_facet_step\": {b:.1}, \"bound_ns\": {:.2}}}",
-                b / gb
-            )
-        })
-        .collect();
+    let bytes = |name: &str| match name {
+        "kinematics" => bytes_per_facet::<Kinematics>(m),
+        "elastic" => bytes_per_facet::<Elastic>(m),
+        _ => bytes_per_facet::<Cusatis>(m),
+    };
+    let mut per_law = Vec::new();
+    for name in ["kinematics", "elastic", "cusatis"] {
+        let mine: Vec<_> = ns.iter().filter(|r| r.0 == name).collect();
+        let Some(first) = mine.first() else { continue };
+        let b = bytes(name);
+        let by_kernel: Vec<String> = mine
+            .iter()
+            .map(|(_, k, t)| format!("\"{}\": {t:.2}", k.name()))
+            .collect();
+        per_law.push(format!(
+            "\"{name}\": {{\"ns_per_facet_step\": {:.2}, \"by_kernel\": {{{}}}, \"bytes_per_facet_step\": {b:.1}, \"bound_ns\": {:.2}}}",
+            first.2,
+            by_kernel.join(", "),
+            b / gb
+        ));
+    }
     println!(
-        "{{\"threads\": {threads}, \"facets\": {}, \"tets\": {}, \"nodes\": {}, \"facets_per_tet\": {FACETS_PER_TET}, \"triad_gb_s\": {gb:.2}, \"kinematics_ns_per_facet_step\": {ns:.2}, \"laws\": {{{}}}}}",
+        "{{\"threads\": {threads}, \"kernel\": \"{}\", \"steps\": {steps}, \"passes\": {passes}, \"facets\": {}, \"tets\": {}, \"nodes\": {}, \"facets_per_tet\": {FACETS_PER_TET}, \"triad_gb_s\": {gb:.2}, \"laws\": {{{}}}}}",
+        kernels[0].on_this_cpu(),
         m.facet_count(),
         m.tets.len(),
         m.node_count(),

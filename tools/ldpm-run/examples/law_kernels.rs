@@ -1,9 +1,10 @@
 //! The Cusatis law alone, scalar against vector (issue 19): ns per facet update on facets
 //! held in cache, for three mixes of strain states (all elastic-range tension and
 //! compression; a tenth softening; a fifth crushed or sliding). Scalar (`stress` facet by
-//! facet), the vector path on portable lanes (`F4`), and on the widest lanes of this CPU
-//! (`lanes::dispatch`: AVX2 where present). Best of `--reps` passes of `--facets` facets,
-//! the three interleaved so host drift hits all. JSON on stdout.
+//! facet), the vector path on portable lanes (`F4`), on AVX2's four lanes and on AVX-512's
+//! eight (each where this CPU has it, else the widest it has: `widest_isa`). Best of
+//! `--reps` passes of `--facets` facets, the four interleaved so host drift hits all. JSON
+//! on stdout.
 //!
 //!     cargo run --release -p ldpm-run --example law_kernels -- [--facets N] [--reps R]
 
@@ -13,7 +14,7 @@ use std::time::Instant;
 use ldpm_run::law::FacetInput;
 use ldpm_run::law::FacetLaw;
 use ldpm_run::law::cusatis::{Cusatis, CusatisHistory, CusatisParams};
-use ldpm_run::law::lanes;
+use ldpm_run::law::lanes::Isa;
 
 /// The seed material preset (pipelines/configs/materials/seed.toml).
 fn seed() -> CusatisParams {
@@ -118,7 +119,8 @@ fn main() {
     ] {
         let (inputs, hist0) = facets(n, soft, crush);
         let mut out = vec![[0.0; 3]; n];
-        let mut best = [f64::INFINITY; 3];
+        let isas = [Isa::Baseline, Isa::Avx2, Isa::Avx512];
+        let mut best = [f64::INFINITY; 4];
         for _ in 0..reps {
             for (k, b) in best.iter_mut().enumerate() {
                 let mut h = hist0.clone();
@@ -128,15 +130,19 @@ fn main() {
                         *o = law.stress(black_box(i), hk);
                     }
                 } else {
-                    ldpm_run::law::stress_blocks(&law, &inputs, &mut h, &mut out, k == 1);
+                    ldpm_run::law::stress_blocks(&law, &inputs, &mut h, &mut out, isas[k - 1]);
                 }
                 black_box(&out);
                 *b = b.min(t.elapsed().as_secs_f64() * 1e9 / n as f64);
             }
         }
         rows.push(format!(
-            "{{\"mix\": \"{name}\", \"scalar_ns\": {:.2}, \"vector_baseline_ns\": {:.2}, \"vector_best_ns\": {:.2}, \"best_isa\": \"{}\"}}",
-            best[0], best[1], best[2], lanes::isa()
+            "{{\"mix\": \"{name}\", \"scalar_ns\": {:.2}, \"baseline_ns\": {:.2}, \"avx2_ns\": {:.2}, \"avx512_ns\": {:.2}, \"widest_isa\": \"{}\"}}",
+            best[0],
+            best[1],
+            best[2],
+            best[3],
+            Isa::best().name()
         ));
     }
     println!(

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use ldpm_formats::cli::{Shared, key_value};
+use ldpm_run::solver::Kernel;
 
 /// Explicit dynamic LDPM solver: runs a tessellation under a TOML run configuration and
 /// writes a run directory (curve.csv, summary.json, VTK snapshots + run.pvd, checkpoints).
@@ -46,11 +47,12 @@ pub struct Cli {
     /// Override `time.t_end`, s.
     #[arg(long)]
     pub t_end: Option<f64>,
-    /// The facet kernel: `vector` (the law on four facets at a time, the pass compiled for
-    /// AVX2 where the CPU has it; the scalar kernel on a CPU without) or `scalar` (one facet
-    /// at a time). Both give the same numbers bit for bit; summary.json records which ran
-    /// (docs/ldpm-run.md "Kernels").
-    #[arg(long, value_name = "KERNEL", default_value = "vector", value_parser = ["vector", "scalar"])]
+    /// The facet kernel: `vector` (the fastest measured: the law on four facets at a time,
+    /// the pass compiled for AVX2 where the CPU has it; the scalar kernel on a CPU without),
+    /// `scalar` (one facet at a time), `avx2` (the same as `vector`) or `avx512` (eight
+    /// facets at a time on AVX-512; the widest the CPU has where it lacks it). All give the
+    /// same numbers bit for bit; summary.json records which ran (docs/ldpm-run.md "Kernels").
+    #[arg(long, value_name = "KERNEL", default_value = "vector", value_parser = clap::builder::PossibleValuesParser::new(Kernel::ALL.map(Kernel::name)))]
     pub kernel: String,
     /// Testing aid: exit abruptly after this step, as if killed.
     #[arg(long, hide = true)]

@@ -79,11 +79,7 @@ fn job(cli: &Cli) -> Result<Job, CliError> {
         checkpoint_steps,
         checkpoint_wall,
         abort_after: cli.abort_after,
-        kernel: if cli.kernel == "scalar" {
-            Kernel::Scalar
-        } else {
-            Kernel::Vector
-        },
+        kernel: Kernel::parse(&cli.kernel).expect("clap checked the kernel's name"),
     };
     let start = match &cli.restart {
         Some(dir) => {

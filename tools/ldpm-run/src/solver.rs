@@ -21,7 +21,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::bc::{Constraints, Owner};
-use crate::law::lanes::{self, F4, LaneFn, Lanes};
+use crate::law::lanes::{self, F4, Isa, LaneFn, Lanes};
 use crate::law::{FacetInput, FacetLaw};
 use crate::model::Model;
 use ldpm_formats::tessellation::FACETS_PER_TET;
@@ -210,28 +210,66 @@ pub fn facet_strain(g: &crate::model::FacetGeom, qi: &[f64; 6], qj: &[f64; 6]) -
     ]
 }
 
-/// How the facet pass is evaluated. Both kernels give the same numbers bit for bit (tested),
-/// so the choice is one of speed, like the thread count, and not part of a run's physics.
+/// How the facet pass is evaluated. Every kernel gives the same numbers bit for bit
+/// (tested), so the choice is one of speed, like the thread count, and not part of a run's
+/// physics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Kernel {
     /// One facet at a time ([`FacetLaw::stress`]), compiled for the target's baseline.
     Scalar,
-    /// The law on four facets at a time ([`FacetLaw::stress_block`], `law::lanes`), the
-    /// whole pass compiled for AVX2 where the CPU has it (detected at run time); the scalar
-    /// kernel elsewhere (the portable lanes are slower than the scalar law there).
+    /// The fastest measured: the law on AVX2's four lanes of facets
+    /// ([`FacetLaw::stress_block`], `law::lanes`), the whole pass compiled for AVX2 where the
+    /// CPU has it (detected at run time), also where it has AVX-512 (whose eight lanes took
+    /// 1.02–1.04× the time over the seed cube's run to its peak, docs/BENCHMARK-RECORDS.md); the
+    /// scalar kernel on a CPU without AVX2 (the portable lanes are slower than the scalar
+    /// law there).
     #[default]
     Vector,
+    /// The vector kernel on AVX2's four lanes (the same as `Vector`); the scalar kernel
+    /// without AVX2.
+    Avx2,
+    /// The vector kernel on AVX-512's eight lanes (a tet's 12 facets as 8 + 4), the pass
+    /// compiled for AVX-512F; where the CPU lacks it, the widest it has.
+    Avx512,
 }
 
 impl Kernel {
-    /// What runs on this CPU, as `summary.json` records it: `vector/avx2`, or
-    /// `scalar/baseline` (also for `vector` on a CPU without AVX2, where the portable lanes
-    /// are slower than the scalar law and the scalar law runs).
-    pub fn on_this_cpu(self) -> &'static str {
+    /// Every kernel, the default first.
+    pub const ALL: [Kernel; 4] = [Kernel::Vector, Kernel::Scalar, Kernel::Avx2, Kernel::Avx512];
+
+    /// Its command-line name (as serde spells it).
+    pub fn name(self) -> &'static str {
         match self {
-            Kernel::Vector if lanes::has_avx2() => "vector/avx2",
-            _ => "scalar/baseline",
+            Kernel::Vector => "vector",
+            Kernel::Scalar => "scalar",
+            Kernel::Avx2 => "avx2",
+            Kernel::Avx512 => "avx512",
+        }
+    }
+
+    /// From a command-line name ([`Kernel::name`]).
+    pub fn parse(name: &str) -> Option<Kernel> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// The instruction set the pass is compiled for on this CPU (`Baseline`: the scalar law).
+    pub fn isa(self) -> Isa {
+        match self {
+            Kernel::Scalar => Isa::Baseline,
+            Kernel::Vector | Kernel::Avx2 => Isa::Avx2.on_this_cpu(),
+            Kernel::Avx512 => Isa::Avx512.on_this_cpu(),
+        }
+    }
+
+    /// What runs on this CPU, as `summary.json` records it: `vector/avx512`, `vector/avx2`,
+    /// or `scalar/baseline` (also for a vector kernel on a CPU without AVX2, where the
+    /// portable lanes are slower than the scalar law and the scalar law runs).
+    pub fn on_this_cpu(self) -> &'static str {
+        match self.isa() {
+            Isa::Avx512 => "vector/avx512",
+            Isa::Avx2 => "vector/avx2",
+            Isa::Baseline => "scalar/baseline",
         }
     }
 }
@@ -255,9 +293,9 @@ impl<L: FacetLaw> Block<'_, L> {
         self.run::<F4, false>()
     }
 
-    /// The vector kernel, on AVX2 where present.
-    fn vector(self) -> f64 {
-        lanes::dispatch(self)
+    /// The vector kernel on the lanes of `isa` (the scalar one for the baseline).
+    fn vector(self, isa: Isa) -> f64 {
+        lanes::dispatch_on(isa, self)
     }
 
     /// Each tet: its volumetric strain, its 12 facets' strains, their stresses (one facet at
@@ -404,7 +442,7 @@ impl Solver {
     ) -> f64 {
         let u = &s.u;
         let dt = self.dt;
-        let kernel = self.kernel;
+        let isa = self.kernel.isa();
         let work: Vec<f64> = s
             .eps
             .par_chunks_mut(FACET_BLOCK)
@@ -424,9 +462,9 @@ impl Solver {
                     hist,
                     tforce,
                 };
-                match kernel {
-                    Kernel::Scalar => block.scalar(),
-                    Kernel::Vector => block.vector(),
+                match isa {
+                    Isa::Baseline => block.scalar(),
+                    _ => block.vector(isa),
                 }
             })
             .collect();

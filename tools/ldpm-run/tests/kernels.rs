@@ -9,6 +9,7 @@ use ldpm_run::config::RunConfig;
 use ldpm_run::law::FacetInput;
 use ldpm_run::law::FacetLaw;
 use ldpm_run::law::cusatis::{Cusatis, CusatisHistory, CusatisParams, Multipliers};
+use ldpm_run::law::lanes::Isa;
 use ldpm_run::run::Setup;
 use ldpm_run::solver::{Kernel, Solver, State};
 
@@ -47,10 +48,17 @@ const STEPS: usize = 600;
 
 /// Drives `FACETS` facets along random piecewise-linear strain paths (a new target every 40
 /// steps, from deep compression to ten times the cracking strain, with shear), once facet by
-/// facet through `stress` and once 12 at a time through `stress_block` (on the portable
-/// lanes, or on the widest this CPU has), and asserts the two give the same stresses and
-/// histories, bit for bit, at every step.
-fn compare(law: &Cusatis, elastic: &[bool], seed: u64, portable: bool) -> Seen {
+/// facet through `stress` and once 12 at a time through `stress_block` (on the lanes of
+/// `isa`: the portable ones for the baseline; 8 + 4 lanes on AVX-512), and asserts the two
+/// give the same stresses and histories, bit for bit, at every step.
+fn compare(law: &Cusatis, elastic: &[bool], seed: u64, isa: Isa) -> Seen {
+    if isa.on_this_cpu() != isa {
+        eprintln!(
+            "this CPU lacks {}: the {} lanes ran instead",
+            isa.name(),
+            isa.on_this_cpu().name()
+        );
+    }
     let p = *law.params();
     let mut rng = Rng(seed);
     let lengths: Vec<f64> = (0..FACETS).map(|_| rng.range(2.0, 320.0)).collect();
@@ -101,7 +109,7 @@ fn compare(law: &Cusatis, elastic: &[bool], seed: u64, portable: bool) -> Seen {
             .map(|(i, h)| law.stress(i, h))
             .collect();
         let mut vector = vec![[0.0; 3]; FACETS];
-        ldpm_run::law::stress_blocks(law, &inputs, &mut hist[1], &mut vector, portable);
+        ldpm_run::law::stress_blocks(law, &inputs, &mut hist[1], &mut vector, isa);
         for f in 0..FACETS {
             for c in 0..3 {
                 assert!(
@@ -143,6 +151,9 @@ fn compare(law: &Cusatis, elastic: &[bool], seed: u64, portable: bool) -> Seen {
     seen
 }
 
+/// Every width of the vector law: the portable lanes, AVX2's four, AVX-512's eight.
+const ISAS: [Isa; 3] = [Isa::Baseline, Isa::Avx2, Isa::Avx512];
+
 fn assert_every_branch(seen: &Seen, what: &str) {
     assert!(
         seen.softened > 5 && seen.crushed > 5 && seen.sliding > 5 && seen.failed > 3,
@@ -152,8 +163,8 @@ fn assert_every_branch(seen: &Seen, what: &str) {
 
 #[test]
 fn the_vector_law_is_the_scalar_law_bit_for_bit_on_the_seed_material() {
-    for portable in [false, true] {
-        let seen = compare(&Cusatis::new(seed()), &[false; FACETS], 1, portable);
+    for isa in ISAS {
+        let seen = compare(&Cusatis::new(seed()), &[false; FACETS], 1, isa);
         assert_every_branch(&seen, "seed");
     }
 }
@@ -172,8 +183,8 @@ fn the_vector_law_is_the_scalar_law_bit_for_bit_with_every_option_of_the_law() {
     p.rate_effect = true;
     p.rate_c0 = 1e-5;
     p.rate_c1 = 0.02;
-    for portable in [false, true] {
-        let seen = compare(&Cusatis::new(p), &[false; FACETS], 2, portable);
+    for isa in ISAS {
+        let seen = compare(&Cusatis::new(p), &[false; FACETS], 2, isa);
         assert_every_branch(&seen, "options");
     }
 }
@@ -191,8 +202,8 @@ fn the_vector_law_is_the_scalar_law_bit_for_bit_with_multipliers_and_elastic_fac
     // elastic facets in runs, so lane groups hold both kinds
     let elastic: Vec<bool> = (0..FACETS).map(|f| f % 7 < 3).collect();
     let law = Cusatis::with_multipliers(seed(), mult).with_elastic_facets(elastic.clone());
-    for portable in [false, true] {
-        let seen = compare(&law, &elastic, 3, portable);
+    for isa in ISAS {
+        let seen = compare(&law, &elastic, 3, isa);
         assert!(seen.elastic > 30, "{seen:?}");
         assert_every_branch(&seen, "multipliers");
     }
@@ -207,8 +218,9 @@ fn run_config(velocity: f64, time: &str, output: &str) -> String {
     )
 }
 
-/// Runs a 24 mm cube of the seed material for `steps` steps with each kernel, comparing the
-/// whole state every 50 steps; returns the final state.
+/// Runs a 24 mm cube of the seed material for `steps` steps with each kernel (scalar, AVX2,
+/// AVX-512 where the CPU has it), comparing the whole state every 50 steps; returns the final
+/// state.
 fn run_both(velocity: f64, steps: u64) -> State<CusatisHistory> {
     let tess = common::box_tess([24.0, 24.0, 24.0], 4.0, 11);
     let law = Cusatis::new(seed());
@@ -219,12 +231,12 @@ fn run_both(velocity: f64, steps: u64) -> State<CusatisHistory> {
     .unwrap();
     let cfg = RunConfig::from_toml(&text).unwrap();
     let su = Setup::new(&tess, None, cfg, &law, false).unwrap();
-    let mut solvers = [Kernel::Scalar, Kernel::Vector].map(|k| {
+    let mut solvers = [Kernel::Scalar, Kernel::Avx2, Kernel::Avx512].map(|k| {
         let mut s = Solver::new(&su.model, &su.constraints, su.dt, su.config.damping.mass);
         s.kernel = k;
         s
     });
-    let mut states: [State<CusatisHistory>; 2] =
+    let mut states: [State<CusatisHistory>; 3] =
         std::array::from_fn(|_| State::for_constraints(&su.model, &su.constraints));
     for (solver, s) in solvers.iter_mut().zip(states.iter_mut()) {
         solver.start(s, &su.model);
@@ -234,11 +246,12 @@ fn run_both(velocity: f64, steps: u64) -> State<CusatisHistory> {
             solver.step(&su.model, &law, &su.constraints, s).unwrap();
         }
         if step % 50 == 0 || step == steps {
-            let [a, b] = &states;
-            assert!(a == b, "the kernels' states differ at step {step}");
+            let [a, b, c] = &states;
+            assert!(a == b, "the AVX2 kernel's state differs at step {step}");
+            assert!(a == c, "the AVX-512 kernel's state differs at step {step}");
         }
     }
-    let [a, _] = states;
+    let [a, ..] = states;
     a
 }
 
@@ -292,7 +305,14 @@ fn the_kernel_flag_gives_the_same_files_and_is_recorded() {
     .unwrap();
     let material = common::SEED_MATERIAL_PATH;
     let mut kernels = Vec::new();
-    for (kernel, threads) in [("scalar", "1"), ("vector", "1"), ("vector", "2")] {
+    let runs = [
+        ("scalar", "1"),
+        ("vector", "1"),
+        ("vector", "2"),
+        ("avx2", "2"),
+        ("avx512", "1"),
+    ];
+    for (kernel, threads) in runs {
         let out = d.path().join(format!("{kernel}{threads}"));
         let o = common::ldpm_run(&[
             &tp,
@@ -330,12 +350,17 @@ fn the_kernel_flag_gives_the_same_files_and_is_recorded() {
             }
         }
     }
+    // what each asks for, or the widest this CPU has below it
+    let expect = |isa: Isa| match isa.on_this_cpu() {
+        Isa::Avx512 => "vector/avx512",
+        Isa::Avx2 => "vector/avx2",
+        Isa::Baseline => "scalar/baseline",
+    };
     assert_eq!(kernels[0], "scalar/baseline");
-    assert!(
-        kernels[1] == "vector/avx2" || kernels[1] == "scalar/baseline",
-        "{}",
-        kernels[1]
-    );
+    // the default is the four AVX2 lanes, also where the CPU has AVX-512 (measured faster)
+    assert_eq!(kernels[1], expect(Isa::Avx2));
+    assert_eq!(kernels[3], expect(Isa::Avx2));
+    assert_eq!(kernels[4], expect(Isa::Avx512));
     let o = common::ldpm_run(&[&tp, "-c", &cp.to_string_lossy(), "--kernel", "simd"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(common::stderr(&o).contains("--kernel"));

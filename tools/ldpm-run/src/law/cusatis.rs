@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::lanes::{LANES, Lanes};
+use super::lanes::{Lanes, MAX_WIDTH};
 use super::{FacetInput, FacetLaw};
 
 /// Whether a parameter of the law must be given, or the value the law takes when it is
@@ -624,14 +624,14 @@ impl Cusatis {
 }
 
 impl Cusatis {
-    /// Four facets at once: [`FacetLaw::stress`] lane by lane, bit for bit. Both branches
-    /// (tension; compression and shear) are computed for the lanes that take them and
+    /// [`Lanes::WIDTH`] facets at once: [`FacetLaw::stress`] lane by lane, bit for bit. Both
+    /// branches (tension; compression and shear) are computed for the lanes that take them and
     /// selected without branches; the sub-branches that need a transcendental function
     /// (softening's exponential and power, the compressive boundary past σ_c0, friction,
     /// the rate effect, r_s > 0) run per lane, only in the lanes that take them, through
     /// the same functions as the scalar law (`lanes` says why the rest is exact).
     #[inline(always)]
-    fn stress4<V: Lanes>(
+    fn stress_lanes<V: Lanes>(
         &self,
         inp: &[FacetInput],
         h: &mut [CusatisHistory],
@@ -640,16 +640,17 @@ impl Cusatis {
         let p = &self.p;
         let a = p.alpha;
         // per-facet constants only where multipliers make them differ
-        let locals: Option<[Local; LANES]> =
-            (!self.uniform).then(|| std::array::from_fn(|i| self.local(inp[i].facet)));
+        let locals: Option<[Local; MAX_WIDTH]> = (!self.uniform).then(|| {
+            std::array::from_fn(|i| inp.get(i).map_or(self.base, |x| self.local(x.facet)))
+        });
         let local = |i: usize| -> &Local { locals.as_ref().map_or(&self.base, |l| &l[i]) };
         let lane = |f: fn(&Local) -> f64| -> V {
             match &locals {
                 None => V::splat(f(&self.base)),
-                Some(l) => V::from_array(l.each_ref().map(f)),
+                Some(l) => V::from_fn(|i| f(&l[i])),
             }
         };
-        let get = |f: fn(&FacetInput) -> f64| V::from_array(std::array::from_fn(|i| f(&inp[i])));
+        let get = |f: fn(&FacetInput) -> f64| V::from_fn(|i| f(&inp[i]));
         let (le0, linv_e0, let_) = (lane(|l| l.e0), lane(|l| l.inv_e0), lane(|l| l.et));
         let e0 = get(|x| x.eps[0]);
         let e1 = get(|x| x.eps[1]);
@@ -661,11 +662,11 @@ impl Cusatis {
         let so1 = get(|x| x.sigma_old[1]);
         let so2 = get(|x| x.sigma_old[2]);
         let elastic = match &self.elastic {
-            Some(mask) => V::mask(std::array::from_fn(|i| mask[inp[i].facet])),
-            None => V::mask([false; LANES]),
+            Some(mask) => V::mask_from_fn(|i| mask[inp[i].facet]),
+            None => V::mask_from_fn(|_| false),
         };
-        let hn_old = V::from_array(std::array::from_fn(|i| h[i].eps_n_max));
-        let ht_old = V::from_array(std::array::from_fn(|i| h[i].eps_t_max));
+        let hn_old = V::from_fn(|i| h[i].eps_n_max);
+        let ht_old = V::from_fn(|i| h[i].eps_t_max);
         let zero = V::splat(0.0);
 
         let et2 = e1 * e1 + e2 * e2;
@@ -673,10 +674,10 @@ impl Cusatis {
         let hn = hn_old.max(e0);
         let ht = ht_old.max(et_now);
         let failed = get(|x| x.eps_v).gt(V::splat(EPS_V_FAIL));
-        let live = V::and_not(V::and_not(V::mask([true; LANES]), elastic), failed);
+        let live = V::and_not(V::and_not(V::all(), elastic), failed);
         let tension = e0.gt(zero);
         let fr = if p.rate_effect {
-            V::from_array(std::array::from_fn(|i| self.rate_factor(&inp[i])))
+            V::from_fn(|i| self.rate_factor(&inp[i]))
         } else {
             V::splat(1.0)
         };
@@ -708,9 +709,9 @@ impl Cusatis {
                     s0.to_array(),
                     fr.to_array(),
                 );
-                for (i, bi) in b.iter_mut().enumerate() {
+                for i in 0..V::WIDTH {
                     if soft >> i & 1 == 1 {
-                        *bi = self.softened(
+                        b[i] = self.softened(
                             local(i),
                             inp[i].length,
                             e0a[i],
@@ -747,9 +748,9 @@ impl Cusatis {
             let crushed = V::bits(V::and(compression, trial.lt(zero - lsc0)));
             if crushed != 0 {
                 let (mut v, e0a) = (trial.to_array(), e0.to_array());
-                for (i, vi) in v.iter_mut().enumerate() {
+                for i in 0..V::WIDTH {
                     if crushed >> i & 1 == 1 {
-                        *vi = vi.max(-self.boundary_c(local(i), e0a[i], inp[i].eps_v));
+                        v[i] = v[i].max(-self.boundary_c(local(i), e0a[i], inp[i].eps_v));
                     }
                 }
                 sn = V::from_array(v);
@@ -758,9 +759,7 @@ impl Cusatis {
             let mut ss = ss0;
             if p.rs > 0.0 {
                 let (s0a, hna, hta) = (ss0.to_array(), hn.to_array(), ht.to_array());
-                ss = V::from_array(std::array::from_fn(|i| {
-                    self.shear_softened(local(i), s0a[i], hna[i], hta[i])
-                }));
+                ss = V::from_fn(|i| self.shear_softened(local(i), s0a[i], hna[i], hta[i]));
             }
             let tm = so1 + let_ * (e1 - eo1);
             let tl = so2 + let_ * (e2 - eo2);
@@ -776,7 +775,7 @@ impl Cusatis {
                     tn2.to_array(),
                 );
                 let mut c = [sna, tma, tla];
-                for i in 0..LANES {
+                for i in 0..V::WIDTH {
                     if sliding >> i & 1 == 1 {
                         let r = self.friction(ssa[i], sna[i], tma[i], tla[i], tna[i]);
                         for (cc, v) in c.iter_mut().zip(r) {
@@ -805,7 +804,7 @@ impl Cusatis {
         let ht = V::select(elastic, ht_old, ht).to_array();
         let dw = dw.to_array();
         let sigma = sigma.map(V::to_array);
-        for i in 0..LANES {
+        for i in 0..V::WIDTH {
             h[i].eps_n_max = hn[i];
             h[i].eps_t_max = ht[i];
             h[i].work += dw[i];
@@ -829,16 +828,21 @@ impl FacetLaw for Cusatis {
         h: &mut [CusatisHistory],
         out: &mut [[f64; 3]],
     ) {
-        let n = inputs.len() / LANES * LANES;
-        for ((i4, h4), o4) in inputs[..n]
-            .chunks_exact(LANES)
-            .zip(h[..n].chunks_exact_mut(LANES))
-            .zip(out[..n].chunks_exact_mut(LANES))
+        let n = inputs.len() / V::WIDTH * V::WIDTH;
+        for ((iv, hv), ov) in inputs[..n]
+            .chunks_exact(V::WIDTH)
+            .zip(h[..n].chunks_exact_mut(V::WIDTH))
+            .zip(out[..n].chunks_exact_mut(V::WIDTH))
         {
-            self.stress4::<V>(i4, h4, o4);
+            self.stress_lanes::<V>(iv, hv, ov);
         }
-        for ((i, hk), o) in inputs[n..].iter().zip(&mut h[n..]).zip(&mut out[n..]) {
-            *o = self.stress(i, hk);
+        let (inputs, h, out) = (&inputs[n..], &mut h[n..], &mut out[n..]);
+        if V::Narrow::WIDTH < V::WIDTH {
+            self.stress_block::<V::Narrow>(inputs, h, out);
+        } else {
+            for ((i, hk), o) in inputs.iter().zip(h).zip(out) {
+                *o = self.stress(i, hk);
+            }
         }
     }
 

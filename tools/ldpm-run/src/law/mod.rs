@@ -76,14 +76,15 @@ pub trait FacetLaw: Sync {
 }
 
 /// Stresses of many facets through [`FacetLaw::stress_block`], a tet's 12 at a time, on the
-/// widest lanes this CPU has ([`lanes::dispatch`]) or, with `portable`, on [`lanes::F4`]:
-/// the law as the solver's vector kernel runs it, for tests and benchmarks of the law alone.
+/// lanes of `isa` ([`lanes::dispatch_on`]; the portable [`lanes::F4`] for the baseline, or
+/// where this CPU lacks `isa`'s and has no wider): the law as the solver's vector kernel runs
+/// it, for tests and benchmarks of the law alone.
 pub fn stress_blocks<L: FacetLaw>(
     law: &L,
     inputs: &[FacetInput],
     history: &mut [L::History],
     out: &mut [[f64; 3]],
-    portable: bool,
+    isa: lanes::Isa,
 ) {
     struct Blocks<'a, L: FacetLaw> {
         law: &'a L,
@@ -108,9 +109,5 @@ pub fn stress_blocks<L: FacetLaw>(
         history,
         out,
     };
-    if portable {
-        lanes::LaneFn::call::<lanes::F4>(b)
-    } else {
-        lanes::dispatch(b)
-    }
+    lanes::dispatch_on(isa, b)
 }
