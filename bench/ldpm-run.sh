@@ -65,6 +65,9 @@ echo
 echo "| law | kernel | threads | facets | steps | ms/step | ns/facet/step | peak RSS (MiB) | bytes/facet |"
 echo "|---|---|---|---|---|---|---|---|---|"
 KERNELS=(scalar avx2 avx512)
+# the elastic law has no lanes: every kernel runs it as the scalar one (docs/ldpm-run.md,
+# Kernels), so it gets the scalar rows only
+kernels_of() { if [ "$1" = elastic ]; then echo scalar; else echo "${KERNELS[@]}"; fi; }
 law_file() { if [ "$1" = elastic ]; then echo "$tmp/elastic.toml"; else echo pipelines/configs/materials/seed.toml; fi; }
 # Each rep runs every row once, so that a drift of the VM's speed between minutes hits
 # every row alike (rows run back to back REPS times once made the kinematics pass of the
@@ -72,13 +75,13 @@ law_file() { if [ "$1" = elastic ]; then echo "$tmp/elastic.toml"; else echo pip
 for rep in $(seq "$REPS"); do
   for law in elastic cusatis; do
     for threads in 1 2; do
-      for kernel in "${KERNELS[@]}"; do once $law $threads "$(law_file $law)" $kernel "$rep"; done
+      for kernel in $(kernels_of $law); do once $law $threads "$(law_file $law)" $kernel "$rep"; done
     done
   done
 done
 for law in elastic cusatis; do
   for threads in 1 2; do
-    for kernel in "${KERNELS[@]}"; do row $law $threads $kernel; done
+    for kernel in $(kernels_of $law); do row $law $threads $kernel; done
   done
 done
 python3 - "$tmp" <<'PY'
@@ -87,19 +90,17 @@ tmp = sys.argv[1]
 def ns(law, threads, kernel):
     return json.load(open(f"{tmp}/r_{law}_{threads}_{kernel}.json"))["timings"]["ns_per_facet_step"]
 def ran(threads, kernel):
-    return json.load(open(f"{tmp}/r_elastic_{threads}_{kernel}.json"))["timings"]["kernel"]
+    return json.load(open(f"{tmp}/r_cusatis_{threads}_{kernel}.json"))["timings"]["kernel"]
+def vs(slow, fast):
+    return ", ".join(f"{threads} thread{'s' if threads > 1 else ''} {ns('cusatis', threads, slow) / ns('cusatis', threads, fast):.2f}×" for threads in (1, 2))
 for kernel in ("avx2", "avx512"):
-    parts = [f"{law} {threads} thread{'s' if threads > 1 else ''} {ns(law, threads, 'scalar') / ns(law, threads, kernel):.2f}×"
-             for law in ("elastic", "cusatis") for threads in (1, 2)]
     print()
-    print(f"Kernel {kernel} ({ran(1, kernel)} here) against scalar (scalar time / its time, same run): " + ", ".join(parts) + ".")
-parts = [f"{law} {threads} thread{'s' if threads > 1 else ''} {ns(law, threads, 'avx2') / ns(law, threads, 'avx512'):.2f}×"
-         for law in ("elastic", "cusatis") for threads in (1, 2)]
+    print(f"Full law, kernel {kernel} ({ran(1, kernel)} here) against scalar (scalar time / its time, same run): {vs('scalar', kernel)}.")
 print()
-print("avx512 against avx2 (avx2 time / avx512 time): " + ", ".join(parts) + ".")
+print(f"Full law, avx512 against avx2 (avx2 time / avx512 time): {vs('avx2', 'avx512')}.")
 PY
 echo
-echo "Wall time of the step loop only (setup, the stable-step estimate and file I/O excluded), best of $REPS runs each, the rows' runs taken in turn (each rep runs every row once); peak RSS of the whole process (that of the fastest run), no VTK snapshots. The default kernel, vector, is the avx2 rows' (four lanes, also where the CPU has AVX-512: docs/ldpm-run.md, Kernels). Every kernel gives the same numbers bit for bit (tools/ldpm-run/tests/kernels.rs); kernel/ISA as summary.json records it (a kernel the CPU lacks runs the widest it has)."
+echo "Wall time of the step loop only (setup, the stable-step estimate and file I/O excluded), best of $REPS runs each, the rows' runs taken in turn (each rep runs every row once); peak RSS of the whole process (that of the fastest run), no VTK snapshots. The default kernel, vector, is the avx2 rows' (four lanes, also where the CPU has AVX-512: docs/ldpm-run.md, Kernels); the elastic law has no lanes, every kernel runs it as the scalar one, so it has scalar rows only. Every kernel gives the same numbers bit for bit (tools/ldpm-run/tests/kernels.rs); kernel/ISA as summary.json records it (a kernel the CPU lacks runs the widest it has)."
 echo
 # The memory-bandwidth limit beside it (issue 19): a STREAM-like triad, and the step under
 # the kinematics alone, the elastic law and the Cusatis law on one model in one process,
@@ -121,10 +122,10 @@ for threads in (1, 2):
     for law in ("kinematics", "elastic", "cusatis"):
         l = bw["laws"][law]
         ns = l["ns_per_facet_step"]
-        print(f"| {law} | {bw['kernel']} | {threads} | {bw['triad_gb_s']:.1f} | {l['bytes_per_facet_step']:.0f} | {l['bound_ns']:.2f} | {ns:.1f} | {ns / l['bound_ns']:.1f}× |")
+        print(f"| {law} | {l['kernel']} | {threads} | {bw['triad_gb_s']:.1f} | {l['bytes_per_facet_step']:.0f} | {l['bound_ns']:.2f} | {ns:.1f} | {ns / l['bound_ns']:.1f}× |")
 PY
 echo
-echo "Triad: best of 10 over three 64 MiB arrays (24 bytes per element, as STREAM counts them). Measured: the solver's step (strains, stresses, forces, assembly, integration; the default vector kernel) on one model in one process, best of 3 passes of $STEPS steps per law, the laws' passes alternating; kinematics: no constitutive update (the stresses stay as they are). These are not the throughput table's runs (whole processes at other moments): compare within this table. Bytes per facet: each array a step reads or writes counted once (facet records, strains, stresses, history; per-tet volumes and force records; per-node state, masses, forces, tet lists), a lower bound. A multiple near 1 is bound by memory; a large one by the arithmetic."
+echo "Triad: best of 10 over three 64 MiB arrays (24 bytes per element, as STREAM counts them). Measured: the solver's step (strains, stresses, forces, assembly, integration; the default kernel: the full law on AVX2's lanes, the kinematics and the elastic law, which have none, on the scalar kernel) on one model in one process, best of 3 passes of $STEPS steps per law, the laws' passes alternating; kinematics: no constitutive update (the stresses stay as they are). These are not the throughput table's runs (whole processes at other moments): compare within this table. Bytes per facet: each array a step reads or writes counted once (facet records, strains, stresses, history; per-tet volumes and force records; per-node state, masses, forces, tet lists), a lower bound. A multiple near 1 is bound by memory; a large one by the arithmetic."
 echo
 # Wall time to the peak at the seed rates, full law, 2 threads, with the recommended
 # quick-look setting (power step, uniform mass scaling 16, docs/ACCURACY.md):
@@ -184,7 +185,7 @@ if command -v yade >/dev/null 2>&1; then
   line=$(yade -n -x -j1 bench/yade_cpm.py 200 2>/dev/null | grep '^YADE' || true)
   if [ -z "$line" ]; then echo "Yade ran but printed no timing; no peer figure."; exit 0; fi
   read -r _ bodies inter per ns <<<"$line"
-  ours=$(python3 - "$tmp/r_elastic_1_avx2.json" "$tmp/r_cusatis_1_avx2.json" <<'PY'
+  ours=$(python3 - "$tmp/r_elastic_1_scalar.json" "$tmp/r_cusatis_1_avx2.json" <<'PY'
 import json, sys
 print(" ".join(f"{json.load(open(p))['timings']['ns_per_facet_step']:.1f}" for p in sys.argv[1:]))
 PY

@@ -182,9 +182,9 @@ fn every_bench_script_runs_end_to_end_at_smoke_size() {
     }
     let md = run_suite(true);
     let rows = check_report(&md, "peers as installed");
-    // rfgen 2, mmed 2 + 2, place 3, tessellate 2 + 2, ldpm-run 12 + 6 (the bandwidth bound)
+    // rfgen 2, mmed 2 + 2, place 3, tessellate 2 + 2, ldpm-run 8 (elastic: scalar only) + 6 (the bandwidth bound)
     // + 3, files 7, mcstats 3
-    assert_eq!(rows, 44, "unexpected number of table rows:\n{md}");
+    assert_eq!(rows, 40, "unexpected number of table rows:\n{md}");
     let ran: Vec<&str> = PEER_ABSENT
         .iter()
         .filter(|m| !md.contains(*m))

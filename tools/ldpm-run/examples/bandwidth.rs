@@ -251,6 +251,12 @@ fn main() {
         "elastic" => bytes_per_facet::<Elastic>(m),
         _ => bytes_per_facet::<Cusatis>(m),
     };
+    // what the first kernel runs for each law (a law with no lanes runs the scalar kernel)
+    let ran = |name: &str| match name {
+        "kinematics" => kernels[0].on_this_cpu::<Kinematics>(),
+        "elastic" => kernels[0].on_this_cpu::<Elastic>(),
+        _ => kernels[0].on_this_cpu::<Cusatis>(),
+    };
     let mut per_law = Vec::new();
     for name in ["kinematics", "elastic", "cusatis"] {
         let mine: Vec<_> = ns.iter().filter(|r| r.0 == name).collect();
@@ -261,15 +267,15 @@ fn main() {
             .map(|(_, k, t)| format!("\"{}\": {t:.2}", k.name()))
             .collect();
         per_law.push(format!(
-            "\"{name}\": {{\"ns_per_facet_step\": {:.2}, \"by_kernel\": {{{}}}, \"bytes_per_facet_step\": {b:.1}, \"bound_ns\": {:.2}}}",
+            "\"{name}\": {{\"kernel\": \"{}\", \"ns_per_facet_step\": {:.2}, \"by_kernel\": {{{}}}, \"bytes_per_facet_step\": {b:.1}, \"bound_ns\": {:.2}}}",
+            ran(name),
             first.2,
             by_kernel.join(", "),
             b / gb
         ));
     }
     println!(
-        "{{\"threads\": {threads}, \"kernel\": \"{}\", \"steps\": {steps}, \"passes\": {passes}, \"facets\": {}, \"tets\": {}, \"nodes\": {}, \"facets_per_tet\": {FACETS_PER_TET}, \"triad_gb_s\": {gb:.2}, \"laws\": {{{}}}}}",
-        kernels[0].on_this_cpu(),
+        "{{\"threads\": {threads}, \"steps\": {steps}, \"passes\": {passes}, \"facets\": {}, \"tets\": {}, \"nodes\": {}, \"facets_per_tet\": {FACETS_PER_TET}, \"triad_gb_s\": {gb:.2}, \"laws\": {{{}}}}}",
         m.facet_count(),
         m.tets.len(),
         m.node_count(),

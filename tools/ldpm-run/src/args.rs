@@ -47,8 +47,9 @@ pub struct Cli {
     /// Override `time.t_end`, s.
     #[arg(long)]
     pub t_end: Option<f64>,
-    /// The facet kernel: `vector` (the fastest measured: the law on four facets at a time,
-    /// the pass compiled for AVX2 where the CPU has it; the scalar kernel on a CPU without),
+    /// The facet kernel: `vector` (the fastest measured: the full law on four facets at a
+    /// time on AVX2 where the CPU has it; the scalar kernel on a CPU without, and for the
+    /// elastic law, which has no lanes),
     /// `scalar` (one facet at a time), `avx2` (the same as `vector`) or `avx512` (eight
     /// facets at a time on AVX-512; the widest the CPU has where it lacks it). All give the
     /// same numbers bit for bit; summary.json records which ran (docs/ldpm-run.md "Kernels").

@@ -1154,7 +1154,7 @@ fn summarize<L: FacetLaw>(
             wall_to_peak_s: r.monitor.peak_wall_s,
             ns_per_facet_step: per_step * 1e9 / m.facet_count().max(1) as f64,
             threads: rayon::current_num_threads() as u64,
-            kernel: inp.options.kernel.on_this_cpu().into(),
+            kernel: inp.options.kernel.on_this_cpu::<L>().into(),
         },
     };
     Ok(summary)

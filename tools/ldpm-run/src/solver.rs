@@ -21,8 +21,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::bc::{Constraints, Owner};
-use crate::law::lanes::{self, F4, Isa, LaneFn, Lanes};
-use crate::law::{FacetInput, FacetLaw};
+use crate::law::lanes::Isa;
+use crate::law::{self, FacetInput, FacetLaw};
 use crate::model::Model;
 use ldpm_formats::tessellation::FACETS_PER_TET;
 use ldpm_formats::vec3::{cross, dot};
@@ -219,18 +219,18 @@ pub enum Kernel {
     /// One facet at a time ([`FacetLaw::stress`]), compiled for the target's baseline.
     Scalar,
     /// The fastest measured: the law on AVX2's four lanes of facets
-    /// ([`FacetLaw::stress_block`], `law::lanes`), the whole pass compiled for AVX2 where the
-    /// CPU has it (detected at run time), also where it has AVX-512 (whose eight lanes took
-    /// 1.02–1.04× the time over the seed cube's run to its peak, docs/BENCHMARK-RECORDS.md); the
-    /// scalar kernel on a CPU without AVX2 (the portable lanes are slower than the scalar
-    /// law there).
+    /// ([`FacetLaw::stress_block`], `law::lanes`) where the CPU has it (detected at run
+    /// time), also where it has AVX-512 (whose eight lanes took 1.02–1.04× the time over the
+    /// seed cube's run to its peak, docs/BENCHMARK-RECORDS.md); the scalar kernel on a CPU
+    /// without AVX2 (the portable lanes are slower than the scalar law there) and for a law
+    /// with no lanes of its own (the elastic law).
     #[default]
     Vector,
     /// The vector kernel on AVX2's four lanes (the same as `Vector`); the scalar kernel
     /// without AVX2.
     Avx2,
-    /// The vector kernel on AVX-512's eight lanes (a tet's 12 facets as 8 + 4), the pass
-    /// compiled for AVX-512F; where the CPU lacks it, the widest it has.
+    /// The vector kernel on AVX-512's eight lanes (a tet's 12 facets as 8 + 4); where the
+    /// CPU lacks AVX-512F, the widest it has.
     Avx512,
 }
 
@@ -253,20 +253,22 @@ impl Kernel {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
-    /// The instruction set the pass is compiled for on this CPU (`Baseline`: the scalar law).
-    pub fn isa(self) -> Isa {
+    /// The lanes the law `L` runs on on this CPU (`Baseline`: the scalar kernel, also for a
+    /// law with no lanes, [`FacetLaw::HAS_LANES`]).
+    pub fn isa<L: FacetLaw>(self) -> Isa {
         match self {
+            _ if !L::HAS_LANES => Isa::Baseline,
             Kernel::Scalar => Isa::Baseline,
             Kernel::Vector | Kernel::Avx2 => Isa::Avx2.on_this_cpu(),
             Kernel::Avx512 => Isa::Avx512.on_this_cpu(),
         }
     }
 
-    /// What runs on this CPU, as `summary.json` records it: `vector/avx512`, `vector/avx2`,
-    /// or `scalar/baseline` (also for a vector kernel on a CPU without AVX2, where the
-    /// portable lanes are slower than the scalar law and the scalar law runs).
-    pub fn on_this_cpu(self) -> &'static str {
-        match self.isa() {
+    /// What runs for the law `L` on this CPU, as `summary.json` records it: `vector/avx512`,
+    /// `vector/avx2`, or `scalar/baseline` (also for a vector kernel on a CPU without AVX2,
+    /// where the portable lanes are slower than the scalar law, and for a law with no lanes).
+    pub fn on_this_cpu<L: FacetLaw>(self) -> &'static str {
+        match self.isa::<L>() {
             Isa::Avx512 => "vector/avx512",
             Isa::Avx2 => "vector/avx2",
             Isa::Baseline => "scalar/baseline",
@@ -288,22 +290,14 @@ struct Block<'a, L: FacetLaw> {
 }
 
 impl<L: FacetLaw> Block<'_, L> {
-    /// The scalar kernel.
-    fn scalar(self) -> f64 {
-        self.run::<F4, false>()
-    }
-
-    /// The vector kernel on the lanes of `isa` (the scalar one for the baseline).
-    fn vector(self, isa: Isa) -> f64 {
-        lanes::dispatch_on(isa, self)
-    }
-
     /// Each tet: its volumetric strain, its 12 facets' strains, their stresses (one facet at
-    /// a time, or the 12 through [`FacetLaw::stress_block`] when `LANES`), then their forces
-    /// and moments summed into the tet's force record and their work increments, in facet
-    /// order either way (so the sums are the same).
-    #[inline(always)]
-    fn run<V: Lanes, const LANES: bool>(self) -> f64 {
+    /// a time, or the 12 through [`FacetLaw::stress_block`] on the lanes of `lanes`), then
+    /// their forces and moments summed into the tet's force record and their work
+    /// increments, in facet order either way (so the sums are the same). The pass itself is
+    /// compiled for the baseline and only the law for the lanes' instruction set
+    /// ([`law::stress_block_on`], once per tet): the strains and forces compiled for AVX2
+    /// took 1.1× the time (docs/BENCHMARK-RECORDS.md).
+    fn run(self, lanes: Option<Isa>) -> f64 {
         let Block {
             model,
             law,
@@ -353,8 +347,8 @@ impl<L: FacetLaw> Block<'_, L> {
             let inputs: [FacetInput; FACETS_PER_TET] = std::array::from_fn(input);
             let mut stresses = [[0.0f64; 3]; FACETS_PER_TET];
             let h = &mut hist[k0..k0 + FACETS_PER_TET];
-            if LANES {
-                law.stress_block::<V>(&inputs, h, &mut stresses);
+            if let Some(isa) = lanes {
+                law::stress_block_on(isa, law, &inputs, h, &mut stresses);
             } else {
                 for ((i, hk), o) in inputs.iter().zip(h).zip(&mut stresses) {
                     *o = law.stress(i, hk);
@@ -399,18 +393,6 @@ impl<L: FacetLaw> Block<'_, L> {
     }
 }
 
-impl<L: FacetLaw> LaneFn for Block<'_, L> {
-    type Output = f64;
-    #[inline(always)]
-    fn call<V: Lanes>(self) -> f64 {
-        self.run::<V, true>()
-    }
-
-    fn fallback(self) -> f64 {
-        self.run::<F4, false>()
-    }
-}
-
 impl Solver {
     /// Scratch for a model and its constraints.
     pub fn new(model: &Model, constraints: &Constraints, dt: f64, damping: f64) -> Self {
@@ -442,7 +424,8 @@ impl Solver {
     ) -> f64 {
         let u = &s.u;
         let dt = self.dt;
-        let isa = self.kernel.isa();
+        let isa = self.kernel.isa::<L>();
+        let lanes = (isa != Isa::Baseline).then_some(isa);
         let work: Vec<f64> = s
             .eps
             .par_chunks_mut(FACET_BLOCK)
@@ -462,10 +445,7 @@ impl Solver {
                     hist,
                     tforce,
                 };
-                match isa {
-                    Isa::Baseline => block.scalar(),
-                    _ => block.vector(isa),
-                }
+                block.run(lanes)
             })
             .collect();
         work.iter().sum()

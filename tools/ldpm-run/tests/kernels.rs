@@ -361,6 +361,32 @@ fn the_kernel_flag_gives_the_same_files_and_is_recorded() {
     assert_eq!(kernels[1], expect(Isa::Avx2));
     assert_eq!(kernels[3], expect(Isa::Avx2));
     assert_eq!(kernels[4], expect(Isa::Avx512));
+    // the elastic law has no lanes: the vector kernel runs (and records) the scalar one
+    let elastic = d.path().join("elastic.toml");
+    let seed = std::fs::read_to_string(material).unwrap();
+    assert!(seed.contains("law = \"cusatis\""));
+    std::fs::write(
+        &elastic,
+        seed.replace("law = \"cusatis\"", "law = \"elastic\""),
+    )
+    .unwrap();
+    let out = d.path().join("elastic_vector");
+    let o = common::ldpm_run(&[
+        &tp,
+        "-c",
+        &cp.to_string_lossy(),
+        "-m",
+        &elastic.to_string_lossy(),
+        "-o",
+        &out.to_string_lossy(),
+        "-q",
+        "--kernel",
+        "vector",
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["timings"]["kernel"], "scalar/baseline");
     let o = common::ldpm_run(&[&tp, "-c", &cp.to_string_lossy(), "--kernel", "simd"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(common::stderr(&o).contains("--kernel"));

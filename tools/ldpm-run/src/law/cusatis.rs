@@ -816,6 +816,7 @@ impl Cusatis {
 impl FacetLaw for Cusatis {
     type History = CusatisHistory;
     const USES_VOLUMETRIC_STRAIN: bool = true;
+    const HAS_LANES: bool = true;
 
     fn name(&self) -> &'static str {
         "cusatis"

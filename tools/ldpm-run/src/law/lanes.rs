@@ -1,10 +1,9 @@
 //! Lanes of facets: `f64` values computed together, for the vectorised facet laws.
 //!
 //! A law's vector path is written once, generic over [`Lanes`], and instantiated three times:
-//! with `Avx512` (eight lanes in one 512-bit register) inside the solver's pass compiled
-//! for AVX-512F where the CPU has it, with `Avx2` (four lanes in one 256-bit register)
-//! inside the pass compiled for AVX2, and with [`F4`] (four plain `f64`) everywhere else; all
-//! through `std::arch` intrinsics. Every lane operation is an IEEE-754 add, subtract,
+//! with `Avx512` (eight lanes in one 512-bit register) compiled for AVX-512F where the CPU
+//! has it, with `Avx2` (four lanes in one 256-bit register) compiled for AVX2, and with
+//! [`F4`] (four plain `f64`) everywhere else; all through `std::arch` intrinsics. Every lane operation is an IEEE-754 add, subtract,
 //! multiply, divide or square root, each correctly rounded, or a compare, select, min or max,
 //! which are exact; and Rust never fuses a multiply and an add by itself. A lane therefore
 //! computes exactly what the scalar expression written in the same order computes, and the
@@ -188,18 +187,12 @@ pub trait LaneFn: Sized {
     type Output;
     /// The computation on the lanes `V`.
     fn call<V: Lanes>(self) -> Self::Output;
-    /// What [`dispatch_on`] runs for [`Isa::Baseline`]: the computation on [`F4`], unless
-    /// a scalar version is faster there (the solver's pass: the portable lanes take
-    /// 1.1× the scalar law's time on this x86-64 baseline, docs/BENCHMARK-RECORDS.md).
-    fn fallback(self) -> Self::Output {
-        self.call::<F4>()
-    }
 }
 
 /// The instruction sets the lanes are compiled for, narrowest first.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Isa {
-    /// The target's baseline (SSE2 on x86-64): [`F4`], or the fallback.
+    /// The target's baseline (SSE2 on x86-64): [`F4`].
     Baseline,
     /// AVX2 and FMA: four lanes in a 256-bit register.
     Avx2,
@@ -249,7 +242,7 @@ impl Isa {
 
 /// Runs `f` on the lanes of `isa`, or of the widest this CPU has where it lacks `isa`
 /// ([`Isa::on_this_cpu`]): compiled for AVX-512F on `Avx512`, for AVX2 on `Avx2`, and
-/// [`LaneFn::fallback`] for the baseline. The only way to reach `Avx2` and `Avx512`.
+/// [`F4`] for the baseline. The only way to reach `Avx2` and `Avx512`.
 #[inline]
 pub fn dispatch_on<F: LaneFn>(isa: Isa, f: F) -> F::Output {
     match isa.on_this_cpu() {
@@ -259,7 +252,7 @@ pub fn dispatch_on<F: LaneFn>(isa: Isa, f: F) -> F::Output {
         // SAFETY: the CPU has AVX2 and FMA (on_this_cpu checked it).
         #[cfg(target_arch = "x86_64")]
         Isa::Avx2 => unsafe { call_avx2(f) },
-        _ => f.fallback(),
+        _ => f.call::<F4>(),
     }
 }
 

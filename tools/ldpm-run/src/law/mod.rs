@@ -36,6 +36,9 @@ pub trait FacetLaw: Sync {
     type History: Copy + Default + Send + Sync + Serialize + DeserializeOwned + std::fmt::Debug;
     /// Whether the law needs the tet volumetric strain.
     const USES_VOLUMETRIC_STRAIN: bool;
+    /// Whether [`FacetLaw::stress_block`] evaluates facets on lanes (else it is the scalar
+    /// law facet by facet, and the solver's vector kernel runs the scalar one).
+    const HAS_LANES: bool = false;
     /// Law name (for outputs).
     fn name(&self) -> &'static str;
     /// New stresses for the new strains, updating the history.
@@ -75,10 +78,47 @@ pub trait FacetLaw: Sync {
     }
 }
 
+/// [`FacetLaw::stress_block`] of one run of facets on the lanes of `isa`
+/// ([`lanes::dispatch_on`]): the solver's vector kernel calls it once per tet, from a pass
+/// compiled for the baseline (the strains and forces around the law are slower compiled for
+/// AVX2, docs/BENCHMARK-RECORDS.md).
+#[inline]
+pub fn stress_block_on<L: FacetLaw>(
+    isa: lanes::Isa,
+    law: &L,
+    inputs: &[FacetInput],
+    history: &mut [L::History],
+    out: &mut [[f64; 3]],
+) {
+    struct Block<'a, L: FacetLaw> {
+        law: &'a L,
+        inputs: &'a [FacetInput],
+        history: &'a mut [L::History],
+        out: &'a mut [[f64; 3]],
+    }
+    impl<L: FacetLaw> lanes::LaneFn for Block<'_, L> {
+        type Output = ();
+        #[inline(always)]
+        fn call<V: lanes::Lanes>(self) {
+            self.law
+                .stress_block::<V>(self.inputs, self.history, self.out);
+        }
+    }
+    lanes::dispatch_on(
+        isa,
+        Block {
+            law,
+            inputs,
+            history,
+            out,
+        },
+    )
+}
+
 /// Stresses of many facets through [`FacetLaw::stress_block`], a tet's 12 at a time, on the
-/// lanes of `isa` ([`lanes::dispatch_on`]; the portable [`lanes::F4`] for the baseline, or
-/// where this CPU lacks `isa`'s and has no wider): the law as the solver's vector kernel runs
-/// it, for tests and benchmarks of the law alone.
+/// lanes of `isa` ([`stress_block_on`]; the portable [`lanes::F4`] for the baseline, or where
+/// this CPU lacks `isa`'s and has no wider): the law as the solver's vector kernel runs it,
+/// for tests and benchmarks of the law alone.
 pub fn stress_blocks<L: FacetLaw>(
     law: &L,
     inputs: &[FacetInput],
@@ -86,28 +126,9 @@ pub fn stress_blocks<L: FacetLaw>(
     out: &mut [[f64; 3]],
     isa: lanes::Isa,
 ) {
-    struct Blocks<'a, L: FacetLaw> {
-        law: &'a L,
-        inputs: &'a [FacetInput],
-        history: &'a mut [L::History],
-        out: &'a mut [[f64; 3]],
+    let n = ldpm_formats::tessellation::FACETS_PER_TET;
+    let groups = inputs.chunks(n).zip(history.chunks_mut(n));
+    for ((i, h), o) in groups.zip(out.chunks_mut(n)) {
+        stress_block_on(isa, law, std::hint::black_box(i), h, o);
     }
-    impl<L: FacetLaw> lanes::LaneFn for Blocks<'_, L> {
-        type Output = ();
-        #[inline(always)]
-        fn call<V: lanes::Lanes>(self) {
-            let n = ldpm_formats::tessellation::FACETS_PER_TET;
-            let groups = self.inputs.chunks(n).zip(self.history.chunks_mut(n));
-            for ((i, h), o) in groups.zip(self.out.chunks_mut(n)) {
-                self.law.stress_block::<V>(std::hint::black_box(i), h, o);
-            }
-        }
-    }
-    let b = Blocks {
-        law,
-        inputs,
-        history,
-        out,
-    };
-    lanes::dispatch_on(isa, b)
 }
