@@ -83,6 +83,10 @@ struct Stepper<'a, L: FacetLaw> {
 trait Pass {
     /// Wall time of `steps` steps, ns per facet per step.
     fn pass(&mut self, steps: u64) -> f64;
+    /// Bytes a step moves per facet under this law ([`bytes_per_facet`]).
+    fn bytes_per_facet(&self) -> f64;
+    /// What the kernel runs for this law, as summary.json records it.
+    fn kernel(&self) -> &'static str;
 }
 
 impl<'a, L: FacetLaw> Stepper<'a, L> {
@@ -108,6 +112,12 @@ impl<L: FacetLaw> Pass for Stepper<'_, L> {
                 .unwrap();
         }
         t0.elapsed().as_secs_f64() * 1e9 / (steps as f64 * su.model.facet_count() as f64)
+    }
+    fn bytes_per_facet(&self) -> f64 {
+        bytes_per_facet::<L>(&self.su.model)
+    }
+    fn kernel(&self) -> &'static str {
+        self.solver.kernel.on_this_cpu::<L>()
     }
 }
 
@@ -220,8 +230,8 @@ fn main() {
     );
     let su = Setup::new(&tess, None, cfg, &elastic, true).expect("setup");
     drop(tess);
-    // (law, kernel, best ns/facet/step)
-    let ns: Vec<(&str, Kernel, f64)> = pool.install(|| {
+    // (law, kernel, best ns/facet/step, bytes per facet per step, what ran)
+    let ns: Vec<(&str, Kernel, f64, f64, &str)> = pool.install(|| {
         let mut runs: Vec<(&str, Kernel, Box<dyn Pass>)> = Vec::new();
         for &k in &kernels {
             runs.push(("kinematics", k, Box::new(Stepper::new(&su, Kinematics, k))));
@@ -240,36 +250,27 @@ fn main() {
         }
         runs.iter()
             .zip(best)
-            .map(|((l, k, _), b)| (*l, *k, b))
+            .map(|((l, k, r), b)| (*l, *k, b, r.bytes_per_facet(), r.kernel()))
             .collect()
     });
     let gb = triad_gb_s(threads);
 
     let m = &su.model;
-    let bytes = |name: &str| match name {
-        "kinematics" => bytes_per_facet::<Kinematics>(m),
-        "elastic" => bytes_per_facet::<Elastic>(m),
-        _ => bytes_per_facet::<Cusatis>(m),
-    };
-    // what the first kernel runs for each law (a law with no lanes runs the scalar kernel)
-    let ran = |name: &str| match name {
-        "kinematics" => kernels[0].on_this_cpu::<Kinematics>(),
-        "elastic" => kernels[0].on_this_cpu::<Elastic>(),
-        _ => kernels[0].on_this_cpu::<Cusatis>(),
-    };
     let mut per_law = Vec::new();
     for name in ["kinematics", "elastic", "cusatis"] {
         let mine: Vec<_> = ns.iter().filter(|r| r.0 == name).collect();
-        let Some(first) = mine.first() else { continue };
-        let b = bytes(name);
+        // the first kernel's figures are the law's (the bytes are the same for every kernel)
+        let Some(&&(_, _, first_ns, b, ran)) = mine.first() else {
+            continue;
+        };
         let by_kernel: Vec<String> = mine
             .iter()
-            .map(|(_, k, t)| format!("\"{}\": {t:.2}", k.name()))
+            .map(|(_, k, t, ..)| format!("\"{}\": {t:.2}", k.name()))
             .collect();
         per_law.push(format!(
             "\"{name}\": {{\"kernel\": \"{}\", \"ns_per_facet_step\": {:.2}, \"by_kernel\": {{{}}}, \"bytes_per_facet_step\": {b:.1}, \"bound_ns\": {:.2}}}",
-            ran(name),
-            first.2,
+            ran,
+            first_ns,
             by_kernel.join(", "),
             b / gb
         ));

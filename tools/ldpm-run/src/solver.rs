@@ -291,13 +291,14 @@ struct Block<'a, L: FacetLaw> {
 
 impl<L: FacetLaw> Block<'_, L> {
     /// Each tet: its volumetric strain, its 12 facets' strains, their stresses (one facet at
-    /// a time, or the 12 through [`FacetLaw::stress_block`] on the lanes of `lanes`), then
-    /// their forces and moments summed into the tet's force record and their work
-    /// increments, in facet order either way (so the sums are the same). The pass itself is
+    /// a time for [`Isa::Baseline`], else the 12 through [`FacetLaw::stress_block`] on the
+    /// lanes of `isa`), then their forces and moments summed into the tet's force record and
+    /// their work increments, in facet order either way (so the sums are the same). The pass
+    /// itself is
     /// compiled for the baseline and only the law for the lanes' instruction set
     /// ([`law::stress_block_on`], once per tet): the strains and forces compiled for AVX2
     /// took 1.1× the time (docs/BENCHMARK-RECORDS.md).
-    fn run(self, lanes: Option<Isa>) -> f64 {
+    fn run(self, isa: Isa) -> f64 {
         let Block {
             model,
             law,
@@ -347,7 +348,7 @@ impl<L: FacetLaw> Block<'_, L> {
             let inputs: [FacetInput; FACETS_PER_TET] = std::array::from_fn(input);
             let mut stresses = [[0.0f64; 3]; FACETS_PER_TET];
             let h = &mut hist[k0..k0 + FACETS_PER_TET];
-            if let Some(isa) = lanes {
+            if isa != Isa::Baseline {
                 law::stress_block_on(isa, law, &inputs, h, &mut stresses);
             } else {
                 for ((i, hk), o) in inputs.iter().zip(h).zip(&mut stresses) {
@@ -425,7 +426,6 @@ impl Solver {
         let u = &s.u;
         let dt = self.dt;
         let isa = self.kernel.isa::<L>();
-        let lanes = (isa != Isa::Baseline).then_some(isa);
         let work: Vec<f64> = s
             .eps
             .par_chunks_mut(FACET_BLOCK)
@@ -445,7 +445,7 @@ impl Solver {
                     hist,
                     tforce,
                 };
-                block.run(lanes)
+                block.run(isa)
             })
             .collect();
         work.iter().sum()

@@ -201,20 +201,23 @@ pub enum Isa {
 }
 
 impl Isa {
-    /// The widest this CPU has (detected once; the standard library caches it).
+    /// The widest this CPU has, detected once (the vector kernel asks once per tet).
     pub fn best() -> Isa {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::is_x86_feature_detected as has;
-            if has!("avx2") && has!("fma") {
-                return if has!("avx512f") {
-                    Isa::Avx512
-                } else {
-                    Isa::Avx2
-                };
+        static BEST: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+        *BEST.get_or_init(|| {
+            #[cfg(target_arch = "x86_64")]
+            {
+                use std::arch::is_x86_feature_detected as has;
+                if has!("avx2") && has!("fma") {
+                    return if has!("avx512f") {
+                        Isa::Avx512
+                    } else {
+                        Isa::Avx2
+                    };
+                }
             }
-        }
-        Isa::Baseline
+            Isa::Baseline
+        })
     }
 
     /// `self` where this CPU has it, else the widest it has.
@@ -268,6 +271,34 @@ fn call_avx512<F: LaneFn>(f: F) -> F::Output {
     f.call::<Avx512>()
 }
 
+/// `+ - * /` of a one-register lane type `$t` by its four intrinsics, and `* f64` by a splat
+/// (the callers' SAFETY comments cover the `unsafe`).
+#[cfg(target_arch = "x86_64")]
+macro_rules! register_ops {
+    ($t:ident, $add:ident, $sub:ident, $mul:ident, $div:ident) => {
+        register_ops!(@op $t, Add, add, $add);
+        register_ops!(@op $t, Sub, sub, $sub);
+        register_ops!(@op $t, Mul, mul, $mul);
+        register_ops!(@op $t, Div, div, $div);
+        impl Mul<f64> for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn mul(self, o: f64) -> $t {
+                self * $t::splat(o)
+            }
+        }
+    };
+    (@op $t:ident, $tr:ident, $f:ident, $intr:ident) => {
+        impl $tr for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn $f(self, o: $t) -> $t {
+                $t(unsafe { $intr(self.0, o.0) })
+            }
+        }
+    };
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use std::arch::x86_64::*;
@@ -285,29 +316,13 @@ mod avx2 {
     // only inside `call_avx2` or `call_avx512` (as `Avx512`'s narrow lanes), both compiled
     // with AVX2 and FMA enabled and entered after `Isa::best()` found them, where these
     // always-inlined wrappers are inlined.
-    macro_rules! avx_op {
-        ($tr:ident, $f:ident, $intr:ident) => {
-            impl $tr for Avx2 {
-                type Output = Avx2;
-                #[inline(always)]
-                fn $f(self, o: Avx2) -> Avx2 {
-                    Avx2(unsafe { $intr(self.0, o.0) })
-                }
-            }
-        };
-    }
-    avx_op!(Add, add, _mm256_add_pd);
-    avx_op!(Sub, sub, _mm256_sub_pd);
-    avx_op!(Mul, mul, _mm256_mul_pd);
-    avx_op!(Div, div, _mm256_div_pd);
-
-    impl Mul<f64> for Avx2 {
-        type Output = Avx2;
-        #[inline(always)]
-        fn mul(self, o: f64) -> Avx2 {
-            self * Avx2::splat(o)
-        }
-    }
+    register_ops!(
+        Avx2,
+        _mm256_add_pd,
+        _mm256_sub_pd,
+        _mm256_mul_pd,
+        _mm256_div_pd
+    );
 
     impl Lanes for Avx2 {
         const WIDTH: usize = 4;
@@ -407,29 +422,13 @@ mod avx512 {
     // exists only inside `call_avx512`, compiled with
     // `#[target_feature(enable = "avx2,fma,avx512f")]` and entered after `Isa::best()` found
     // AVX-512F, where these always-inlined wrappers are inlined.
-    macro_rules! avx512_op {
-        ($tr:ident, $f:ident, $intr:ident) => {
-            impl $tr for Avx512 {
-                type Output = Avx512;
-                #[inline(always)]
-                fn $f(self, o: Avx512) -> Avx512 {
-                    Avx512(unsafe { $intr(self.0, o.0) })
-                }
-            }
-        };
-    }
-    avx512_op!(Add, add, _mm512_add_pd);
-    avx512_op!(Sub, sub, _mm512_sub_pd);
-    avx512_op!(Mul, mul, _mm512_mul_pd);
-    avx512_op!(Div, div, _mm512_div_pd);
-
-    impl Mul<f64> for Avx512 {
-        type Output = Avx512;
-        #[inline(always)]
-        fn mul(self, o: f64) -> Avx512 {
-            self * Avx512::splat(o)
-        }
-    }
+    register_ops!(
+        Avx512,
+        _mm512_add_pd,
+        _mm512_sub_pd,
+        _mm512_mul_pd,
+        _mm512_div_pd
+    );
 
     const _: () = assert!(<Avx512 as Lanes>::WIDTH <= super::MAX_WIDTH);
 
